@@ -335,6 +335,104 @@ def bench_cmd(keyboard: Annotated[Optional[list[str]], typer.Option("--keyboard"
         out.print(f"bench took {total:.1f} s")
 
 
+@app.command("dataset")
+def dataset_cmd(out_file: Annotated[Path, typer.Option("--out", help="Where to write the frames (FILE.npz).")],
+                frames: Annotated[int, typer.Option("--frames", help="How many frames.")] = 2100,
+                keyboard: Annotated[Optional[list[str]], typer.Option("--keyboard", help="Built-in keyboard (repeatable; default all seven).")] = None,
+                randomize: Annotated[bool, typer.Option("--randomize/--no-randomize", help="Domain randomisation of light, colours, camera mounting, noise, blur.")] = True,
+                seed: SeedOpt = 0, yaw_range: YawOpt = 5.0, as_json: JsonOpt = False) -> None:
+    """Write labelled head-camera frames (boxes, keyboard pose, true 'A'/'L') for the detector and CAE."""
+    from .perception.dataset import generate
+    if frames <= 0:
+        raise InputError(f"--frames must be a positive number, not {frames}")
+    if out_file.suffix != ".npz":
+        raise InputError(f"--out must be a .npz file, not '{out_file}'")
+    _check_yaw(yaw_range)
+    kbs = {n: builtin_keyboard(n) for n in (keyboard or BUILTIN_NAMES)}
+    start = time.perf_counter()
+    with Progress(TextColumn("frames"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), console=err,
+                  transient=True, disable=as_json) as progress:
+        task = progress.add_task("frames", total=frames)
+        data = generate(kbs, frames, seed, randomize, yaw_range_deg=yaw_range,
+                        progress=lambda n: progress.update(task, completed=n))
+    out_file.parent.mkdir(parents=True, exist_ok=True)
+    data.save(out_file)
+    payload = {"out": str(out_file), "frames": len(data), "keyboards": list(kbs),
+               "randomize": randomize, "hands_visible": data.present[:, 1:].mean(0).round(3).tolist(),
+               "seconds": round(time.perf_counter() - start, 1), "seed": seed}
+    _emit(as_json, payload)
+    if not as_json:
+        out.print(f"wrote {len(data)} frames to {out_file} in {payload['seconds']} s "
+                  f"(hands visible: left {payload['hands_visible'][0]:.0%}, right {payload['hands_visible'][1]:.0%})")
+
+
+TRAINABLE = ("detector", "cae")
+
+
+@app.command("train")
+def train_cmd(algo: Annotated[str, typer.Option("--algo", help=f"What to train: {', '.join(TRAINABLE)}.")],
+              data: Annotated[Path, typer.Option("--data", help="Training frames (from `typist dataset`).")],
+              val: Annotated[Path, typer.Option("--val", help="Held-out frames for the figures.")],
+              epochs: Annotated[int, typer.Option("--epochs", help="Passes over the training frames.")] = 30,
+              out_file: Annotated[Optional[Path], typer.Option("--out", help="Model file (default models/ALGO.pt).")] = None,
+              seed: SeedOpt = 0, as_json: JsonOpt = False) -> None:
+    """Train the detector or the CAE on dataset frames; writes the model and its figures (MODEL.json)."""
+    if algo not in TRAINABLE:
+        raise InputError(f"--algo must be one of {', '.join(TRAINABLE)}, not '{algo}'")
+    if epochs <= 0:
+        raise InputError(f"--epochs must be a positive number, not {epochs}")
+    for path in (data, val):
+        if not path.is_file():
+            raise InputError(f"frames file {path} not found (write one with `typist dataset`)")
+    import torch
+
+    from .model_files import model_path
+    from .perception.dataset import FrameSet
+    try:
+        train_set, val_set = FrameSet.load(data), FrameSet.load(val)
+    except (OSError, ValueError, KeyError) as e:
+        raise InputError(f"cannot read the frames: {e}") from None
+    out_file = out_file or model_path(f"{algo}.pt")
+    command = "typist " + " ".join(sys.argv[1:])
+    start = time.perf_counter()
+    log = (lambda row: None) if as_json else (lambda row: err.print(
+        ", ".join(f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}" for k, v in row.items())))
+    meta = {"command": command, "seed": seed, "epochs": epochs, "train_frames": len(train_set),
+            "val_frames": len(val_set), "torch_threads": torch.get_num_threads()}
+    if algo == "detector":
+        from .drivers.sim import SceneConfig
+        from .perception.detector import train_detector
+        from .perception.evaluate import evaluate_detector
+        model, history = train_detector(train_set, val_set, epochs, seed, log=log)
+        meta["train_seconds"] = round(time.perf_counter() - start, 1)
+        figures = {"per_keyboard": evaluate_detector(model, val_set, SceneConfig().table_z)}
+    else:
+        from .perception.cae import reconstruction_error, train_cae
+        model, history = train_cae(train_set, val_set, epochs, seed, log=log)
+        meta["train_seconds"] = round(time.perf_counter() - start, 1)
+        figures = {"val": reconstruction_error(model, val_set), "train": reconstruction_error(model, train_set)}
+    model.save(out_file, {**meta, "figures": json.dumps(figures)})
+    report = {**meta, "algo": algo, "out": str(out_file), "figures": figures, "history": history}
+    out_file.with_suffix(".json").write_text(json.dumps(report, indent=1) + "\n")
+    _emit(as_json, report)
+    if not as_json:
+        out.print(f"wrote {out_file} ({meta['train_seconds']} s); figures in {out_file.with_suffix('.json')}")
+        if algo == "detector":
+            t = Table(title="detector on held-out frames")
+            for col in ("keyboard", "frames", "IoU mean", "IoU p05", "IoU>=0.9", "hand recall",
+                        "Eq.7 A/L (mm)", "layout A/L (mm)"):
+                t.add_column(col)
+            for r in figures["per_keyboard"]:
+                e7, lay = r["eq7_detected_mm"], r["layout_detected_mm"]
+                t.add_row(r["keyboard"], str(r["frames"]), f"{r['iou_mean']:.3f}", f"{r['iou_p05']:.3f}",
+                          f"{r['iou_at_least_0.9']:.1%}", f"{r['hand_recall']:.1%}", f"{e7['A']:.1f} / {e7['L']:.1f}",
+                          f"{lay['A']:.1f} / {lay['L']:.1f}")
+            out.print(t)
+        else:
+            out.print(f"reconstruction on held-out frames: MSE {figures['val']['mse']:.5f}, "
+                      f"PSNR {figures['val']['psnr_db']:.2f} dB")
+
+
 @app.command("keyboards")
 def keyboards_cmd(as_json: JsonOpt = False, seed: SeedOpt = 0) -> None:
     """List the built-in keyboards."""

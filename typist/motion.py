@@ -18,6 +18,8 @@ HOVER_M = 0.010          # fingertip height above the (estimated) key tops while
 CLEAR_M = 0.004          # the finger counts as retracted once its tip is this far above the key tops
 PRESS_TIMEOUT_S = 0.6
 WAYPOINT_SPACING_M = 0.004   # IK waypoints along a straight fingertip path
+STALL_WINDOW_S = 0.03        # a press that extends less than STALL_TRAVEL_M in this long has stalled
+STALL_TRAVEL_M = 1e-4
 
 
 @dataclass
@@ -71,13 +73,17 @@ def move_tips_and_wait(driver: Driver, targets: dict[str, np.ndarray], lock_tors
     driver.wait_motion()
 
 
-def press_once(driver: Driver, arm: str, actuation_m: float, hold: bool = False) -> PressResult:
+def press_once(driver: Driver, arm: str, actuation_m: float, hold: bool = False,
+               force_fraction: float = 1.0) -> PressResult:
     """Press with `arm` until a key registers; release it unless `hold` (Shift is held this way).
+    The press also ends when the stroke runs out or the finger stalls (it pushes on something that is
+    not a key, or too weakly to move one): the actuator's own sensing, no keystroke.
     Returns once the finger is clear of the key tops again (`actuation_m`: the keys' actuation travel)."""
-    driver.press(arm)
+    driver.press(arm, force_fraction)
     start = driver.time()
     event, tip, ext, others = None, None, 0.0, []
     stroke = driver.model.press_stroke
+    history = []        # (time, extension): a stalled finger stops extending
     while driver.time() - start < PRESS_TIMEOUT_S:
         driver.advance(driver.control_dt)
         for ev in driver.keystrokes():
@@ -87,7 +93,12 @@ def press_once(driver: Driver, arm: str, actuation_m: float, hold: bool = False)
                 tip = driver.tip_positions(pressing=True)[arm]
             else:
                 others.append(ev)
-        if event is not None or driver.press_extension(arm) > stroke - 5e-4:
+        now, extension = driver.time(), driver.press_extension(arm)
+        history.append((now, extension))
+        if event is not None or extension > stroke - 5e-4:
+            break
+        past = [e for t, e in history if now - t >= STALL_WINDOW_S]
+        if past and now - start > STALL_WINDOW_S * 2 and extension - past[-1] < STALL_TRAVEL_M:
             break
     if not hold:
         driver.release(arm)

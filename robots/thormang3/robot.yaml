@@ -51,4 +51,4 @@ posture_left: {l_arm_sh_p1: 0.3, l_arm_sh_r: 1.1, l_arm_sh_p2: 0.0, l_arm_el_y: 
 home_tips:
   left: [0.16, 0.33, -0.02]
   right: [0.16, -0.33, -0.02]
-head_pose: {head_y: 0.0, head_p: 1.12}    # looking down at the keyboard area of the table
+head_pose: {head_y: -0.1, head_p: 1.19}    # looking down at the keyboard area of the table

@@ -13,6 +13,7 @@ from __future__ import annotations
 import abc
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from ..kinematics import DualArmIK
@@ -33,6 +34,20 @@ class KeyEvent:
     name: str           # its canonical name ('a', 'shift', ...)
     down: bool          # True at actuation, False at release
     time: float         # s, driver clock
+
+
+def fit_frame(frame: np.ndarray, size: tuple[int, int] | None) -> np.ndarray:
+    """A full camera frame brought to `size` (W, H) the way `Driver.camera_frame` promises: scaled to
+    the width, then centre-cropped (or padded) to the height."""
+    if size is None or (frame.shape[1], frame.shape[0]) == tuple(size):
+        return frame
+    width, height = size
+    scaled_h = round(frame.shape[0] * width / frame.shape[1])
+    scaled = cv2.resize(frame, (width, scaled_h), interpolation=cv2.INTER_AREA)
+    top = (scaled_h - height) // 2
+    if top >= 0:
+        return scaled[top:top + height].copy()
+    return cv2.copyMakeBorder(scaled, -top, height - scaled_h + top, 0, 0, cv2.BORDER_CONSTANT)
 
 
 class JointPath:
@@ -112,8 +127,9 @@ class Driver(abc.ABC):
         """Encoder readings of every joint (arms, torso, head, press actuators)."""
 
     @abc.abstractmethod
-    def camera_frame(self) -> np.ndarray:
-        """The head camera's current image, HxWx3 uint8 RGB."""
+    def camera_frame(self, size: tuple[int, int] | None = None) -> np.ndarray:
+        """The head camera's current image, HxWx3 uint8 RGB; with `size` (W, H), brought to that size
+        keeping the full horizontal field of view (rows are cropped evenly top and bottom, or added)."""
 
     @abc.abstractmethod
     def keystrokes(self) -> list[KeyEvent]:

@@ -24,6 +24,7 @@ from ..keyboard import Keyboard, reference_keys
 from ..robot_model import ARMS, RobotModel, load_robot
 from ._pybullet import p
 from .base import Driver, DriverError, KeyEvent
+from .sim_appearance import PLAIN, Appearance, degrade, sample_appearance
 
 PHYSICS_DT = 1 / 240
 SPRING_FORCE_N = 0.55          # a typical switch's force near actuation (MX-style 0.45-0.6 N)
@@ -85,7 +86,7 @@ class SimWorld:
     """A PyBullet world: the robot, a table and one keyboard at a given pose."""
 
     def __init__(self, keyboard: Keyboard, pose: ScenePose, model: RobotModel | None = None,
-                 config: SceneConfig = SceneConfig(), gui: bool = False):
+                 config: SceneConfig = SceneConfig(), gui: bool = False, appearance: Appearance = PLAIN):
         self.model = model or load_robot()
         self.keyboard = keyboard
         self.config = config
@@ -97,6 +98,7 @@ class SimWorld:
         self._truth = _Truth(pose, keyboard, config)
         self.steps = 0
         self._build()
+        self.apply_appearance(appearance)
 
     # Physics ------------------------------------------------------------------------------------
     def _build(self) -> None:
@@ -125,13 +127,46 @@ class SimWorld:
         self.case = self._box([case_xy[0], case_xy[1], table_top + case_h / 2],
                               [kb.case_size[1] / 2000, kb.case_size[0] / 2000, case_h / 2], CASE_COLOR,
                               yaw=truth.pose.yaw)
+        self._case_z = table_top + case_h / 2
+        self._key_z = table_top + height - CAP_THICKNESS_M / 2
         self.key_bodies = []
         centres = keyboard_to_base(truth.pose, np.array([k.center for k in kb.keys]))
         for key, xy in zip(kb.keys, centres):
-            self.key_bodies.append(self._key_body(key, xy, table_top + height - CAP_THICKNESS_M / 2))
+            self.key_bodies.append(self._key_body(key, xy, self._key_z))
         self.key_down = [False] * len(kb.keys)
         self.key_changed = [-1.0] * len(kb.keys)
         self.events: list[KeyEvent] = []
+
+    def set_pose(self, pose: ScenePose) -> None:
+        """Move the keyboard to a new pose, all keys up (much faster than building a new scene)."""
+        c, kb = self.client, self.keyboard
+        self._truth = _Truth(pose, kb, self.config)
+        case_xy = keyboard_to_base(pose, np.zeros(2))[0]
+        p.resetBasePositionAndOrientation(self.case, [case_xy[0], case_xy[1], self._case_z],
+                                          p.getQuaternionFromEuler([0, 0, pose.yaw]), physicsClientId=c)
+        for key, body, xy in zip(kb.keys, self.key_bodies, self._truth.key_centres):
+            yaw = pose.yaw + math.radians(key.angle_deg)
+            p.resetBasePositionAndOrientation(body, [xy[0], xy[1], self._key_z], p.getQuaternionFromEuler([0, 0, yaw]),
+                                              physicsClientId=c)
+            p.resetJointState(body, 0, 0.0, 0.0, physicsClientId=c)
+        for i in range(len(kb.keys)):
+            if self.key_down[i]:
+                p.changeVisualShape(self.key_bodies[i], 0, rgbaColor=self._key_rgba, physicsClientId=c)
+        self.key_down = [False] * len(kb.keys)
+        self.key_changed = [-1.0] * len(kb.keys)
+        self.events = []
+
+    def apply_appearance(self, appearance: Appearance) -> None:
+        """Colours and light of the scene, and the camera's true mounting and sensor (see sim_appearance)."""
+        c = self.client
+        self.appearance = appearance
+        self._noise = np.random.default_rng(appearance.seed)
+        self._key_rgba = appearance.key_rgba or KEY_COLOR
+        p.changeVisualShape(self.table, -1, rgbaColor=appearance.table_rgba or TABLE_COLOR, physicsClientId=c)
+        p.changeVisualShape(self.case, -1, rgbaColor=appearance.case_rgba or CASE_COLOR, physicsClientId=c)
+        for i, body in enumerate(self.key_bodies):
+            p.changeVisualShape(body, 0, rgbaColor=PRESSED_COLOR if self.key_down[i] else self._key_rgba,
+                                physicsClientId=c)
 
     def _box(self, pos, half, color, yaw=0.0):
         c = self.client
@@ -202,20 +237,44 @@ class SimWorld:
         self.key_changed[i] = self.time
         key = self.keyboard.keys[i]
         self.events.append(KeyEvent(key.index, key.name, down, self.time))
-        p.changeVisualShape(self.key_bodies[i], 0, rgbaColor=PRESSED_COLOR if down else KEY_COLOR,
+        p.changeVisualShape(self.key_bodies[i], 0, rgbaColor=PRESSED_COLOR if down else self._key_rgba,
                             physicsClientId=self.client)
 
     def key_travel(self, i: int) -> float:
         return -p.getJointState(self.key_bodies[i], 0, physicsClientId=self.client)[0]
 
     # Rendering ----------------------------------------------------------------------------------
-    def render(self, eye, target, up, width, height, vfov_deg, near=0.05, far=3.0) -> np.ndarray:
-        c = self.client
+    def render(self, eye, target, up, width, height, vfov_deg, near=0.05, far=3.0, segmentation=False):
+        """An RGB image (HxWx3 uint8) in the scene's light; with `segmentation`, also the per-pixel
+        body/link mask (pybullet's objectUniqueId + ((linkIndex + 1) << 24))."""
+        c, a = self.client, self.appearance
         view = p.computeViewMatrix(eye, target, up, physicsClientId=c)
         proj = p.computeProjectionMatrixFOV(vfov_deg, width / height, near, far, physicsClientId=c)
-        img = p.getCameraImage(width, height, view, proj, renderer=p.ER_TINY_RENDERER, shadow=0,
-                               lightDirection=[0.3, 0.2, 1.0], physicsClientId=c)[2]
-        return np.asarray(img, np.uint8).reshape(height, width, 4)[:, :, :3].copy()
+        flags = p.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX if segmentation else p.ER_NO_SEGMENTATION_MASK
+        out = p.getCameraImage(width, height, view, proj, renderer=p.ER_TINY_RENDERER, shadow=0,
+                               lightDirection=list(a.light_direction), lightColor=list(a.light_color),
+                               lightAmbientCoeff=a.ambient, lightDiffuseCoeff=a.diffuse,
+                               lightSpecularCoeff=a.specular, flags=flags, physicsClientId=c)
+        rgb = np.asarray(out[2], np.uint8).reshape(height, width, 4)[:, :, :3].copy()
+        if segmentation:
+            return rgb, np.asarray(out[4], np.int64).reshape(height, width)
+        return rgb
+
+    def render_camera(self, camera_pose: np.ndarray, size: tuple[int, int], hfov_deg: float, near: float,
+                      far: float, segmentation: bool = False):
+        """What a camera at `camera_pose` (nominal optical frame in the base frame, 4x4) sees: the
+        appearance's mounting error applied, the full horizontal field of view at `size` (W, H), blur
+        and noise added to the RGB image."""
+        pose = camera_pose @ self.appearance.camera_error
+        eye = pose[:3, 3] + [0, 0, self.base_z]
+        forward, down = pose[:3, 2], pose[:3, 1]
+        width, height = size
+        vfov = math.degrees(2 * math.atan(math.tan(math.radians(hfov_deg) / 2) * height / width))
+        out = self.render(eye.tolist(), (eye + forward).tolist(), (-down).tolist(), width, height, vfov, near, far,
+                          segmentation)
+        if segmentation:
+            return degrade(out[0], self.appearance, self._noise), out[1]
+        return degrade(out, self.appearance, self._noise)
 
     def render_overview(self, width=480, height=360) -> np.ndarray:
         """A third-person view facing the robot across the table (videos, not the robot)."""
@@ -256,6 +315,35 @@ class SimGroundTruth:
     def press_error_mm(self, key_index: int, tip: np.ndarray) -> float:
         """Distance in the keyboard plane from a fingertip to the key's true centre."""
         return float(np.linalg.norm(np.asarray(tip)[:2] - self.key_centre(key_index)[:2]) * 1000)
+
+    # Labels for learning (perception.dataset) --------------------------------------------------
+    def camera_pose(self, nominal: np.ndarray) -> np.ndarray:
+        """The camera's true optical frame (base frame, 4x4) given the robot's nominal one."""
+        return nominal @ self._world.appearance.camera_error
+
+    def case_corners(self) -> np.ndarray:
+        """8x3 base-frame corners of the keyboard's outer box: the case on the table up to the key tops."""
+        w = self._world
+        t, kb = w._truth, w.keyboard
+        half = np.array(kb.case_size) / 2
+        xy = keyboard_to_base(t.pose, np.array([[-half[0], -half[1]], [half[0], -half[1]],
+                                                [half[0], half[1]], [-half[0], half[1]]]))
+        bottom = np.column_stack([xy, np.full(4, w.config.table_z)])
+        top = np.column_stack([xy, np.full(4, t.key_top_z)])
+        return np.vstack([bottom, top])
+
+    def segmentation(self, driver: "SimDriver", size: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+        """The head camera's frame and its per-pixel (body, link) mask, both at `size`."""
+        cam = driver.model.camera
+        return self._world.render_camera(driver.camera_pose(), size, cam.hfov_deg, cam.near, cam.far,
+                                         segmentation=True)
+
+    @property
+    def robot_body(self) -> int:
+        return self._world.robot
+
+    def link_index(self, name: str) -> int:
+        return self._world.joint_index[name]
 
 
 class SimDriver(Driver):
@@ -302,13 +390,20 @@ class SimDriver(Driver):
         events, self._world.events = self._world.events, []
         return events
 
-    def camera_frame(self) -> np.ndarray:
+    def camera_frame(self, size: tuple[int, int] | None = None) -> np.ndarray:
         cam = self.model.camera
-        pose = self.camera_pose()
-        eye = pose[:3, 3] + [0, 0, self._world.base_z]
-        forward, down = pose[:3, 2], pose[:3, 1]
-        return self._world.render(eye.tolist(), (eye + forward).tolist(), (-down).tolist(), cam.width, cam.height,
-                                  cam.vfov_deg, cam.near, cam.far)
+        size = size or (cam.width, cam.height)
+        return self._world.render_camera(self.camera_pose(), size, cam.hfov_deg, cam.near, cam.far)
+
+    def jump_to(self, q: dict[str, float]) -> None:
+        """Simulator only: put arm joints at `q` at once (still inside the safety limits). Datasets and
+        RL training use it to skip the time of slow, uneventful arm motions; presses stay physical."""
+        self.check_joint_target(q)
+        self._trajectories = []
+        w = self._world
+        for name, value in q.items():
+            self._q_cmd[name], self._qd_cmd[name] = value, 0.0
+            p.resetJointState(w.robot, self._arm_idx[name], value, 0.0, physicsClientId=w.client)
 
     def _hw_set_joints(self, q: dict[str, float]) -> None:
         for name, value in q.items():
@@ -336,10 +431,12 @@ class SimDriver(Driver):
             self._hold_arms()     # no sag: the servos hold the commanded pose between ticks
 
 
-def open_sim(keyboard: Keyboard, seed: int, yaw_range_deg: float = 5.0, gui: bool = False
-             ) -> tuple[SimDriver, SimGroundTruth]:
+def open_sim(keyboard: Keyboard, seed: int, yaw_range_deg: float = 5.0, gui: bool = False,
+             randomize: bool = False) -> tuple[SimDriver, SimGroundTruth]:
     """A fresh simulated scene for one run: the driver (for the robot's side) and the ground truth
-    (for scoring only; never hand it to calibration or typing)."""
+    (for scoring only; never hand it to calibration or typing). `randomize` draws the scene's look
+    (light, colours, camera mounting, noise) from the seed as well (sim_appearance)."""
     config = SceneConfig(yaw_range_deg=yaw_range_deg)
-    world = SimWorld(keyboard, sample_pose(keyboard, seed, config), config=config, gui=gui)
+    appearance = sample_appearance(np.random.default_rng([seed, 1])) if randomize else PLAIN
+    world = SimWorld(keyboard, sample_pose(keyboard, seed, config), config=config, gui=gui, appearance=appearance)
     return SimDriver(world), SimGroundTruth(world)

@@ -29,7 +29,7 @@ import numpy as np
 
 from ..keyboard import Keyboard
 from ..robot_model import ARMS, RobotModel, load_robot
-from .base import Driver, DriverError, KeyEvent
+from .base import Driver, DriverError, KeyEvent, fit_frame
 
 CONTROL_DT = 0.008
 
@@ -201,12 +201,12 @@ class Thormang3Driver(Driver):
             tips = {arm: tips[arm] + np.array([0, 0, self._press[arm].depth]) for arm in ARMS}
         return tips
 
-    def camera_frame(self) -> np.ndarray:
+    def camera_frame(self, size: tuple[int, int] | None = None) -> np.ndarray:
         with self._lock:
             msg = self._image
         if msg is None:
             raise DriverError("no image from /robotis/sensor/camera/image_raw yet")
-        return decode_image(msg)
+        return fit_frame(decode_image(msg), size)
 
     def keystrokes(self) -> list[KeyEvent]:
         events = []

@@ -1,0 +1,187 @@
+"""`typist/ReferenceKeys-v0`: the paper's Gymnasium environment (Section 3.5, Table 1).
+
+An episode: a seeded keyboard at a seeded pose (and, with randomisation, a seeded look); the detector
+finds it in the head camera's frame with the arms at home, and Eq. 7 puts each fingertip 10 mm above
+its start point ('A' for the left arm, 'L' for the right). Each step moves each arm up to 2 mm in x/y
+and may press; a press is physical (the finger's force-limited actuator against spring-loaded keys),
+and ends that arm's attempt whether or not a key registered. The episode terminates when both arms
+have pressed and is truncated after 30 steps.
+
+Actions (Eq. 6): Box(6) = [left x, left y, left press, right x, right y, right press]; x, y in [-1, 1]
+(+x: to the robot's right, +y: away from the robot), scaled to `step_mm`; press in [0, 1], a press
+when >= 0.5 with that fraction of the finger's force.
+
+Observations, 40x68 float32 in [0, 1]:
+  "hddpg"  the CAE code of the learning frame times the ROI mask of the detector's boxes;
+  "pixels" the learning frame itself, grey, brought to 40x68 (the paper's DDPG and DQL baselines).
+
+What the policy sees comes only from the camera (and the detector/CAE on it). The simulator's ground
+truth is used for the reward (Eq. 8, learning.reward) and `info` only.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import cv2
+import gymnasium as gym
+import numpy as np
+
+from ..drivers.sim import SceneConfig, SimDriver, SimGroundTruth, SimWorld, sample_pose
+from ..drivers.sim_appearance import PLAIN, sample_appearance
+from ..keyboard import BUILTIN_NAMES, Keyboard, builtin_keyboard, load_keyboard, reference_keys
+from ..kinematics import IKError
+from ..motion import HOVER_M, press_once
+from ..perception.cae import Encoder
+from ..perception.detector import Detector
+from ..perception.frames import CODE_SHAPE, FRAME_SIZE, intrinsics, learning_frame
+from ..perception.roi import apply_roi
+from ..perception.start_points import RULES, start_points
+from ..robot_model import ARMS
+from .reward import UNIT_M, eq8
+
+OBSERVATIONS = ("hddpg", "pixels")
+PRESS_THRESHOLD = 0.5
+MAX_STEPS = 30
+STEP_MM = 2.0
+
+
+class ReferenceKeysEnv(gym.Env):
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+
+    def __init__(self, keyboards: list[str] | str | None = None, keyboard_file: str | Path | None = None,
+                 observation: str = "hddpg", randomize: bool = True, yaw_range_deg: float = 5.0,
+                 start: str = "eq7", max_steps: int = MAX_STEPS, step_mm: float = STEP_MM,
+                 render_mode: str | None = None, detector: Detector | None = None, encoder: Encoder | None = None):
+        if observation not in OBSERVATIONS:
+            raise ValueError(f"observation must be one of {', '.join(OBSERVATIONS)}, not '{observation}'")
+        if start not in RULES:
+            raise ValueError(f"start must be one of {', '.join(RULES)}, not '{start}'")
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be None or 'rgb_array', not '{render_mode}'")
+        if keyboard_file is not None:
+            self.keyboards = {str(keyboard_file): load_keyboard(keyboard_file)}
+        else:
+            names = [keyboards] if isinstance(keyboards, str) else list(keyboards or BUILTIN_NAMES)
+            self.keyboards = {n: builtin_keyboard(n) for n in names}
+        for kb in self.keyboards.values():
+            reference_keys(kb)
+        self.observation_kind = observation
+        self.randomize = randomize
+        self.config = SceneConfig(yaw_range_deg=yaw_range_deg)
+        self.start_rule = start
+        self.max_steps = max_steps
+        self.step_m = step_mm / 1000
+        self.render_mode = render_mode
+        self.detector = detector or Detector.load()
+        self.encoder = encoder if encoder is not None or observation == "pixels" else Encoder.load()
+        self.observation_space = gym.spaces.Box(0.0, 1.0, CODE_SHAPE, np.float32)
+        self.action_space = gym.spaces.Box(np.array([-1, -1, 0] * 2, np.float32), np.array([1, 1, 1] * 2, np.float32))
+        self._worlds: dict[str, tuple[SimWorld, SimDriver, SimGroundTruth]] = {}
+        self.driver: SimDriver | None = None
+
+    # -- episode --------------------------------------------------------------------------------
+    def _scene(self, label: str) -> tuple[SimWorld, SimDriver, SimGroundTruth]:
+        if label not in self._worlds:
+            kb = self.keyboards[label]
+            world = SimWorld(kb, sample_pose(kb, 0, self.config), config=self.config)
+            self._worlds[label] = (world, SimDriver(world), SimGroundTruth(world))
+        return self._worlds[label]
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        rng = self.np_random
+        labels = list(self.keyboards)
+        self.label = labels[int(rng.integers(len(labels)))] if len(labels) > 1 else labels[0]
+        self.keyboard: Keyboard = self.keyboards[self.label]
+        world, self.driver, self._truth = self._scene(self.label)
+        world.set_pose(sample_pose(self.keyboard, int(rng.integers(2**31)), self.config))
+        world.apply_appearance(sample_appearance(rng) if self.randomize else PLAIN)
+        d = self.driver
+        self._home = d.ik.home().q
+        d.jump_to(self._home)
+        d.keystrokes()
+        # The robot's view with its arms out of the way -> keyboard box -> start points (Eq. 7).
+        boxes, _ = self.detector.predict_batch(learning_frame(d)[None])
+        box = boxes[0, 0] * np.array([FRAME_SIZE[0], FRAME_SIZE[1]] * 2)
+        starts = start_points(box, self.keyboard, d.camera_pose(), intrinsics(d.model.camera),
+                              self.config.table_z, self.start_rule)
+        self._tips = {arm: starts[arm] + np.array([0.0, 0.0, HOVER_M]) for arm in ARMS}
+        try:
+            self._q = d.ik.solve_or_raise(self._tips, self._home).q
+        except IKError:     # a wild detection: start from home instead, the episode will show it
+            self._q, self._tips = self._home, d.ik.tip_positions(self._home)
+        d.jump_to(self._q)
+        self._steps = 0
+        self._done = {arm: False for arm in ARMS}
+        self._pressed: dict[str, str | None] = {arm: None for arm in ARMS}
+        self._error_mm: dict[str, float | None] = {arm: None for arm in ARMS}
+        self._keys: list[str] = []
+        ref = reference_keys(self.keyboard)
+        self._ref = {arm: self._truth.key_centre(k.index) for arm, k in zip(ARMS, ref)}
+        start_err = {arm: float(np.linalg.norm(self._tips[arm][:2] - self._ref[arm][:2]) * 1000) for arm in ARMS}
+        return self._observe(), {"keyboard": self.label, "start_error_mm": start_err}
+
+    def step(self, action):
+        if self.driver is None:
+            raise RuntimeError("call reset() before step()")
+        a = np.clip(np.asarray(action, np.float32).reshape(6), self.action_space.low, self.action_space.high)
+        d = self.driver
+        self._steps += 1
+        # Moves: +x to the robot's right (base -y), +y away from it (base +x).
+        goals = dict(self._tips)
+        for i, arm in enumerate(ARMS):
+            if not self._done[arm]:
+                dx, dy = a[3 * i] * self.step_m, a[3 * i + 1] * self.step_m
+                goals[arm] = self._tips[arm] + np.array([dy, -dx, 0.0])
+        if any(not np.allclose(goals[arm], self._tips[arm]) for arm in ARMS):
+            try:
+                q = d.ik.solve_or_raise(goals, self._q).q
+                d.jump_to(q)
+                self._q, self._tips = q, goals
+            except (IKError, ValueError, RuntimeError):
+                pass                # out of reach or outside the workspace box: the arms stay
+        # Presses, left then right; each ends that arm's attempt.
+        dist_cm: dict[str, float | None] = {arm: None for arm in ARMS}
+        act = self.keyboard.actuation_mm / 1000
+        for i, arm in enumerate(ARMS):
+            if self._done[arm] or a[3 * i + 2] < PRESS_THRESHOLD:
+                continue
+            result = press_once(d, arm, act, force_fraction=float(a[3 * i + 2]))
+            self._done[arm] = True
+            self._keys += [ev.name for ev in result.events if ev.down]
+            if result.event is not None:
+                self._pressed[arm] = result.event.name
+                err = float(np.linalg.norm(result.tip[:2] - self._ref[arm][:2]))
+                self._error_mm[arm] = err * 1000
+                dist_cm[arm] = err / UNIT_M
+        reward = eq8(dist_cm["left"], dist_cm["right"])
+        terminated = all(self._done.values())
+        truncated = not terminated and self._steps >= self.max_steps
+        return self._observe(), reward, terminated, truncated, self._info()
+
+    def _info(self) -> dict:
+        success = self._pressed == {"left": "a", "right": "l"} and sorted(self._keys) == ["a", "l"]
+        return {"keyboard": self.label, "pressed": dict(self._pressed), "press_error_mm": dict(self._error_mm),
+                "keys": list(self._keys), "success": success, "steps": self._steps}
+
+    # -- what the robot sees --------------------------------------------------------------------
+    def _observe(self) -> np.ndarray:
+        frame = learning_frame(self.driver)
+        self._frame = frame
+        if self.observation_kind == "pixels":
+            grey = cv2.cvtColor(frame, cv2.COLOR_RGB2GRAY)
+            small = cv2.resize(grey, (CODE_SHAPE[1], CODE_SHAPE[0]), interpolation=cv2.INTER_AREA)
+            return (small.astype(np.float32) / 255.0)
+        boxes = self.detector(frame).all()
+        return apply_roi(self.encoder(frame), boxes, frame.shape[:2]).astype(np.float32)
+
+    def render(self):
+        if self.render_mode == "rgb_array" and self.driver is not None:
+            return self.driver.render_overview()
+        return None
+
+    def close(self):
+        for world, _, _ in self._worlds.values():
+            world.close()
+        self._worlds = {}
+        self.driver = None

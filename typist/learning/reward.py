@@ -1,0 +1,33 @@
+"""The paper's reward, Eq. 8, for one environment step.
+
+    R = 1 / (|P_L - R_A|^2 + |P_R - R_L|^2) + 1    if both arms pressed a key in this step
+        1 / |P_L - R_A|^2                          else if the left arm did
+        1 / |P_R - R_L|^2                          else if the right arm did
+        0                                          otherwise
+
+P is the fingertip where the key registered, R the true centre of the arm's reference key ('A' for the
+left, 'L' for the right), distances in the keyboard plane in centimetres: a press 1 cm off earns 1, the
+same as the "+1" for pressing with both arms at once. The paper gives a term with a zero denominator
+its "maximum predefined reward value"; typist predefines it as the term's value at 1 mm per arm
+(100 for one arm, 51 for both) and clamps every distance below 1 mm to 1 mm, so the reward is
+continuous and bounded instead of exploding near zero.
+"""
+from __future__ import annotations
+
+UNIT_M = 0.01                    # distances in cm
+MIN_DISTANCE = 0.1               # cm: 1 mm
+MAX_ONE_ARM = 1 / MIN_DISTANCE ** 2
+MAX_BOTH_ARMS = 1 / (2 * MIN_DISTANCE ** 2) + 1
+
+
+def eq8(left_cm: float | None, right_cm: float | None) -> float:
+    """Eq. 8 from each arm's press distance this step (cm), None for an arm that pressed no key."""
+    dl = None if left_cm is None else max(float(left_cm), MIN_DISTANCE)
+    dr = None if right_cm is None else max(float(right_cm), MIN_DISTANCE)
+    if dl is not None and dr is not None:
+        return 1.0 / (dl * dl + dr * dr) + 1.0
+    if dl is not None:
+        return 1.0 / (dl * dl)
+    if dr is not None:
+        return 1.0 / (dr * dr)
+    return 0.0

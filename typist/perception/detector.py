@@ -1,0 +1,180 @@
+"""The learned detector: the paper's YOLOv4-tiny step, as a small one-stage CNN of typist's own.
+
+One learning frame in, at most one box per class out (the keyboard, the left hand, the right hand):
+a strided convolutional backbone (dilated at the end, so each cell sees a whole keyboard) makes a
+10x17 grid; every cell predicts, per class, an objectness logit and a box (centre offset inside the
+cell, width and height as log-fractions of the frame), as YOLO does. The most confident cell of each
+class is its detection.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from torch import nn
+
+from ..model_files import SavedNet
+from .dataset import CLASSES, FrameSet
+from .frames import FRAME_SIZE
+
+KIND = "typist-detector"
+STRIDE = 8
+PRESENT_THRESHOLD = 0.5
+HOW_TO_GET = "train one with `typist train --algo detector` (see models/detector.md)"
+
+
+def _block(cin: int, cout: int, stride: int = 1, dilation: int = 1) -> nn.Sequential:
+    return nn.Sequential(nn.Conv2d(cin, cout, 3, stride, padding=dilation, dilation=dilation, bias=False),
+                         nn.BatchNorm2d(cout), nn.ReLU(inplace=True))
+
+
+class GridDetector(nn.Module):
+    def __init__(self, width: int = 32):
+        super().__init__()
+        self.config = {"width": width}
+        w = width
+        self.backbone = nn.Sequential(
+            _block(3, w // 2, 2), _block(w // 2, w), _block(w, w, 2), _block(w, w),
+            _block(w, 2 * w, 2), _block(2 * w, 2 * w, dilation=2), _block(2 * w, 2 * w, dilation=4),
+            _block(2 * w, 2 * w, dilation=8))
+        self.head = nn.Conv2d(2 * w, len(CLASSES) * 5, 1)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        """Bx3xHxW in [0, 1] -> B x classes x 5 x gh x gw (objectness logit, dx, dy, log w, log h)."""
+        out = self.head(self.backbone(x - 0.5))
+        b, _, gh, gw = out.shape
+        return out.view(b, len(CLASSES), 5, gh, gw)
+
+
+def to_tensor(frames: np.ndarray) -> torch.Tensor:
+    """N x H x W x 3 uint8 -> N x 3 x H x W float in [0, 1]."""
+    return torch.from_numpy(np.ascontiguousarray(frames)).permute(0, 3, 1, 2).float().div_(255.0)
+
+
+def decode(raw: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """Per class: the best cell's box (x1, y1, x2, y2 as fractions) and its probability. B x C x 4, B x C."""
+    b, c, _, gh, gw = raw.shape
+    obj = raw[:, :, 0].reshape(b, c, -1)
+    best = obj.argmax(-1)
+    prob = torch.sigmoid(obj.gather(-1, best[..., None])[..., 0])
+    cell = raw.reshape(b, c, 5, -1).gather(-1, best[:, :, None, None].expand(b, c, 5, 1))[..., 0]
+    gy, gx = (best // gw).float(), (best % gw).float()
+    cx = (gx + torch.sigmoid(cell[:, :, 1])) / gw
+    cy = (gy + torch.sigmoid(cell[:, :, 2])) / gh
+    w, h = torch.exp(cell[:, :, 3].clamp(max=1.0)), torch.exp(cell[:, :, 4].clamp(max=1.0))
+    return torch.stack([cx - w / 2, cy - h / 2, cx + w / 2, cy + h / 2], -1), prob
+
+
+def detection_loss(raw: torch.Tensor, boxes: torch.Tensor, present: torch.Tensor) -> torch.Tensor:
+    """YOLO-style: objectness on every cell (1 at the cell holding a box's centre), and for those cells
+    an L1 loss on the box's edges plus one on its log size."""
+    b, c, _, gh, gw = raw.shape
+    cx = (boxes[..., 0] + boxes[..., 2]) / 2
+    cy = (boxes[..., 1] + boxes[..., 3]) / 2
+    gx = (cx * gw).clamp(0, gw - 1e-4).floor().long()
+    gy = (cy * gh).clamp(0, gh - 1e-4).floor().long()
+    target = torch.zeros(b, c, gh, gw)
+    bi, ci = torch.nonzero(present, as_tuple=True)
+    target[bi, ci, gy[bi, ci], gx[bi, ci]] = 1.0
+    obj_loss = nn.functional.binary_cross_entropy_with_logits(raw[:, :, 0], target, pos_weight=torch.tensor(20.0))
+    if len(bi) == 0:
+        return obj_loss
+    cell = raw[bi, ci, :, gy[bi, ci], gx[bi, ci]]            # K x 5
+    pcx = (gx[bi, ci] + torch.sigmoid(cell[:, 1])) / gw
+    pcy = (gy[bi, ci] + torch.sigmoid(cell[:, 2])) / gh
+    pw, ph = torch.exp(cell[:, 3].clamp(max=1.0)), torch.exp(cell[:, 4].clamp(max=1.0))
+    pred = torch.stack([pcx - pw / 2, pcy - ph / 2, pcx + pw / 2, pcy + ph / 2], -1)
+    true = boxes[bi, ci]
+    scale = torch.tensor([FRAME_SIZE[0], FRAME_SIZE[1]] * 2, dtype=torch.float32)
+    edge_loss = (torch.abs(pred - true) * scale).mean()          # in pixels
+    tw, th = (true[:, 2] - true[:, 0]).clamp(min=1e-3), (true[:, 3] - true[:, 1]).clamp(min=1e-3)
+    size_loss = (torch.abs(cell[:, 3] - torch.log(tw)) + torch.abs(cell[:, 4] - torch.log(th))).mean()
+    return obj_loss + edge_loss + size_loss
+
+
+@dataclass
+class Boxes:
+    """Detections in one frame, in pixels (x1, y1, x2, y2) of that frame; None where nothing was found."""
+    keyboard: np.ndarray | None
+    left_hand: np.ndarray | None
+    right_hand: np.ndarray | None
+
+    def all(self) -> list[np.ndarray]:
+        return [b for b in (self.keyboard, self.left_hand, self.right_hand) if b is not None]
+
+
+class Detector(SavedNet):
+    """A trained GridDetector for frames of FRAME_SIZE."""
+    kind, net_class, default_file, how_to_get = KIND, GridDetector, "detector.pt", HOW_TO_GET
+
+    @torch.no_grad()
+    def predict_batch(self, frames: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """N frames -> boxes N x 3 x 4 (fractions) and probabilities N x 3."""
+        if frames.shape[1:3] != (FRAME_SIZE[1], FRAME_SIZE[0]):
+            raise ValueError(f"the detector takes {FRAME_SIZE[0]}x{FRAME_SIZE[1]} frames, got "
+                             f"{frames.shape[2]}x{frames.shape[1]}")
+        boxes, prob = decode(self.net(to_tensor(frames)))
+        return boxes.numpy(), prob.numpy()
+
+    def __call__(self, frame: np.ndarray) -> Boxes:
+        boxes, prob = self.predict_batch(frame[None])
+        scale = np.array([frame.shape[1], frame.shape[0]] * 2)
+        out = [boxes[0, i] * scale if prob[0, i] > PRESENT_THRESHOLD else None for i in range(len(CLASSES))]
+        return Boxes(*out)
+
+
+def box_iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """IoU of boxes (..., 4) x1 y1 x2 y2."""
+    ix = np.clip(np.minimum(a[..., 2], b[..., 2]) - np.maximum(a[..., 0], b[..., 0]), 0, None)
+    iy = np.clip(np.minimum(a[..., 3], b[..., 3]) - np.maximum(a[..., 1], b[..., 1]), 0, None)
+    inter = ix * iy
+    area = lambda x: (x[..., 2] - x[..., 0]) * (x[..., 3] - x[..., 1])  # noqa: E731
+    return inter / np.maximum(area(a) + area(b) - inter, 1e-9)
+
+
+def train_detector(train: FrameSet, val: FrameSet, epochs: int, seed: int, width: int = 32, batch: int = 32,
+                   lr: float = 3e-3, log=print) -> tuple[Detector, list[dict]]:
+    """Adam with a cosine schedule; returns the detector and a history of (epoch, loss, val IoU)."""
+    torch.manual_seed(seed)
+    rng = np.random.default_rng(seed)
+    net = GridDetector(width)
+    opt = torch.optim.AdamW(net.parameters(), lr=lr, weight_decay=1e-4)
+    steps = epochs * math.ceil(len(train) / batch)
+    sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=lr, total_steps=steps, pct_start=0.15)
+    x_all, b_all, p_all = to_tensor(train.frames), torch.from_numpy(train.boxes), torch.from_numpy(train.present)
+    history = []
+    for epoch in range(epochs):
+        net.train()
+        order = rng.permutation(len(train))
+        total, start = 0.0, time.perf_counter()
+        for i in range(0, len(order), batch):
+            idx = torch.from_numpy(order[i:i + batch])
+            x = x_all[idx]
+            # Brightness/contrast jitter on top of the rendered randomisation.
+            gain = torch.empty(len(idx), 1, 1, 1).uniform_(0.8, 1.2)
+            bias = torch.empty(len(idx), 1, 1, 1).uniform_(-0.08, 0.08)
+            loss = detection_loss(net((x * gain + bias).clamp(0, 1)), b_all[idx], p_all[idx])
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            sched.step()
+            total += float(loss.detach()) * len(idx)
+        det = Detector(net)
+        iou = keyboard_iou(det, val)
+        row = {"epoch": epoch + 1, "loss": total / len(train), "val_iou_mean": float(iou.mean()),
+               "val_iou_p05": float(np.quantile(iou, 0.05)), "seconds": time.perf_counter() - start}
+        history.append(row)
+        log(row)
+    return Detector(net.eval()), history
+
+
+def keyboard_iou(det: Detector, frames: FrameSet, batch: int = 256) -> np.ndarray:
+    """Keyboard-box IoU of every frame."""
+    out = []
+    for i in range(0, len(frames), batch):
+        boxes, _ = det.predict_batch(frames.frames[i:i + batch])
+        out.append(box_iou(boxes[:, 0], frames.boxes[i:i + batch, 0]))
+    return np.concatenate(out)
