@@ -62,6 +62,36 @@ def vector(observation: str, steps: int, n: int, seed: int) -> dict:
             "steps_per_s_per_core": round(steps * n / seconds / cores, 1)}
 
 
+def components(n: int, seed: int) -> dict:
+    """Milliseconds per call of each part of an hddpg step, in one process (one torch thread)."""
+    import torch
+    torch.set_num_threads(1)
+    from typist.learning.env import ReferenceKeysEnv
+    from typist.perception.frames import learning_frame
+    env = ReferenceKeysEnv(observation="hddpg", randomize=True)
+    env.reset(seed=seed)
+    d = env.driver
+    frame = learning_frame(d)
+    q = env._q
+    parts = {
+        "render (136x80)": lambda: learning_frame(d),
+        "detector": lambda: env.detector(frame),
+        "CAE encoder": lambda: env.encoder(frame),
+        "IK for a 2 mm step": lambda: d.ik.solve_or_raise(env._tips, q),
+        "jump_to (checked)": lambda: d.jump_to(q),
+        "whole observation": lambda: env._observe(),
+    }
+    out = {}
+    for name, fn in parts.items():
+        fn()
+        start = time.perf_counter()
+        for _ in range(n):
+            fn()
+        out[name] = round((time.perf_counter() - start) / n * 1000, 3)
+    env.close()
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--steps", type=int, default=600)
@@ -80,9 +110,13 @@ def main() -> None:
     for r in rows:
         print(f"{r['observation']:<12}{r['policy']:<10}{r['processes']:>6}{r['steps']:>7}{r['steps_per_s']:>10}"
               f"{r['steps_per_s_per_core']:>10}")
+    parts = components(200, args.seed)
+    print("\nms per call (one process, one thread):")
+    for name, ms in parts.items():
+        print(f"  {name:<22}{ms:>8.2f}")
     if args.out:
         with open(args.out, "w") as f:
-            json.dump({"rows": rows, "seed": args.seed, "cpus": os.cpu_count()}, f, indent=1)
+            json.dump({"rows": rows, "components_ms": parts, "seed": args.seed, "cpus": os.cpu_count()}, f, indent=1)
 
 
 if __name__ == "__main__":

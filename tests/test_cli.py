@@ -36,6 +36,11 @@ def no_robot(monkeypatch):
     (["type", ""], "nothing to type"),
     (["type", "hi", "--robot", "thormang3"], "needs --key-device"),
     (["type", "hi", "--robot", "marvin"], "--robot must be sim or thormang3"),
+    (["calibrate", "--detector", "yolo"], "--detector must be one of opencv, learned"),
+    (["dataset", "--out", "frames.txt"], "--out must be a .npz file"),
+    (["dataset", "--out", "frames.npz", "--frames", "0"], "--frames must be a positive number"),
+    (["train", "--algo", "ppo", "--data", "a.npz", "--val", "b.npz"], "--algo must be one of"),
+    (["train", "--algo", "cae", "--data", "/no/such.npz", "--val", "/no/such.npz"], "frames file /no/such.npz not found"),
 ])
 def test_bad_input_is_one_line_and_exit_2(capsys, tmp_path, no_robot, args, message):
     bad = tmp_path / "bad.json"

@@ -23,6 +23,7 @@ from .scoring import press_errors_mm
 class BenchRow:
     keyboard: str
     policy: str
+    detector: str
     trials: int
     successes: int
     errors_mm: list[float]
@@ -34,7 +35,7 @@ class BenchRow:
     def as_dict(self) -> dict:
         errs = np.array(self.errors_mm) if self.errors_mm else np.array([np.nan])
         return {
-            "keyboard": self.keyboard, "policy": self.policy, "trials": self.trials,
+            "keyboard": self.keyboard, "policy": self.policy, "detector": self.detector, "trials": self.trials,
             "success_rate": round(self.successes / self.trials, 4) if self.trials else None,
             "mean_error_mm": None if np.isnan(errs).all() else round(float(np.nanmean(errs)), 3),
             "max_error_mm": None if np.isnan(errs).all() else round(float(np.nanmax(errs)), 3),
@@ -44,12 +45,13 @@ class BenchRow:
         }
 
 
-def run_trial(keyboard: Keyboard, policy_name: str, seed: int, yaw_range_deg: float = 5.0):
+def run_trial(keyboard: Keyboard, policy_name: str, seed: int, yaw_range_deg: float = 5.0,
+              detector: str = "opencv", randomize: bool = False):
     """One calibration on a fresh scene; returns (success, per-arm errors, sim seconds). A keyboard
     the camera could not find, or keys the arms could not reach, is a failed trial (no presses)."""
-    driver, truth = sim.open_sim(keyboard, seed, yaw_range_deg)
+    driver, truth = sim.open_sim(keyboard, seed, yaw_range_deg, randomize=randomize)
     try:
-        cal = calibrate(driver, keyboard, get_policy(policy_name))
+        cal = calibrate(driver, keyboard, get_policy(policy_name), detector)
         return cal.success, press_errors_mm(cal, truth, keyboard), cal.sim_seconds
     except (DetectionError, IKError):
         return False, {"left": None, "right": None}, driver.time()
@@ -58,12 +60,13 @@ def run_trial(keyboard: Keyboard, policy_name: str, seed: int, yaw_range_deg: fl
 
 
 def bench_row(keyboard: Keyboard, label: str, policy_name: str, trials: int, seed: int,
-              yaw_range_deg: float = 5.0, on_trial=None, pool=None) -> BenchRow:
+              yaw_range_deg: float = 5.0, on_trial=None, pool=None, detector: str = "opencv",
+              randomize: bool = False) -> BenchRow:
     """One row: `trials` calibrations on seeds seed..seed+trials-1, in `pool` (an executor) if given.
     Results are gathered in seed order, so a row is the same however many processes ran it."""
     start = time.perf_counter()
     successes, errors, misses, sim_total = 0, [], 0, 0.0
-    args = [(keyboard, policy_name, seed + i, yaw_range_deg) for i in range(trials)]
+    args = [(keyboard, policy_name, seed + i, yaw_range_deg, detector, randomize) for i in range(trials)]
     results = (pool.map(run_trial, *zip(*args)) if pool is not None else (run_trial(*a) for a in args))
     for ok, errs, sim_s in results:
         successes += ok
@@ -75,5 +78,5 @@ def bench_row(keyboard: Keyboard, label: str, policy_name: str, trials: int, see
                 errors.append(e)
         if on_trial:
             on_trial()
-    return BenchRow(label, policy_name, trials, successes, errors, misses, time.perf_counter() - start, sim_total,
+    return BenchRow(label, policy_name, detector, trials, successes, errors, misses, time.perf_counter() - start, sim_total,
                     (seed, seed + trials - 1))

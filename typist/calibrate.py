@@ -6,15 +6,16 @@ first the right arm registers is 'L', and nothing else registered.
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from .drivers.base import Driver, KeyEvent
 from .keyboard import Keyboard, reference_keys
-from .keyframe import KeyFrame, from_reference_presses
+from .keyframe import KeyFrame, KeyFrameError, from_reference_presses
 from .motion import HOVER_M, PressResult, move_tips_and_wait, press_once
-from .perception.keyboard_detector import KeyboardDetection, detect_keyboard
+from .perception.keyboard_detector import DetectionError, KeyboardDetection, detect_keyboard
 from .policies import ReferencePolicy
 
 
@@ -40,13 +41,39 @@ def go_home(driver: Driver) -> None:
     driver.wait_motion()
 
 
-def calibrate(driver: Driver, keyboard: Keyboard, policy: ReferencePolicy) -> Calibration:
+DETECTORS = ("opencv", "learned")
+
+
+def locate_keyboard(driver: Driver, keyboard: Keyboard, detector: str = "opencv") -> KeyboardDetection:
+    """The keyboard's pose from one head-camera frame: `opencv` fits the layout's case to the dark
+    outline (perception.keyboard_detector); `learned` uses the trained detector's box and the table
+    height measured at setup (perception.start_points.detection_from_box)."""
+    if detector == "opencv":
+        return detect_keyboard(driver.camera_frame(), keyboard, driver.model.camera.intrinsics(),
+                               driver.camera_pose())
+    if detector != "learned":
+        raise ValueError(f"unknown detector '{detector}'; choose from {', '.join(DETECTORS)}")
+    from .perception.frames import intrinsics, learning_frame
+    from .perception.start_points import detection_from_box
+    box = learned_detector()(learning_frame(driver)).keyboard
+    if box is None:
+        raise DetectionError("the learned detector found no keyboard in view")
+    return detection_from_box(box, keyboard, driver.camera_pose(), intrinsics(driver.model.camera),
+                              driver.model.table_z)
+
+
+@functools.lru_cache(maxsize=1)
+def learned_detector():
+    from .perception.detector import Detector
+    return Detector.load()
+
+
+def calibrate(driver: Driver, keyboard: Keyboard, policy: ReferencePolicy, detector: str = "opencv") -> Calibration:
     start = driver.time()
     key_a, key_l = reference_keys(keyboard)
     go_home(driver)
     driver.keystrokes()                     # forget anything before calibration
-    detection = detect_keyboard(driver.camera_frame(), keyboard, driver.model.camera.intrinsics(),
-                                driver.camera_pose())
+    detection = locate_keyboard(driver, keyboard, detector)
     points = policy.press_points(keyboard, detection)
     est_top = detection.z + keyboard.height_mm / 1000
     targets = {arm: np.array([*points[arm], est_top + HOVER_M]) for arm in points}
@@ -64,7 +91,12 @@ def calibrate(driver: Driver, keyboard: Keyboard, policy: ReferencePolicy) -> Ca
         kl, kr = (keyboard.keys[hit[a].event.key_index] for a in ("left", "right"))
         # Key tops: where the tip was at actuation, plus the actuation travel.
         top = float(np.mean([hit[a].tip[2] for a in hit])) + act
-        frame = from_reference_presses(keyboard, kl, hit["left"].tip, kr, hit["right"].tip, top)
+        try:
+            frame = from_reference_presses(keyboard, kl, hit["left"].tip, kr, hit["right"].tip, top)
+        except KeyFrameError:
+            if success:     # 'A' and 'L' themselves lie at the wrong spacing: the layout is wrong
+                raise
+            reason = (f"pressed {kl.name!r} and {kr.name!r}, whose spacing does not fit the layout either")
     else:
         reason = "a reference press registered no key" if len(hit) < 2 else "both arms pressed the same key"
     if not success and not reason:

@@ -52,13 +52,16 @@ ViewOpt = Annotated[str, typer.Option("--view", help="Video view: overview or he
 RobotOpt = Annotated[str, typer.Option("--robot", help="sim (PyBullet, default) or thormang3 (the real robot).")]
 BridgeOpt = Annotated[str, typer.Option("--rosbridge", help="thormang3: rosbridge HOST:PORT.")]
 KeyDevOpt = Annotated[Optional[str], typer.Option("--key-device", help="thormang3: the keyboard's /dev/input/eventN.")]
+DetectorOpt = Annotated[str, typer.Option("--detector", help="Keyboard detector for calibration: opencv (outline + layout) or learned (models/detector.pt).")]
+RandomizeOpt = Annotated[bool, typer.Option("--randomize", help="Simulator: randomise light, colours, camera mounting, noise and blur.")]
 
 
-def _open_driver(robot: str, kb: Keyboard, seed: int, yaw: float, gui: bool, rosbridge: str, key_device: str | None):
+def _open_driver(robot: str, kb: Keyboard, seed: int, yaw: float, gui: bool, rosbridge: str, key_device: str | None,
+                 randomize: bool = False):
     """(driver, ground truth or None). The real robot has no ground truth: its errors are null."""
     if robot == "sim":
         from .drivers.sim import open_sim
-        return open_sim(kb, seed, yaw, gui)
+        return open_sim(kb, seed, yaw, gui, randomize)
     if robot != "thormang3":
         raise InputError(f"--robot must be sim or thormang3, not '{robot}'")
     from .drivers.base import DriverError
@@ -81,6 +84,19 @@ def _keyboard(name: str | None, path: Path | None) -> Keyboard:
     kb = load_keyboard(path) if path else builtin_keyboard(name or "A")
     reference_keys(kb)          # a layout without 'A' or 'L' cannot be calibrated
     return kb
+
+
+def _check_detector(detector: str) -> None:
+    from .calibrate import DETECTORS
+    if detector not in DETECTORS:
+        raise InputError(f"--detector must be one of {', '.join(DETECTORS)}, not '{detector}'")
+    if detector == "learned":
+        from .calibrate import learned_detector
+        from .model_files import ModelFileError
+        try:
+            learned_detector()
+        except ModelFileError as e:
+            raise InputError(str(e)) from None
 
 
 def _check_yaw(yaw: float) -> None:
@@ -150,11 +166,11 @@ def _attach(recorder, driver, view: str, caption=None) -> None:
 
 
 @contextmanager
-def _session(robot, kb, seed, yaw_range, gui, rosbridge, key_device, record, view, caption=None):
+def _session(robot, kb, seed, yaw_range, gui, rosbridge, key_device, record, view, caption=None, randomize=False):
     """An opened driver (and ground truth, None on the real robot) with the video recorder attached;
     both are closed however the job ends."""
     rec = _recorder(record, view)
-    driver, truth = _open_driver(robot, kb, seed, yaw_range, gui, rosbridge, key_device)
+    driver, truth = _open_driver(robot, kb, seed, yaw_range, gui, rosbridge, key_device, randomize)
     try:
         _attach(rec, driver, view, caption)
         yield driver, truth
@@ -164,14 +180,14 @@ def _session(robot, kb, seed, yaw_range, gui, rosbridge, key_device, record, vie
             rec.close()
 
 
-def _try_calibrate(driver, kb, policy):
+def _try_calibrate(driver, kb, policy, detector):
     """(calibration, None) or (None, why it failed). A keyboard that is not the layout it was said to
     be is a configuration error (exit 2), not a failed calibration."""
     from .calibrate import calibrate
     from .kinematics import IKError
     from .perception.keyboard_detector import DetectionError, LayoutMismatch
     try:
-        return calibrate(driver, kb, policy), None
+        return calibrate(driver, kb, policy, detector), None
     except LayoutMismatch as e:
         raise InputError(str(e)) from None
     except (DetectionError, IKError) as e:
@@ -182,15 +198,18 @@ def _try_calibrate(driver, kb, policy):
 def calibrate_cmd(keyboard: KeyboardOpt = None, keyboard_file: KeyboardFileOpt = None, policy: PolicyOpt = "scripted",
                   seed: SeedOpt = 0, yaw_range: YawOpt = 5.0, as_json: JsonOpt = False, gui: GuiOpt = False,
                   record: RecordOpt = None, view: ViewOpt = "overview", robot: RobotOpt = "sim",
-                  rosbridge: BridgeOpt = "localhost:9090", key_device: KeyDevOpt = None) -> None:
+                  rosbridge: BridgeOpt = "localhost:9090", key_device: KeyDevOpt = None,
+                  detector: DetectorOpt = "opencv", randomize: RandomizeOpt = False) -> None:
     """Find the keyboard, press 'A' (left arm) and 'L' (right arm), fit the key frame."""
     from .policies import get_policy
     from .scoring import frame_error, press_errors_mm
     kb = _keyboard(keyboard, keyboard_file)
     pol = get_policy(policy)
     _check_yaw(yaw_range)
-    with _session(robot, kb, seed, yaw_range, gui, rosbridge, key_device, record, view) as (driver, truth):
-        cal, stopped = _try_calibrate(driver, kb, pol)
+    _check_detector(detector)
+    with _session(robot, kb, seed, yaw_range, gui, rosbridge, key_device, record, view,
+                  randomize=randomize) as (driver, truth):
+        cal, stopped = _try_calibrate(driver, kb, pol, detector)
     if cal is None:
         _emit(as_json, {"success": False, "pressed": {"left": None, "right": None},
                         "error_mm": {"left": None, "right": None}, "frame_error": {"mm": None, "deg": None},
@@ -223,8 +242,8 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
              seed: SeedOpt = 0, yaw_range: YawOpt = 5.0, as_json: JsonOpt = False, gui: GuiOpt = False,
              record: RecordOpt = None, view: ViewOpt = "overview", robot: RobotOpt = "sim",
              rosbridge: BridgeOpt = "localhost:9090", key_device: KeyDevOpt = None,
-             escapes: Annotated[bool, typer.Option("--escapes", help="Read \\n, \\t and \\\\ in TEXT as newline, tab, backslash.")] = False
-             ) -> None:
+             escapes: Annotated[bool, typer.Option("--escapes", help="Read \\n, \\t and \\\\ in TEXT as newline, tab, backslash.")] = False,
+             detector: DetectorOpt = "opencv", randomize: RandomizeOpt = False) -> None:
     """Calibrate, then type TEXT, checking every keystroke; reports what the computer received."""
     from .drivers.base import DriverError
     from .editor import Editor
@@ -241,12 +260,13 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
     plan_strokes(kb, text)              # characters the keyboard cannot type: error before moving
     pol = get_policy(policy)
     _check_yaw(yaw_range)
+    _check_detector(detector)
     editor = Editor(kb)
     writer, report = None, None
     start_wall = time.perf_counter()
     with _session(robot, kb, seed, yaw_range, gui, rosbridge, key_device, record, view,
-                  caption=lambda: editor.text) as (driver, truth):
-        cal, stopped = _try_calibrate(driver, kb, pol)
+                  caption=lambda: editor.text, randomize=randomize) as (driver, truth):
+        cal, stopped = _try_calibrate(driver, kb, pol, detector)
         if cal is not None:
             editor.feed(cal.events)
             if cal.frame is None:
@@ -293,7 +313,9 @@ def bench_cmd(keyboard: Annotated[Optional[list[str]], typer.Option("--keyboard"
               policy: Annotated[Optional[list[str]], typer.Option("--policy", help="Policy (repeatable; default scripted).")] = None,
               trials: Annotated[int, typer.Option("--trials", help="Calibration trials per keyboard and policy.")] = 60,
               seed: SeedOpt = 0, yaw_range: YawOpt = 5.0, as_json: JsonOpt = False,
-              jobs: Annotated[int, typer.Option("--jobs", help="Processes running trials in parallel.")] = 1) -> None:
+              jobs: Annotated[int, typer.Option("--jobs", help="Processes running trials in parallel.")] = 1,
+              detector: Annotated[Optional[list[str]], typer.Option("--detector", help="Keyboard detector (repeatable; default opencv): opencv or learned.")] = None,
+              randomize: RandomizeOpt = False) -> None:
     """Calibration success rate and press error per keyboard and policy (trial i uses seed + i)."""
     from .bench import bench_row
     from .policies import get_policy
@@ -307,6 +329,9 @@ def bench_cmd(keyboard: Annotated[Optional[list[str]], typer.Option("--keyboard"
     for _, kb in kbs:
         reference_keys(kb)
     policies = [get_policy(p).name for p in (policy or ["scripted"])]
+    detectors = detector or ["opencv"]
+    for name in detectors:
+        _check_detector(name)
     rows = []
     start = time.perf_counter()
     import contextlib
@@ -314,22 +339,24 @@ def bench_cmd(keyboard: Annotated[Optional[list[str]], typer.Option("--keyboard"
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                   console=err, transient=True, disable=as_json) as progress, (
             ProcessPoolExecutor(jobs) if jobs > 1 else contextlib.nullcontext()) as pool:
-        task = progress.add_task("bench", total=len(kbs) * len(policies) * trials)
+        task = progress.add_task("bench", total=len(kbs) * len(policies) * len(detectors) * trials)
         for label, kb in kbs:
             for pol in policies:
-                progress.update(task, description=f"{label} / {pol}")
-                rows.append(bench_row(kb, label, pol, trials, seed, yaw_range,
-                                      on_trial=lambda: progress.advance(task), pool=pool))
+                for det in detectors:
+                    progress.update(task, description=f"{label} / {pol} / {det}")
+                    rows.append(bench_row(kb, label, pol, trials, seed, yaw_range, on_trial=lambda: progress.advance(task),
+                                          pool=pool, detector=det, randomize=randomize))
     total = time.perf_counter() - start
     payload = {"rows": [r.as_dict() for r in rows], "seed": seed, "trials": trials, "yaw_range_deg": yaw_range,
-               "jobs": jobs, "seconds": round(total, 2)}
+               "randomize": randomize, "jobs": jobs, "seconds": round(total, 2)}
     _emit(as_json, payload)
     if not as_json:
-        t = Table(title=f"calibration bench: {trials} trials each, seeds {seed}..{seed + trials - 1}, yaw +-{yaw_range:g} deg")
-        for col in ("keyboard", "policy", "success", "mean error (mm)", "max error (mm)", "misses", "wall (s)"):
+        t = Table(title=f"calibration bench: {trials} trials each, seeds {seed}..{seed + trials - 1}, yaw +-{yaw_range:g} deg"
+                        f"{', randomised looks' if randomize else ''}")
+        for col in ("keyboard", "policy", "detector", "success", "mean error (mm)", "max error (mm)", "misses", "wall (s)"):
             t.add_column(col, justify="right" if col != "keyboard" else "left")
         for r in payload["rows"]:
-            t.add_row(r["keyboard"], r["policy"], f"{r['success_rate'] * 100:.2f}%", str(r["mean_error_mm"]),
+            t.add_row(r["keyboard"], r["policy"], r["detector"], f"{r['success_rate'] * 100:.2f}%", str(r["mean_error_mm"]),
                       str(r["max_error_mm"]), str(r["misses"]), f"{r['seconds']:.1f}")
         out.print(t)
         out.print(f"bench took {total:.1f} s")
@@ -400,12 +427,12 @@ def train_cmd(algo: Annotated[str, typer.Option("--algo", help=f"What to train: 
     meta = {"command": command, "seed": seed, "epochs": epochs, "train_frames": len(train_set),
             "val_frames": len(val_set), "torch_threads": torch.get_num_threads()}
     if algo == "detector":
-        from .drivers.sim import SceneConfig
         from .perception.detector import train_detector
         from .perception.evaluate import evaluate_detector
+        from .robot_model import load_robot
         model, history = train_detector(train_set, val_set, epochs, seed, log=log)
         meta["train_seconds"] = round(time.perf_counter() - start, 1)
-        figures = {"per_keyboard": evaluate_detector(model, val_set, SceneConfig().table_z)}
+        figures = {"per_keyboard": evaluate_detector(model, val_set, load_robot().table_z)}
     else:
         from .perception.cae import reconstruction_error, train_cae
         model, history = train_cae(train_set, val_set, epochs, seed, log=log)
@@ -419,14 +446,14 @@ def train_cmd(algo: Annotated[str, typer.Option("--algo", help=f"What to train: 
         out.print(f"wrote {out_file} ({meta['train_seconds']} s); figures in {out_file.with_suffix('.json')}")
         if algo == "detector":
             t = Table(title="detector on held-out frames")
-            for col in ("keyboard", "frames", "IoU mean", "IoU p05", "IoU>=0.9", "hand recall",
-                        "Eq.7 A/L (mm)", "layout A/L (mm)"):
+            for col in ("keyboard", "frames", "IoU mean", "IoU>=0.9", "IoU>=0.9, arms home", "hand recall",
+                        "Eq.7 A/L (mm)", "fit A/L (mm)"):
                 t.add_column(col)
             for r in figures["per_keyboard"]:
-                e7, lay = r["eq7_detected_mm"], r["layout_detected_mm"]
-                t.add_row(r["keyboard"], str(r["frames"]), f"{r['iou_mean']:.3f}", f"{r['iou_p05']:.3f}",
-                          f"{r['iou_at_least_0.9']:.1%}", f"{r['hand_recall']:.1%}", f"{e7['A']:.1f} / {e7['L']:.1f}",
-                          f"{lay['A']:.1f} / {lay['L']:.1f}")
+                e7, fit = r["eq7_detected_mm"], r["fit_detected_mm"]
+                t.add_row(r["keyboard"], str(r["frames"]), f"{r['iou_mean']:.3f}", f"{r['iou_at_least_0.9']:.1%}",
+                          f"{r['home_iou_at_least_0.9']:.1%}", f"{r['hand_recall']:.1%}",
+                          f"{e7['A']:.1f} / {e7['L']:.1f}", f"{fit['A']:.1f} / {fit['L']:.1f}")
             out.print(t)
         else:
             out.print(f"reconstruction on held-out frames: MSE {figures['val']['mse']:.5f}, "
@@ -457,6 +484,7 @@ def main(argv: list[str] | None = None) -> int:
     from .drivers.base import DriverError
     from .keyframe import KeyFrameError
     from .kinematics import IKError
+    from .model_files import ModelFileError
     from .policies import PolicyError
     from .typewriter import TypingError
     args = sys.argv[1:] if argv is None else argv
@@ -482,7 +510,7 @@ def main(argv: list[str] | None = None) -> int:
         return fail(2, e.format_message().replace("\n", " "))
     except (typer.Abort, KeyboardInterrupt):
         return fail(1, "interrupted")
-    except (InputError, KeyboardError, TypingError, PolicyError, KeyFrameError) as e:
+    except (InputError, KeyboardError, TypingError, PolicyError, KeyFrameError, ModelFileError) as e:
         return fail(2, str(e))
     except (JobFailed, IKError, DriverError) as e:
         if os.environ.get("TYPIST_DEBUG"):

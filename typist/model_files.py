@@ -59,7 +59,14 @@ class SavedNet:
         data = load_model(path or model_path(cls.default_file), cls.kind, cls.how_to_get)
         net = cls.net_class(**data["config"])
         net.load_state_dict(data["state_dict"])
-        return cls(net, data["meta"])
+        return cls(cls.for_inference(net.eval()), data["meta"])
+
+    @staticmethod
+    def for_inference(net: torch.nn.Module) -> torch.nn.Module:
+        """A loaded network made ready for inference only (subclasses may fold layers)."""
+        return net
 
     def save(self, path: str | Path, meta: dict) -> None:
+        if getattr(self.net, "inference_only", False):
+            raise RuntimeError("this network was folded for inference; save the trained one")
         save_model(path, self.kind, self.net.config, self.net, meta)

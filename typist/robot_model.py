@@ -62,6 +62,7 @@ class RobotModel:
     posture: dict[str, float]
     home_tips: dict[str, np.ndarray]
     head_pose: dict[str, float]
+    table_z: float              # the table top in the base frame as measured at setup (the robot's belief)
 
     @property
     def arm_joints(self) -> tuple[str, ...]:
@@ -98,4 +99,5 @@ def load_robot(name: str = "thormang3") -> RobotModel:
         posture=posture,
         home_tips={k: np.array(v, float) for k, v in cfg["home_tips"].items()},
         head_pose=dict(cfg["head_pose"]),
+        table_z=float(cfg["setup"]["table_z_m"]),
     )

@@ -52,3 +52,9 @@ home_tips:
   left: [0.16, 0.33, -0.02]
   right: [0.16, -0.33, -0.02]
 head_pose: {head_y: -0.1, head_p: 1.19}    # looking down at the keyboard area of the table
+
+# The workplace as measured once when the robot is set up at its table (the paper measures the table
+# with the robot's LiDAR and sets the arms' height above it once). The learned detector gives only an
+# image box, so it needs this plane to place points on the keyboard.
+setup:
+  table_z_m: -0.16            # table top, base frame (the simulator's table is built at this height)

@@ -98,6 +98,7 @@ class SimWorld:
         self._truth = _Truth(pose, keyboard, config)
         self.steps = 0
         self._build()
+        self._rest_state = None
         self.apply_appearance(appearance)
 
     # Physics ------------------------------------------------------------------------------------
@@ -138,8 +139,11 @@ class SimWorld:
         self.events: list[KeyEvent] = []
 
     def set_pose(self, pose: ScenePose) -> None:
-        """Move the keyboard to a new pose, all keys up (much faster than building a new scene)."""
+        """Move the keyboard to a new pose with every body at rest, as just built (much faster than
+        building a new scene, and as repeatable: the physics state is restored, not just moved)."""
         c, kb = self.client, self.keyboard
+        if self._rest_state is not None:
+            p.restoreState(self._rest_state, physicsClientId=c)
         self._truth = _Truth(pose, kb, self.config)
         case_xy = keyboard_to_base(pose, np.zeros(2))[0]
         p.resetBasePositionAndOrientation(self.case, [case_xy[0], case_xy[1], self._case_z],
@@ -155,6 +159,10 @@ class SimWorld:
         self.key_down = [False] * len(kb.keys)
         self.key_changed = [-1.0] * len(kb.keys)
         self.events = []
+
+    def mark_rest_state(self) -> None:
+        """Remember the physics state now (the robot as its driver set it up, keys at rest) for set_pose."""
+        self._rest_state = p.saveState(physicsClientId=self.client)
 
     def apply_appearance(self, appearance: Appearance) -> None:
         """Colours and light of the scene, and the camera's true mounting and sensor (see sim_appearance)."""
@@ -366,6 +374,7 @@ class SimDriver(Driver):
         self.release("right")
         self._q_cmd = {n: home[n] for n in self.model.arm_joints}
         self._qd_cmd = {n: 0.0 for n in self.model.arm_joints}
+        world.mark_rest_state()
 
     def render_overview(self) -> np.ndarray:
         """A third-person view of the scene, for videos (not something the robot sees)."""

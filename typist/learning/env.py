@@ -30,7 +30,7 @@ from ..drivers.sim import SceneConfig, SimDriver, SimGroundTruth, SimWorld, samp
 from ..drivers.sim_appearance import PLAIN, sample_appearance
 from ..keyboard import BUILTIN_NAMES, Keyboard, builtin_keyboard, load_keyboard, reference_keys
 from ..kinematics import IKError
-from ..motion import HOVER_M, press_once
+from ..motion import HOVER_M, plan_tips, press_once
 from ..perception.cae import Encoder
 from ..perception.detector import Detector
 from ..perception.frames import CODE_SHAPE, FRAME_SIZE, intrinsics, learning_frame
@@ -98,16 +98,19 @@ class ReferenceKeysEnv(gym.Env):
         world.apply_appearance(sample_appearance(rng) if self.randomize else PLAIN)
         d = self.driver
         self._home = d.ik.home().q
+        for arm in ARMS:
+            d.release(arm)
         d.jump_to(self._home)
         d.keystrokes()
         # The robot's view with its arms out of the way -> keyboard box -> start points (Eq. 7).
         boxes, _ = self.detector.predict_batch(learning_frame(d)[None])
         box = boxes[0, 0] * np.array([FRAME_SIZE[0], FRAME_SIZE[1]] * 2)
         starts = start_points(box, self.keyboard, d.camera_pose(), intrinsics(d.model.camera),
-                              self.config.table_z, self.start_rule)
+                              d.model.table_z, self.start_rule)
         self._tips = {arm: starts[arm] + np.array([0.0, 0.0, HOVER_M]) for arm in ARMS}
         try:
-            self._q = d.ik.solve_or_raise(self._tips, self._home).q
+            # IK along the straight path from home (one far jump can land on a poor solution branch).
+            self._q = {**self._home, **plan_tips(d, self._tips)[-1]}
         except IKError:     # a wild detection: start from home instead, the episode will show it
             self._q, self._tips = self._home, d.ik.tip_positions(self._home)
         d.jump_to(self._q)

@@ -28,16 +28,16 @@ class ConvAutoEncoder(nn.Module):
         super().__init__()
         self.config = {"width": width}
         w = width
+        # The encoder runs at every environment step, so it is kept small (about 8 M multiply-adds);
+        # the decoder only ever runs in training.
         self.encoder = nn.Sequential(
-            nn.Conv2d(3, w // 2, 3, padding=1), nn.ReLU(inplace=True),
-            nn.Conv2d(w // 2, w, 3, stride=2, padding=1), nn.ReLU(inplace=True),
-            nn.Conv2d(w, w, 3, padding=1), nn.ReLU(inplace=True),
-            nn.Conv2d(w, 1, 3, padding=1), nn.Sigmoid())
+            nn.Conv2d(3, w // 2, 4, stride=2, padding=1), nn.ReLU(inplace=True),
+            nn.Conv2d(w // 2, w // 2, 3, padding=1), nn.ReLU(inplace=True),
+            nn.Conv2d(w // 2, 1, 3, padding=1), nn.Sigmoid())
         self.decoder = nn.Sequential(
             nn.Conv2d(1, w, 3, padding=1), nn.ReLU(inplace=True),
             nn.Conv2d(w, w, 3, padding=1), nn.ReLU(inplace=True),
-            nn.ConvTranspose2d(w, w, 4, stride=2, padding=1), nn.ReLU(inplace=True),
-            nn.Conv2d(w, w // 2, 3, padding=1), nn.ReLU(inplace=True),
+            nn.ConvTranspose2d(w, w // 2, 4, stride=2, padding=1), nn.ReLU(inplace=True),
             nn.Conv2d(w // 2, 3, 3, padding=1), nn.Sigmoid())
 
     def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:

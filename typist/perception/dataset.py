@@ -38,6 +38,8 @@ class FrameSet:
     ref_base: np.ndarray    # N x 2 x 3 float32: true 'A' and 'L' key-top centres, base frame (m)
     ref_px: np.ndarray      # N x 2 x 2 float32: the same in the frame (px)
     scene: np.ndarray       # N int: scene number (frames of one scene share pose and look)
+    camera_pose: np.ndarray  # N x 4 x 4 float32: the camera pose the robot computes (FK; the torso turns it)
+    arms_home: np.ndarray   # N bool: both arms at home, out of the keyboard's way (how Eq. 7 sees it)
 
     def __len__(self) -> int:
         return len(self.frames)
@@ -118,10 +120,10 @@ def generate(keyboards: dict[str, Keyboard], n_frames: int, seed: int, randomize
             k = intrinsics(driver.model.camera)
             key_a, key_l = reference_keys(kb)
             for _ in range(min(frames_per_scene, n_frames - len(rows))):
-                q = home
+                q, at_home = home, True
                 if rng.uniform() > HOME_FRACTION:
                     try:
-                        q = driver.ik.solve_or_raise(_random_tips(truth, kb, rng), home).q
+                        q, at_home = driver.ik.solve_or_raise(_random_tips(truth, kb, rng), home).q, False
                     except IKError:
                         q = home
                 driver.jump_to(q)
@@ -137,7 +139,7 @@ def generate(keyboards: dict[str, Keyboard], n_frames: int, seed: int, randomize
                         boxes[i], present[i] = box, True
                 ref = np.array([truth.key_centre(key_a.index), truth.key_centre(key_l.index)])
                 rows.append((frame, boxes, present, label, (pose.x, pose.y, pose.yaw), ref,
-                             project(ref, truth.camera_pose(cam), k), scene))
+                             project(ref, truth.camera_pose(cam), k), scene, cam, at_home))
                 if progress:
                     progress(len(rows))
             scene += 1
@@ -147,4 +149,4 @@ def generate(keyboards: dict[str, Keyboard], n_frames: int, seed: int, randomize
     cols = list(zip(*rows))
     return FrameSet(np.stack(cols[0]), np.stack(cols[1]).astype(np.float32), np.stack(cols[2]), np.array(cols[3]),
                     np.array(cols[4], np.float32), np.stack(cols[5]).astype(np.float32),
-                    np.stack(cols[6]).astype(np.float32), np.array(cols[7]))
+                    np.stack(cols[6]).astype(np.float32), np.array(cols[7]), np.stack(cols[8]).astype(np.float32), np.array(cols[9]))

@@ -110,6 +110,24 @@ class Detector(SavedNet):
     """A trained GridDetector for frames of FRAME_SIZE."""
     kind, net_class, default_file, how_to_get = KIND, GridDetector, "detector.pt", HOW_TO_GET
 
+    @staticmethod
+    def for_inference(net: GridDetector) -> GridDetector:
+        """Batch norm folded into the convolutions before it (the environment runs the detector at
+        every step; folding saves work there, with the same outputs to float precision)."""
+        blocks = []
+        for block in net.backbone:
+            conv, bn = block[0], block[1]
+            scale = bn.weight / torch.sqrt(bn.running_var + bn.eps)
+            fused = nn.Conv2d(conv.in_channels, conv.out_channels, conv.kernel_size, conv.stride, conv.padding,
+                              conv.dilation, bias=True)
+            with torch.no_grad():
+                fused.weight.copy_(conv.weight * scale[:, None, None, None])
+                fused.bias.copy_(bn.bias - bn.running_mean * scale)
+            blocks.append(nn.Sequential(fused, nn.ReLU(inplace=True)))
+        net.backbone = nn.Sequential(*blocks)
+        net.inference_only = True
+        return net.eval()
+
     @torch.no_grad()
     def predict_batch(self, frames: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """N frames -> boxes N x 3 x 4 (fractions) and probabilities N x 3."""

@@ -48,9 +48,3 @@ def pixel_to_plane(uv: np.ndarray, camera_pose: np.ndarray, k: np.ndarray, z: fl
     t = (z - origin[2]) / rays[:, 2]
     return origin + rays * t[:, None]
 
-
-def nominal_camera_pose(ik, head_pose: dict[str, float]) -> np.ndarray:
-    """The camera's optical frame in the base frame for a head pose, by forward kinematics (what the
-    robot believes; a real camera may sit slightly off it)."""
-    ik._set_state(head_pose)
-    return np.array(ik.robot.get_T_world_frame(ik.model.camera.frame))

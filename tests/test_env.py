@@ -1,0 +1,120 @@
+"""typist/ReferenceKeys-v0: the Gymnasium contract, the paper's episode rules and an honest observation."""
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import typist.learning  # noqa: F401  (registers the environment)
+from typist.learning.env import ReferenceKeysEnv
+from typist.learning.reference_policies import TrueKeyPolicy
+from typist.learning.reward import eq8
+from typist.learning.wrappers import DiscreteActions
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = gym.make("typist/ReferenceKeys-v0", keyboards=["E", "A"], observation="hddpg")
+    yield e
+    e.close()
+
+
+def test_check_env_passes(env):
+    check_env(env.unwrapped, skip_render_check=True)
+
+
+def test_spaces_follow_the_paper(env):
+    assert env.observation_space.shape == (40, 68) and env.observation_space.dtype == np.float32
+    assert env.action_space.shape == (6,)
+    assert env.action_space.low.tolist() == [-1, -1, 0, -1, -1, 0]
+    assert env.action_space.high.tolist() == [1] * 6
+
+
+def test_a_step_moves_each_fingertip_at_most_two_millimetres(env):
+    env.reset(seed=3)
+    inner = env.unwrapped
+    before = {arm: tip.copy() for arm, tip in inner._tips.items()}
+    env.step(np.array([1, -1, 0, -1, 1, 0], np.float32))
+    measured = inner.driver.tip_positions()
+    for arm in ("left", "right"):
+        moved = measured[arm] - before[arm]
+        assert np.abs(moved[:2]).max() == pytest.approx(0.002, abs=2e-4)
+        assert abs(moved[2]) < 3e-4
+
+
+def test_true_key_policy_presses_a_and_l_and_earns_the_both_arms_reward(env):
+    env.reset(seed=5)
+    policy = TrueKeyPolicy(env)
+    for _ in range(30):
+        obs, reward, terminated, truncated, info = env.step(policy())
+        if terminated or truncated:
+            break
+    assert terminated and not truncated
+    assert info["pressed"] == {"left": "a", "right": "l"} and info["success"]
+    err = info["press_error_mm"]
+    assert reward == pytest.approx(eq8(err["left"] / 10, err["right"] / 10)) and reward > 1
+    assert max(err.values()) < 2.0
+
+
+def test_pressing_nothing_truncates_after_30_steps(env):
+    env.reset(seed=1)
+    for i in range(30):
+        _, reward, terminated, truncated, info = env.step(np.zeros(6, np.float32))
+        assert reward == 0 and not terminated
+        assert truncated == (i == 29)
+    assert info["pressed"] == {"left": None, "right": None} and not info["success"]
+
+
+def test_a_press_ends_that_arms_attempt_even_off_the_keys(env):
+    env.reset(seed=2)
+    # Walk the left finger 58 mm towards the robot, off the keyboard's front edge, then press.
+    for _ in range(29):
+        env.step(np.array([0, -1, 0, 0, 0, 0], np.float32))
+    _, reward, terminated, truncated, info = env.step(np.array([0, 0, 1, 0, 0, 0], np.float32))
+    inner = env.unwrapped
+    front = inner._truth.case_corners()[:2]           # front-left, front-right corners at the table
+    assert inner._tips["left"][0] < front[:, 0].max() + 0.005, "precondition: the finger is off the keys"
+    assert info["pressed"]["left"] is None and reward == 0 and info["keys"] == []
+    assert env.unwrapped._done["left"] and not env.unwrapped._done["right"]
+
+
+def test_observation_never_touches_the_ground_truth(env):
+    env.reset(seed=4)
+    inner = env.unwrapped
+
+    class Tripwire:
+        def __getattr__(self, name):
+            raise AssertionError(f"the observation read the simulator's ground truth ({name})")
+
+    saved, inner._truth = inner._truth, Tripwire()
+    try:
+        obs = inner._observe()
+    finally:
+        inner._truth = saved
+    assert obs.shape == (40, 68) and 0 <= obs.min() and obs.max() <= 1 and obs.any()
+
+
+def test_pixels_observation_and_discrete_actions():
+    env = DiscreteActions(ReferenceKeysEnv(keyboards="E", observation="pixels", randomize=False))
+    try:
+        obs, info = env.reset(seed=0)
+        assert obs.shape == (40, 68) and obs.dtype == np.float32 and 0.05 < obs.mean() < 0.95
+        assert info["start_error_mm"]["left"] < 40
+        obs2, reward, *_ = env.step(6 * 2 + 2)          # both arms +x
+        assert not np.array_equal(obs, obs2)             # the arms moved in the picture
+        assert env.action_space.n == 36
+    finally:
+        env.close()
+
+
+def test_same_seed_same_episode():
+    a = ReferenceKeysEnv(keyboards="E")
+    b = ReferenceKeysEnv(keyboards="E")
+    try:
+        oa, ia = a.reset(seed=11)
+        ob, ib = b.reset(seed=11)
+        assert np.array_equal(oa, ob) and ia == ib
+        act = np.array([0.3, -0.2, 0, 0.1, 0.5, 0], np.float32)
+        assert np.array_equal(a.step(act)[0], b.step(act)[0])
+    finally:
+        a.close()
+        b.close()

@@ -1,0 +1,80 @@
+"""Frames, labels, and the shipped detector and CAE on frames they never saw."""
+import numpy as np
+import pytest
+
+from typist.keyboard import builtin_keyboard
+from typist.perception.cae import Encoder
+from typist.perception.dataset import FrameSet, generate
+from typist.perception.detector import Detector, box_iou
+from typist.perception.frames import CODE_SHAPE, FRAME_SIZE, intrinsics, pixel_to_plane, project
+from typist.perception.start_points import start_points
+from typist.robot_model import load_robot
+
+SCALE = np.array([FRAME_SIZE[0], FRAME_SIZE[1]] * 2)      # box fractions -> pixels
+
+
+@pytest.fixture(scope="module")
+def frames():
+    """Fresh randomised frames (seed 99: not a seed the shipped models were trained or measured on)."""
+    return generate({"E": builtin_keyboard("E"), "laptop-b": builtin_keyboard("laptop-b")}, 24, seed=99,
+                    frames_per_scene=4)
+
+
+def test_labels_are_consistent(frames, tmp_path):
+    assert frames.frames.shape == (24, FRAME_SIZE[1], FRAME_SIZE[0], 3) and frames.frames.dtype == np.uint8
+    kb = frames.boxes[:, 0]
+    assert frames.present[:, 0].all() and (kb[:, 2] > kb[:, 0]).all() and (kb[:, 3] > kb[:, 1]).all()
+    # The true 'A' and 'L' lie inside the keyboard's box, left of each other as seen from the robot.
+    for px, box in zip(frames.ref_px, kb * SCALE):
+        assert (box[0] <= px[:, 0]).all() and (px[:, 0] <= box[2]).all() and px[0, 0] < px[1, 0]
+    assert frames.present[:, 1:].mean() > 0.6        # hands are mostly in view over the keyboard
+    # Frames of one scene share the pose; the file round-trips.
+    same = frames.scene == frames.scene[0]
+    assert np.allclose(frames.pose[same], frames.pose[0])
+    frames.save(tmp_path / "f.npz")
+    back = FrameSet.load(tmp_path / "f.npz")
+    assert np.array_equal(back.frames, frames.frames) and list(back.keyboard) == list(frames.keyboard)
+
+
+def test_projection_round_trip():
+    model = load_robot()
+    k = intrinsics(model.camera)
+    pose = np.eye(4)
+    pose[:3, :3] = [[0, -1, 0], [0, 0, -1], [1, 0, 0]]       # looking along +x, image y down
+    pose[:3, 3] = [0.0, 0.0, 0.5]
+    pts = np.array([[0.3, 0.1, -0.13], [0.4, -0.2, -0.13]])
+    assert np.allclose(pixel_to_plane(project(pts, pose, k), pose, k, -0.13), pts, atol=1e-9)
+
+
+def test_shipped_detector_finds_the_keyboard_on_new_frames(frames):
+    det = Detector.load()
+    boxes, prob = det.predict_batch(frames.frames)
+    iou = box_iou(boxes[:, 0], frames.boxes[:, 0])
+    assert np.median(iou) > 0.9 and iou.min() > 0.7
+    assert (prob[:, 0] > 0.5).all()
+    hands = frames.present[:, 1:]
+    assert ((prob[:, 1:] > 0.5) == hands).mean() > 0.9
+
+
+def test_fit_start_points_beat_eq7_on_a_compact_keyboard(frames):
+    model = load_robot()
+    k = intrinsics(model.camera)
+    kb = builtin_keyboard("E")
+    errs = {"eq7": [], "fit": []}
+    for i in np.flatnonzero(frames.keyboard == "E"):
+        box = frames.boxes[i, 0] * SCALE
+        for rule in errs:
+            pts = start_points(box, kb, frames.camera_pose[i], k, model.table_z, rule)
+            errs[rule].append(np.linalg.norm(pts["right"][:2] - frames.ref_base[i, 1, :2]) * 1000)
+    # Eq. 7 puts 'L' at the box's middle, far from where a 60% board has it; the fit does not.
+    assert np.mean(errs["fit"]) < 25 < np.mean(errs["eq7"])
+
+
+def test_shipped_cae_codes_are_40_by_68_and_reconstruct(frames):
+    enc = Encoder.load()
+    codes = enc.encode_batch(frames.frames)
+    assert codes.shape == (len(frames), *CODE_SHAPE) == (24, 40, 68)
+    assert codes.min() >= 0 and codes.max() <= 1 and codes.std() > 0.01
+    rec = enc.reconstruct(frames.frames[:4]).astype(float)
+    mse = np.mean((rec - frames.frames[:4]) ** 2) / 255 ** 2
+    assert mse < 0.01, mse
