@@ -78,3 +78,14 @@ def test_shipped_cae_codes_are_40_by_68_and_reconstruct(frames):
     rec = enc.reconstruct(frames.frames[:4]).astype(float)
     mse = np.mean((rec - frames.frames[:4]) ** 2) / 255 ** 2
     assert mse < 0.01, mse
+
+
+@pytest.mark.parametrize("name, seed", [("A", 0), ("E", 1), ("laptop-a", 2)])
+def test_calibration_can_locate_the_keyboard_with_the_learned_detector(sim, name, seed):
+    from typist.calibrate import go_home, locate_keyboard
+    kb = builtin_keyboard(name)
+    driver, truth = sim(kb, seed)
+    go_home(driver)
+    det = locate_keyboard(driver, kb, "learned")
+    assert np.hypot(det.x - truth.pose.x, det.y - truth.pose.y) < 0.015
+    assert det.z == driver.model.table_z and det.yaw == 0.0         # a box cannot show the yaw

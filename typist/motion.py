@@ -38,7 +38,8 @@ class PressResult:
 
 
 def plan_tips(driver: Driver, targets: dict[str, np.ndarray], lock_torso: bool = False,
-              start_tips: dict[str, np.ndarray] | None = None) -> list[dict[str, float]]:
+              start_tips: dict[str, np.ndarray] | None = None,
+              spacing: float = WAYPOINT_SPACING_M) -> list[dict[str, float]]:
     """Joint waypoints moving the fingertips in straight lines (Cartesian, both arms in step) from
     where they are to `targets`. IK at every few millimetres from the previous solution keeps the
     motion on one solution branch, so the tips never sweep through the keys between two poses.
@@ -49,7 +50,7 @@ def plan_tips(driver: Driver, targets: dict[str, np.ndarray], lock_torso: bool =
     here = {arm: (start_tips or {}).get(arm, here[arm]) for arm in ARMS}
     goal = {arm: np.asarray(targets.get(arm, here[arm]), float) for arm in ARMS}
     dist = max(float(np.linalg.norm(goal[a] - here[a])) for a in ARMS)
-    n = max(1, int(np.ceil(dist / WAYPOINT_SPACING_M)))
+    n = max(1, int(np.ceil(dist / spacing)))
     movers = set(driver.model.arm_joints) if not lock_torso else {
         j for arm in targets for j in driver.model.arms[arm].joints}
     path = []

@@ -43,6 +43,7 @@ OBSERVATIONS = ("hddpg", "pixels")
 PRESS_THRESHOLD = 0.5
 MAX_STEPS = 30
 STEP_MM = 2.0
+START_PATH_SPACING_M = 0.03
 
 
 class ReferenceKeysEnv(gym.Env):
@@ -109,8 +110,9 @@ class ReferenceKeysEnv(gym.Env):
                               d.model.table_z, self.start_rule)
         self._tips = {arm: starts[arm] + np.array([0.0, 0.0, HOVER_M]) for arm in ARMS}
         try:
-            # IK along the straight path from home (one far jump can land on a poor solution branch).
-            self._q = {**self._home, **plan_tips(d, self._tips)[-1]}
+            # IK along the straight path from home (one far jump can land on a poor solution branch;
+            # the arm jumps there, so a few waypoints are enough to stay on the right one).
+            self._q = {**self._home, **plan_tips(d, self._tips, spacing=START_PATH_SPACING_M)[-1]}
         except IKError:     # a wild detection: start from home instead, the episode will show it
             self._q, self._tips = self._home, d.ik.tip_positions(self._home)
         d.jump_to(self._q)

@@ -17,18 +17,20 @@ def random_policy(env: ReferenceKeysEnv, rng: np.random.Generator) -> np.ndarray
 
 
 class TrueKeyPolicy:
-    """Moves straight to the true key centres; presses an arm once it is within `tolerance_mm` (both
-    at once with `together`, else the left arm first)."""
+    """Moves straight to the true key centres (or `offset_mm` to the robot's right of them); presses an
+    arm once it is within `tolerance_mm` (both at once with `together`, else the left arm first)."""
 
-    def __init__(self, env: ReferenceKeysEnv, tolerance_mm: float = 1.0, together: bool = True):
+    def __init__(self, env: ReferenceKeysEnv, tolerance_mm: float = 1.0, together: bool = True,
+                 offset_mm: float = 0.0):
         self.env, self.tolerance, self.together = env, tolerance_mm / 1000, together
+        self.offset = np.array([0.0, -offset_mm / 1000])         # base frame: the robot's right is -y
 
     def __call__(self) -> np.ndarray:
         env = self.env.unwrapped
         action = np.zeros(6, np.float32)
         arrived = {}
         for i, arm in enumerate(ARMS):
-            delta = env._ref[arm][:2] - env._tips[arm][:2]          # ground truth: base-frame xy (m)
+            delta = env._ref[arm][:2] + self.offset - env._tips[arm][:2]   # ground truth: base-frame xy (m)
             arrived[arm] = np.linalg.norm(delta) <= self.tolerance
             step = np.array([-delta[1], delta[0]]) / env.step_m      # action x: base -y; action y: base +x
             action[3 * i:3 * i + 2] = step / max(1.0, float(np.abs(step).max()))
