@@ -38,3 +38,12 @@ def test_a_keyboard_of_another_shape_is_a_layout_error_not_a_pose(sim):
     with pytest.raises(LayoutMismatch, match="wrong keyboard layout"):
         detect_keyboard(driver.camera_frame(), builtin_keyboard("laptop-b"), driver.model.camera.intrinsics(),
                         driver.camera_pose())
+
+
+def test_a_keyboard_turned_15_degrees_is_still_its_layout(sim):
+    # Seen from the head, this board's right end is higher in the image than its left end's back
+    # corner: ordering corners by height alone took both right corners for the back edge.
+    kb = builtin_keyboard("A")
+    driver, truth = sim(kb, 10, yaw_range_deg=15.0)
+    det = detect_keyboard(driver.camera_frame(), kb, driver.model.camera.intrinsics(), driver.camera_pose())
+    assert abs(math.degrees(det.yaw - truth.pose.yaw)) < 1.0

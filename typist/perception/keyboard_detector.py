@@ -112,11 +112,19 @@ def _corners(points: np.ndarray) -> np.ndarray:
 
 
 def _order(corners: np.ndarray) -> np.ndarray:
-    """Back-left, back-right, front-right, front-left in the image (the back is higher up)."""
-    by_v = corners[np.argsort(corners[:, 1])]
-    back, front = by_v[:2], by_v[2:]
-    back = back[np.argsort(back[:, 0])]
-    front = front[np.argsort(front[:, 0])]
+    """Back-left, back-right, front-right, front-left in the image. Going round the quadrilateral, the
+    two long sides are the back and the front (a keyboard is wider than deep, even foreshortened);
+    the back is the one higher up. (Sorting the corners by height alone fails once the keyboard
+    looks turned by more than its own aspect allows: both corners of one end can be the highest.)"""
+    centre = corners.mean(axis=0)
+    quad = corners[np.argsort(np.arctan2(corners[:, 1] - centre[1], corners[:, 0] - centre[0]))]
+    sides = [(quad[i], quad[(i + 1) % 4]) for i in range(4)]
+    length = [float(np.linalg.norm(b - a)) for a, b in sides]
+    first = 0 if length[0] + length[2] >= length[1] + length[3] else 1
+    one, two = sides[first], sides[first + 2]
+    back, front = (one, two) if one[0][1] + one[1][1] < two[0][1] + two[1][1] else (two, one)
+    back = sorted(back, key=lambda c: c[0])
+    front = sorted(front, key=lambda c: c[0])
     return np.array([back[0], back[1], front[1], front[0]])
 
 
