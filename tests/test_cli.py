@@ -98,3 +98,16 @@ def test_text_from_standard_input(capsys, monkeypatch):
     code, out, err = run(capsys, "type", "-", "--keyboard", "C", "--json")
     assert code == 0, err
     assert json.loads(out)["typed"] == "a\tb\n"
+
+
+def test_a_missing_detector_model_says_how_to_train_one(capsys, monkeypatch, no_robot):
+    from typist import calibrate
+    from typist.perception.detector import Detector
+    monkeypatch.setattr(Detector, "default_file", "no-such-detector.pt")
+    calibrate.learned_detector.cache_clear()
+    try:
+        code, out, err = run(capsys, "calibrate", "--detector", "learned")
+    finally:
+        calibrate.learned_detector.cache_clear()
+    assert code == 2 and out == ""
+    assert "no-such-detector.pt not found; train one with `typist train --algo detector`" in err

@@ -22,6 +22,17 @@ def test_check_env_passes(env):
     check_env(env.unwrapped, skip_render_check=True)
 
 
+def test_rgb_array_render_shows_the_scene():
+    env = gym.make("typist/ReferenceKeys-v0", keyboards="E", render_mode="rgb_array").unwrapped
+    try:
+        check_env(env)
+        env.reset(seed=0)
+        image = env.render()
+        assert image.ndim == 3 and image.shape[2] == 3 and image.dtype == np.uint8 and image.std() > 10
+    finally:
+        env.close()
+
+
 def test_spaces_follow_the_paper(env):
     assert env.observation_space.shape == (40, 68) and env.observation_space.dtype == np.float32
     assert env.action_space.shape == (6,)
