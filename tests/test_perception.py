@@ -89,3 +89,22 @@ def test_calibration_can_locate_the_keyboard_with_the_learned_detector(sim, name
     det = locate_keyboard(driver, kb, "learned")
     assert np.hypot(det.x - truth.pose.x, det.y - truth.pose.y) < 0.015
     assert det.z == driver.model.table_z and det.yaw == 0.0         # a box cannot show the yaw
+
+
+def test_training_smoke_runs_and_round_trips(frames, tmp_path):
+    import torch
+
+    from typist.perception.cae import train_cae
+    from typist.perception.detector import train_detector
+    det, history = train_detector(frames, frames, epochs=2, seed=0, width=8, log=lambda row: None)
+    assert len(history) == 2 and history[1]["loss"] < history[0]["loss"]
+    det.save(tmp_path / "det.pt", {"command": "test"})
+    again = Detector.load(tmp_path / "det.pt")
+    assert torch.load(tmp_path / "det.pt", weights_only=True)["config"] == {"width": 8}
+    b1, _ = det.predict_batch(frames.frames[:3])
+    b2, _ = again.predict_batch(frames.frames[:3])
+    assert np.allclose(b1, b2, atol=1e-4)          # batch norm folded on load: same boxes
+    enc, history = train_cae(frames, frames, epochs=1, seed=0, width=8, log=lambda row: None)
+    enc.save(tmp_path / "cae.pt", {"command": "test"})
+    assert np.allclose(Encoder.load(tmp_path / "cae.pt").encode_batch(frames.frames[:2]),
+                       enc.encode_batch(frames.frames[:2]), atol=1e-6)
