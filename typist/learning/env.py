@@ -16,7 +16,8 @@ Observations, 40x68 float32 in [0, 1]:
   "pixels" the learning frame itself, grey, brought to 40x68 (the paper's DDPG and DQL baselines).
 
 What the policy sees comes only from the camera (and the detector/CAE on it). The simulator's ground
-truth is used for the reward (Eq. 8, learning.reward) and `info` only.
+truth is used for the reward (Eq. 8, learning.reward) and `info` only. The robot is driven through the
+driver interface, plus the simulator's `jump_to` for the kinematic moves: training happens in simulation.
 """
 from __future__ import annotations
 
@@ -26,6 +27,7 @@ import cv2
 import gymnasium as gym
 import numpy as np
 
+from ..drivers.base import SafetyError
 from ..drivers.sim import SceneConfig, SimDriver, SimGroundTruth, SimWorld, sample_pose
 from ..drivers.sim_appearance import PLAIN, sample_appearance
 from ..keyboard import BUILTIN_NAMES, Keyboard, builtin_keyboard, load_keyboard, reference_keys
@@ -78,6 +80,7 @@ class ReferenceKeysEnv(gym.Env):
         self.observation_space = gym.spaces.Box(0.0, 1.0, CODE_SHAPE, np.float32)
         self.action_space = gym.spaces.Box(np.array([-1, -1, 0] * 2, np.float32), np.array([1, 1, 1] * 2, np.float32))
         self._worlds: dict[str, tuple[SimWorld, SimDriver, SimGroundTruth]] = {}
+        self._homes: dict[str, dict[str, float]] = {}
         self.driver: SimDriver | None = None
 
     # -- episode --------------------------------------------------------------------------------
@@ -98,7 +101,7 @@ class ReferenceKeysEnv(gym.Env):
         world.set_pose(sample_pose(self.keyboard, int(rng.integers(2**31)), self.config))
         world.apply_appearance(sample_appearance(rng) if self.randomize else PLAIN)
         d = self.driver
-        self._home = d.ik.home().q
+        self._home = self._homes.setdefault(self.label, d.ik.home().q)
         for arm in ARMS:
             d.release(arm)
         d.jump_to(self._home)
@@ -143,7 +146,7 @@ class ReferenceKeysEnv(gym.Env):
                 q = d.ik.solve_or_raise(goals, self._q).q
                 d.jump_to(q)
                 self._q, self._tips = q, goals
-            except (IKError, ValueError, RuntimeError):
+            except (IKError, SafetyError):
                 pass                # out of reach or outside the workspace box: the arms stay
         # Presses, left then right; each ends that arm's attempt.
         dist_cm: dict[str, float | None] = {arm: None for arm in ARMS}
