@@ -1,6 +1,7 @@
 """Measure a detector on held-out frames: keyboard-box IoU and the Eq. 7 / fit start-point errors per keyboard.
 
     python benchmarks/perception_eval.py --model models/detector.pt --frames data/val.npz --out detector_eval.json
+    python benchmarks/perception_eval.py --frames data/val.npz --cae-image models/cae_reconstructions.png
 
 The frames come from `typist dataset` (their seed is in the command that wrote them); the figures are
 what `typist train --algo detector` reports at the end of training, for a model that already exists.
@@ -10,10 +11,15 @@ from __future__ import annotations
 import argparse
 import json
 
+import cv2
+
+from typist.perception.cae import Encoder, comparison_image, reconstruction_error
 from typist.perception.dataset import FrameSet
 from typist.perception.detector import Detector
 from typist.perception.evaluate import evaluate_detector
 from typist.robot_model import load_robot
+
+CAE_FRAMES = (0, 160, 310, 470, 620, 790)     # the held-out frames drawn on models/cae.md
 
 
 def main() -> None:
@@ -21,8 +27,16 @@ def main() -> None:
     ap.add_argument("--model", default=None, help="detector file (default models/detector.pt)")
     ap.add_argument("--frames", required=True)
     ap.add_argument("--out", default=None)
+    ap.add_argument("--cae", default=None, help="CAE file (default models/cae.pt), with --cae-image")
+    ap.add_argument("--cae-image", default=None, help="also write the CAE's inputs | codes | reconstructions here")
     args = ap.parse_args()
-    rows = evaluate_detector(Detector.load(args.model), FrameSet.load(args.frames), load_robot().table_z)
+    frames = FrameSet.load(args.frames)
+    if args.cae_image:
+        enc = Encoder.load(args.cae)
+        picks = [i for i in CAE_FRAMES if i < len(frames)]
+        cv2.imwrite(args.cae_image, comparison_image(enc, frames.frames[picks])[:, :, ::-1])
+        print(f"CAE on these frames: {reconstruction_error(enc, frames)}; frames {picks} drawn in {args.cae_image}")
+    rows = evaluate_detector(Detector.load(args.model), frames, load_robot().table_z)
     print(f"{'':<10}{'':>7}{'all frames':^24}{'arms at home':^22}{'':>7}{'start error, arms at home (mm, A / L)':^44}")
     print(f"{'keyboard':<10}{'frames':>7}{'IoU mean':>9}{'p05':>7}{'>=0.9':>8}{'IoU mean':>11}{'>=0.9':>8}{'':>3}"
           f"{'hands':>7}{'Eq.7 true box':>16}{'Eq.7':>14}{'fit':>13}")

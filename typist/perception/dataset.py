@@ -52,13 +52,6 @@ class FrameSet:
         with np.load(path, allow_pickle=False) as data:
             return cls(**{k: data[k] for k in cls.__dataclass_fields__})
 
-    def subset(self, index: np.ndarray) -> "FrameSet":
-        return FrameSet(**{k: getattr(self, k)[index] for k in self.__dataclass_fields__})
-
-    @staticmethod
-    def concat(sets: list["FrameSet"]) -> "FrameSet":
-        return FrameSet(**{k: np.concatenate([getattr(s, k) for s in sets]) for k in FrameSet.__dataclass_fields__})
-
 
 def keyboard_box(truth: SimGroundTruth, camera_pose: np.ndarray, k: np.ndarray, size=FRAME_SIZE) -> np.ndarray:
     """The keyboard's outer box projected into the frame, as fractions (x1, y1, x2, y2), clipped."""
