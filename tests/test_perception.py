@@ -108,3 +108,16 @@ def test_training_smoke_runs_and_round_trips(frames, tmp_path):
     enc.save(tmp_path / "cae.pt", {"command": "test"})
     assert np.allclose(Encoder.load(tmp_path / "cae.pt").encode_batch(frames.frames[:2]),
                        enc.encode_batch(frames.frames[:2]), atol=1e-6)
+
+
+def test_hybrid_detector_finds_the_keyboard_where_a_fixed_threshold_fails(sim):
+    from typist.calibrate import go_home, locate_keyboard
+    from typist.perception.keyboard_detector import DetectionError
+    kb = builtin_keyboard("A")
+    driver, truth = sim(kb, 0, randomize=True)        # a dark table in dim light (seed 0)
+    go_home(driver)
+    with pytest.raises(DetectionError):
+        locate_keyboard(driver, kb, "opencv")
+    det = locate_keyboard(driver, kb, "hybrid")
+    assert np.hypot(det.x - truth.pose.x, det.y - truth.pose.y) < 0.02       # the camera is mounted 1 deg off
+    assert abs(det.yaw - truth.pose.yaw) < np.radians(2)

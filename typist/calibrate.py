@@ -41,16 +41,27 @@ def go_home(driver: Driver) -> None:
     driver.wait_motion()
 
 
-DETECTORS = ("opencv", "learned")
+DETECTORS = ("opencv", "learned", "hybrid")
 
 
 def locate_keyboard(driver: Driver, keyboard: Keyboard, detector: str = "opencv") -> KeyboardDetection:
     """The keyboard's pose from one head-camera frame: `opencv` fits the layout's case to the dark
     outline (perception.keyboard_detector); `learned` uses the trained detector's box and the table
-    height measured at setup (perception.start_points.detection_from_box)."""
+    height measured at setup (perception.start_points.detection_from_box); `hybrid` finds the box
+    with the learned detector and fits the outline inside it."""
     if detector == "opencv":
         return detect_keyboard(driver.camera_frame(), keyboard, driver.model.camera.intrinsics(),
                                driver.camera_pose())
+    if detector == "hybrid":
+        from .perception.frames import FRAME_SIZE, learning_frame
+        box = learned_detector()(learning_frame(driver)).keyboard
+        frame = driver.camera_frame()
+        region = None if box is None else tuple(box * frame.shape[1] / FRAME_SIZE[0])
+        # The learning frame is the full frame's width, rows cropped evenly: shift the box's rows back.
+        if region is not None:
+            top = (frame.shape[0] - frame.shape[1] * FRAME_SIZE[1] / FRAME_SIZE[0]) / 2
+            region = (region[0], region[1] + top, region[2], region[3] + top)
+        return detect_keyboard(frame, keyboard, driver.model.camera.intrinsics(), driver.camera_pose(), region)
     if detector != "learned":
         raise ValueError(f"unknown detector '{detector}'; choose from {', '.join(DETECTORS)}")
     from .perception.frames import intrinsics, learning_frame

@@ -90,7 +90,7 @@ def _check_detector(detector: str) -> None:
     from .calibrate import DETECTORS
     if detector not in DETECTORS:
         raise InputError(f"--detector must be one of {', '.join(DETECTORS)}, not '{detector}'")
-    if detector == "learned":
+    if detector in ("learned", "hybrid"):
         from .calibrate import learned_detector
         from .model_files import ModelFileError
         try:
@@ -335,10 +335,13 @@ def bench_cmd(keyboard: Annotated[Optional[list[str]], typer.Option("--keyboard"
     rows = []
     start = time.perf_counter()
     import contextlib
+    import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                   console=err, transient=True, disable=as_json) as progress, (
-            ProcessPoolExecutor(jobs) if jobs > 1 else contextlib.nullcontext()) as pool:
+            # Spawned, not forked: a fork of a process whose torch thread pool is running can hang.
+            ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn")) if jobs > 1
+            else contextlib.nullcontext()) as pool:
         task = progress.add_task("bench", total=len(kbs) * len(policies) * len(detectors) * trials)
         for label, kb in kbs:
             for pol in policies:

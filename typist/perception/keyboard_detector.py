@@ -24,6 +24,7 @@ MIN_AREA_FRACTION = 0.01     # of the image; smaller blobs are not a keyboard
 CASE_TOP_BELOW_KEYS_MM = 10.0   # the case top sits about a keycap and a key travel below the key tops
 
 
+REGION_MARGIN = 0.08         # of the learned box's size, added around it before thresholding
 MAX_OUTLINE_FIT_PX = 1.2     # RMS corner error of the pose fit; the right layout fits to < 0.4 px here
 
 
@@ -61,9 +62,27 @@ def eq7_start_points(box: tuple[int, int, int, int]) -> tuple[tuple[float, float
     return (x1 + x2 / 12, y1 + y2 / 2), (x1 + x2 / 2, y1 + y2 / 2)
 
 
-def _outline(frame: np.ndarray) -> np.ndarray:
+def _dark_mask(frame: np.ndarray, region: tuple[int, int, int, int] | None) -> np.ndarray:
+    """Pixels darker than the table: a fixed grey level over the whole frame, or, inside a region the
+    learned detector found (x1, y1, x2, y2 px), Otsu's threshold between the keyboard and what is
+    around it (randomised light and table colours defeat any fixed level)."""
     grey = cv2.cvtColor(frame, cv2.COLOR_RGB2GRAY)
-    mask = (grey < DARK_THRESHOLD).astype(np.uint8) * 255
+    if region is None:
+        return (grey < DARK_THRESHOLD).astype(np.uint8) * 255
+    h, w = grey.shape
+    x1, y1, x2, y2 = region
+    mx, my = (x2 - x1) * REGION_MARGIN, (y2 - y1) * REGION_MARGIN
+    x1, y1 = max(int(x1 - mx), 0), max(int(y1 - my), 0)
+    x2, y2 = min(int(x2 + mx), w), min(int(y2 + my), h)
+    mask = np.zeros_like(grey)
+    level, _ = cv2.threshold(cv2.GaussianBlur(grey[y1:y2, x1:x2], (5, 5), 0), 0, 255,
+                             cv2.THRESH_BINARY + cv2.THRESH_OTSU)
+    mask[y1:y2, x1:x2] = (grey[y1:y2, x1:x2] <= level).astype(np.uint8) * 255
+    return mask
+
+
+def _outline(frame: np.ndarray, region: tuple[int, int, int, int] | None = None) -> np.ndarray:
+    mask = _dark_mask(frame, region)
     mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8))
     contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     if not contours:
@@ -129,10 +148,11 @@ def _order(corners: np.ndarray) -> np.ndarray:
 
 
 def detect_keyboard(frame: np.ndarray, keyboard: Keyboard, intrinsics: np.ndarray,
-                    camera_pose: np.ndarray) -> KeyboardDetection:
+                    camera_pose: np.ndarray, region: tuple[int, int, int, int] | None = None) -> KeyboardDetection:
     """The keyboard's pose in the base frame from one RGB frame, the camera's intrinsics and its
-    pose in the base frame (FK of the head)."""
-    points = _outline(frame)
+    pose in the base frame (FK of the head); `region` (px box, e.g. from the learned detector)
+    restricts the search and adapts the threshold to it."""
+    points = _outline(frame, region)
     x, y, w, h = cv2.boundingRect(points.astype(np.int32))
     corners = _order(_corners(points))
     width, depth = keyboard.case_size[0] / 1000, keyboard.case_size[1] / 1000
