@@ -2,13 +2,16 @@
 
 A model file is a plain dict saved by `torch.save` and read back with `torch.load(weights_only=True)`:
 {"kind": str, "config": {str: int | float | str}, "state_dict": {...}, "meta": {...}}. Nothing in it is
-executable, so a model file from anywhere is safe to load.
+executable, so a model file from anywhere is safe to load. (torch is imported only when a model is
+read or written: every CLI command imports this module for its error type.)
 """
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import torch
+if TYPE_CHECKING:
+    import torch
 
 MODELS_DIR = Path(__file__).resolve().parents[1] / "models"
 
@@ -22,6 +25,8 @@ def model_path(name: str) -> Path:
 
 
 def save_model(path: str | Path, kind: str, config: dict, module: torch.nn.Module, meta: dict | None = None) -> None:
+    import torch
+
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     state = {k: v.detach().cpu().clone() for k, v in module.state_dict().items()}
     torch.save({"kind": kind, "config": dict(config), "state_dict": state, "meta": dict(meta or {})}, path)
@@ -29,6 +34,8 @@ def save_model(path: str | Path, kind: str, config: dict, module: torch.nn.Modul
 
 def load_model(path: str | Path, kind: str, how_to_get: str) -> dict:
     """The saved dict of a model of `kind`; `how_to_get` (a command) goes into the error message."""
+    import torch
+
     path = Path(path)
     if not path.is_file():
         raise ModelFileError(f"model file {path} not found; {how_to_get}")
