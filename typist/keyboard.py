@@ -45,6 +45,8 @@ from functools import cached_property
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 BUILTIN_NAMES: tuple[str, ...] = ("A", "B", "C", "D", "E", "laptop-a", "laptop-b")
 BUILTIN_DIR = Path(__file__).with_name("keyboards")
 TEXT_CHARS = "".join(map(chr, range(32, 127))) + "\n\t"
@@ -167,6 +169,16 @@ def reference_keys(kb: Keyboard) -> tuple[Key, Key]:
         if not kb.named(name):
             raise KeyboardError(f"{kb.name} has no {name.upper()!r} key, needed for calibration")
     return kb.find("a"), kb.find("l")
+
+
+def keyboard_to_base_xy(xy_mm, x: float, y: float, yaw: float) -> np.ndarray:
+    """Keyboard-frame points (mm; x right, y to the back) -> base-frame xy (m), for a keyboard whose
+    frame origin lies at base-frame (x, y) m, turned by `yaw` rad. At yaw 0 the keyboard's right is the
+    robot's -y and its back the robot's +x. The simulator's truth, the camera's estimate and the fitted
+    key frame all place a keyboard this way."""
+    pts = np.atleast_2d(np.asarray(xy_mm, float)) / 1000.0
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.stack([pts[:, 1] * c + pts[:, 0] * s + x, pts[:, 1] * s - pts[:, 0] * c + y], axis=1)
 
 
 def load_keyboard(path: str | Path) -> Keyboard:

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .keyboard import Key, Keyboard
+from .keyboard import Key, Keyboard, keyboard_to_base_xy
 
 FOOTPRINT_MARGIN_MM = 1.5     # a press this close to a key's edge counts as outside it
 PRIOR_WEIGHT = 0.02            # pull towards the reference fit, per mm of offset
@@ -45,9 +45,7 @@ class KeyFrame:
 
     def to_base(self, xy_mm) -> np.ndarray:
         """Keyboard-frame point(s) in mm -> base-frame xy in m."""
-        p = np.atleast_2d(np.asarray(xy_mm, float)) / 1000.0
-        c, s = math.cos(self.yaw), math.sin(self.yaw)
-        return np.stack([self.x + p[:, 1] * c + p[:, 0] * s, self.y + p[:, 1] * s - p[:, 0] * c], axis=1)
+        return keyboard_to_base_xy(xy_mm, self.x, self.y, self.yaw)
 
     def to_keyboard(self, xy_m) -> np.ndarray:
         """Base-frame xy (m) -> keyboard-frame mm."""

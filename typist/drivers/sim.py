@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..keyboard import Keyboard, reference_keys
+from ..keyboard import Keyboard, keyboard_to_base_xy, reference_keys
 from ..robot_model import ARMS, RobotModel, load_robot
 from ._pybullet import p
 from .base import Driver, DriverError, KeyEvent
@@ -57,13 +57,8 @@ class SceneConfig:
 
 
 def keyboard_to_base(pose: ScenePose, xy_mm: np.ndarray) -> np.ndarray:
-    """Keyboard-frame points (mm; x right, y to the back) -> base-frame xy (m). At yaw 0 the
-    keyboard's right is the robot's -y and its back is the robot's +x."""
-    pts = np.atleast_2d(np.asarray(xy_mm, float)) / 1000.0
-    c, s = math.cos(pose.yaw), math.sin(pose.yaw)
-    bx = pts[:, 1] * c + pts[:, 0] * s
-    by = pts[:, 1] * s - pts[:, 0] * c
-    return np.stack([bx + pose.x, by + pose.y], axis=1)
+    """Keyboard-frame points (mm; x right, y to the back) -> base-frame xy (m) at the scene's pose."""
+    return keyboard_to_base_xy(xy_mm, pose.x, pose.y, pose.yaw)
 
 
 def sample_pose(keyboard: Keyboard, seed: int, config: SceneConfig = SceneConfig()) -> ScenePose:

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from ..keyboard import Keyboard
+from ..keyboard import Keyboard, keyboard_to_base_xy
 
 DARK_THRESHOLD = 70          # grey level: keyboard plastic is darker than this, the table is lighter
 MIN_AREA_FRACTION = 0.01     # of the image; smaller blobs are not a keyboard
@@ -48,11 +48,8 @@ class KeyboardDetection:
 
     def to_base(self, xy_mm: np.ndarray, height_mm: float) -> np.ndarray:
         """Keyboard-frame points (mm) at `height_mm` above the table -> base-frame xyz (m)."""
-        pts = np.atleast_2d(np.asarray(xy_mm, float)) / 1000.0
-        c, s = math.cos(self.yaw), math.sin(self.yaw)
-        bx = self.x + pts[:, 1] * c + pts[:, 0] * s
-        by = self.y + pts[:, 1] * s - pts[:, 0] * c
-        return np.stack([bx, by, np.full(len(pts), self.z + height_mm / 1000)], axis=1)
+        xy = keyboard_to_base_xy(xy_mm, self.x, self.y, self.yaw)
+        return np.column_stack([xy, np.full(len(xy), self.z + height_mm / 1000)])
 
 
 def eq7_start_points(box: tuple[int, int, int, int]) -> tuple[tuple[float, float], tuple[float, float]]:

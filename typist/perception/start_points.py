@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..keyboard import Keyboard, reference_keys
+from ..keyboard import Keyboard, keyboard_to_base_xy, reference_keys
 from .frames import pixel_to_plane, project
 from .keyboard_detector import KeyboardDetection, eq7_start_points
 
@@ -27,10 +27,10 @@ def eq7_pixels(box_px: np.ndarray) -> np.ndarray:
 def _case_box(xy: np.ndarray, keyboard: Keyboard, camera_pose: np.ndarray, k: np.ndarray, table_z: float):
     """The image box (x1, y1, x2, y2) of the layout's outer box with its centre at base-frame `xy`,
     squarely facing the robot: the case on the table up to the key tops."""
-    hx, hy = keyboard.case_size[0] / 2000, keyboard.case_size[1] / 2000
+    hx, hy = keyboard.case_size[0] / 2, keyboard.case_size[1] / 2
+    corners = keyboard_to_base_xy([(kx, ky) for kx in (-hx, hx) for ky in (-hy, hy)], xy[0], xy[1], 0.0)
     top = table_z + keyboard.height_mm / 1000
-    # keyboard frame -> base frame at yaw 0: (kx, ky) -> (ky, -kx)
-    pts = np.array([[xy[0] + ky, xy[1] - kx, z] for kx in (-hx, hx) for ky in (-hy, hy) for z in (table_z, top)])
+    pts = np.array([[*c, z] for c in corners for z in (table_z, top)])
     uv = project(pts, camera_pose, k)
     return np.array([uv[:, 0].min(), uv[:, 1].min(), uv[:, 0].max(), uv[:, 1].max()])
 
@@ -61,12 +61,9 @@ def start_points(box_px: np.ndarray, keyboard: Keyboard, camera_pose: np.ndarray
     """Base-frame points on the key-top plane over 'A' (left arm) and 'L' (right arm)."""
     if rule == "fit":
         xy = fit_case_position(box_px, keyboard, camera_pose, k, table_z)
+        keys = keyboard_to_base_xy([key.center for key in reference_keys(keyboard)], xy[0], xy[1], 0.0)
         top = table_z + keyboard.height_mm / 1000
-        out = {}
-        for arm, key in zip(("left", "right"), reference_keys(keyboard)):
-            kx, ky = key.center[0] / 1000, key.center[1] / 1000
-            out[arm] = np.array([xy[0] + ky, xy[1] - kx, top])
-        return out
+        return {arm: np.array([*c, top]) for arm, c in zip(("left", "right"), keys)}
     if rule != "eq7":
         raise ValueError(f"unknown start rule '{rule}'; choose from {', '.join(RULES)}")
     pts = pixel_to_plane(eq7_pixels(box_px), camera_pose, k, table_z + keyboard.height_mm / 1000)
