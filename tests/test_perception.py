@@ -6,11 +6,9 @@ from typist.keyboard import builtin_keyboard
 from typist.perception.cae import Encoder
 from typist.perception.dataset import FrameSet, generate
 from typist.perception.detector import Detector, box_iou
-from typist.perception.frames import CODE_SHAPE, FRAME_SIZE, intrinsics, pixel_to_plane, project
+from typist.perception.frames import BOX_SCALE, CODE_SHAPE, FRAME_SIZE, intrinsics, pixel_to_plane, project
 from typist.perception.start_points import start_points
 from typist.robot_model import load_robot
-
-SCALE = np.array([FRAME_SIZE[0], FRAME_SIZE[1]] * 2)      # box fractions -> pixels
 
 
 @pytest.fixture(scope="module")
@@ -25,7 +23,7 @@ def test_labels_are_consistent(frames, tmp_path):
     kb = frames.boxes[:, 0]
     assert frames.present[:, 0].all() and (kb[:, 2] > kb[:, 0]).all() and (kb[:, 3] > kb[:, 1]).all()
     # The true 'A' and 'L' lie inside the keyboard's box, left of each other as seen from the robot.
-    for px, box in zip(frames.ref_px, kb * SCALE):
+    for px, box in zip(frames.ref_px, kb * BOX_SCALE):
         assert (box[0] <= px[:, 0]).all() and (px[:, 0] <= box[2]).all() and px[0, 0] < px[1, 0]
     assert frames.present[:, 1:].mean() > 0.6        # hands are mostly in view over the keyboard
     # Frames of one scene share the pose; the file round-trips.
@@ -62,7 +60,7 @@ def test_fit_start_points_beat_eq7_on_a_compact_keyboard(frames):
     kb = builtin_keyboard("E")
     errs = {"eq7": [], "fit": []}
     for i in np.flatnonzero(frames.keyboard == "E"):
-        box = frames.boxes[i, 0] * SCALE
+        box = frames.boxes[i, 0] * BOX_SCALE
         for rule in errs:
             pts = start_points(box, kb, frames.camera_pose[i], k, model.table_z, rule)
             errs[rule].append(np.linalg.norm(pts["right"][:2] - frames.ref_base[i, 1, :2]) * 1000)

@@ -53,14 +53,10 @@ def locate_keyboard(driver: Driver, keyboard: Keyboard, detector: str = "opencv"
         return detect_keyboard(driver.camera_frame(), keyboard, driver.model.camera.intrinsics(),
                                driver.camera_pose())
     if detector == "hybrid":
-        from .perception.frames import FRAME_SIZE, learning_frame
+        from .perception.frames import box_in_full_frame, learning_frame
         box = learned_detector()(learning_frame(driver)).keyboard
         frame = driver.camera_frame()
-        region = None if box is None else tuple(box * frame.shape[1] / FRAME_SIZE[0])
-        # The learning frame is the full frame's width, rows cropped evenly: shift the box's rows back.
-        if region is not None:
-            top = (frame.shape[0] - frame.shape[1] * FRAME_SIZE[1] / FRAME_SIZE[0]) / 2
-            region = (region[0], region[1] + top, region[2], region[3] + top)
+        region = None if box is None else box_in_full_frame(box, frame.shape[:2])
         return detect_keyboard(frame, keyboard, driver.model.camera.intrinsics(), driver.camera_pose(), region)
     if detector != "learned":
         raise ValueError(f"unknown detector '{detector}'; choose from {', '.join(DETECTORS)}")

@@ -35,7 +35,7 @@ from ..kinematics import IKError
 from ..motion import HOVER_M, plan_tips, press_once
 from ..perception.cae import Encoder
 from ..perception.detector import Detector
-from ..perception.frames import CODE_SHAPE, FRAME_SIZE, intrinsics, learning_frame
+from ..perception.frames import BOX_SCALE, CODE_SHAPE, intrinsics, learning_frame
 from ..perception.roi import apply_roi
 from ..perception.start_points import RULES, start_points
 from ..robot_model import ARMS
@@ -108,7 +108,7 @@ class ReferenceKeysEnv(gym.Env):
         d.keystrokes()
         # The robot's view with its arms out of the way -> keyboard box -> start points (Eq. 7).
         boxes, _ = self.detector.predict_batch(learning_frame(d)[None])
-        box = boxes[0, 0] * np.array([FRAME_SIZE[0], FRAME_SIZE[1]] * 2)
+        box = boxes[0, 0] * BOX_SCALE
         starts = start_points(box, self.keyboard, d.camera_pose(), intrinsics(d.model.camera),
                               d.model.table_z, self.start_rule)
         self._tips = {arm: starts[arm] + np.array([0.0, 0.0, HOVER_M]) for arm in ARMS}

@@ -7,7 +7,6 @@ code back to the frame; it exists only to train the encoder without labels (mean
 from __future__ import annotations
 
 import math
-import time
 
 import cv2
 import numpy as np
@@ -18,6 +17,7 @@ from ..model_files import SavedNet
 from .dataset import FrameSet
 from .detector import to_tensor
 from .frames import CODE_SHAPE, FRAME_SIZE
+from .training import run_epochs
 
 KIND = "typist-cae"
 HOW_TO_GET = "train one with `typist train --algo cae` (see models/cae.md)"
@@ -81,33 +81,22 @@ def reconstruction_error(enc: Encoder, frames: FrameSet, batch: int = 256) -> di
 
 def train_cae(train: FrameSet, val: FrameSet, epochs: int, seed: int, width: int = 32, batch: int = 32,
               lr: float = 2e-3, log=print) -> tuple[Encoder, list[dict]]:
+    """Adam with a one-cycle schedule on the mean squared reconstruction error."""
     torch.manual_seed(seed)
-    rng = np.random.default_rng(seed)
     net = ConvAutoEncoder(width)
     opt = torch.optim.Adam(net.parameters(), lr=lr)
-    steps = epochs * math.ceil(len(train) / batch)
-    sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=lr, total_steps=steps, pct_start=0.15)
     x_all = to_tensor(train.frames)
-    history = []
-    for epoch in range(epochs):
-        net.train()
-        total, start = 0.0, time.perf_counter()
-        order = rng.permutation(len(train))
-        for i in range(0, len(order), batch):
-            x = x_all[torch.from_numpy(order[i:i + batch])]
-            _, rec = net(x)
-            loss = nn.functional.mse_loss(rec, x)
-            opt.zero_grad()
-            loss.backward()
-            opt.step()
-            sched.step()
-            total += float(loss.detach()) * len(x)
-        enc = Encoder(net)
-        row = {"epoch": epoch + 1, "train_mse": total / len(train), **{
-            f"val_{k}": v for k, v in reconstruction_error(enc, val).items()}, "seconds": time.perf_counter() - start}
-        history.append(row)
-        log(row)
-    return Encoder(net.eval()), history
+
+    def batch_loss(idx: torch.Tensor) -> torch.Tensor:
+        x = x_all[idx]
+        return nn.functional.mse_loss(net(x)[1], x)
+
+    def measure() -> dict:
+        return {f"val_{k}": v for k, v in reconstruction_error(Encoder(net), val).items()}
+
+    history = run_epochs(net, opt, lr, len(train), epochs, batch, np.random.default_rng(seed), batch_loss, measure,
+                         "train_mse", log)
+    return Encoder(net), history
 
 
 def comparison_image(enc: Encoder, frames: np.ndarray, scale: int = 3) -> np.ndarray:

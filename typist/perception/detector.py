@@ -8,8 +8,6 @@ class is its detection.
 """
 from __future__ import annotations
 
-import math
-import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -18,7 +16,8 @@ from torch import nn
 
 from ..model_files import SavedNet
 from .dataset import CLASSES, FrameSet
-from .frames import FRAME_SIZE
+from .frames import BOX_SCALE, FRAME_SIZE
+from .training import run_epochs
 
 KIND = "typist-detector"
 STRIDE = 8
@@ -54,6 +53,15 @@ def to_tensor(frames: np.ndarray) -> torch.Tensor:
     return torch.from_numpy(np.ascontiguousarray(frames)).permute(0, 3, 1, 2).float().div_(255.0)
 
 
+def _cell_boxes(gx: torch.Tensor, gy: torch.Tensor, cell: torch.Tensor, gw: int, gh: int) -> torch.Tensor:
+    """Boxes (..., 4: x1, y1, x2, y2 as fractions) that cells at grid columns `gx` and rows `gy`
+    predict from their outputs `cell` (..., 5: objectness, dx, dy, log w, log h)."""
+    cx = (gx + torch.sigmoid(cell[..., 1])) / gw
+    cy = (gy + torch.sigmoid(cell[..., 2])) / gh
+    w, h = torch.exp(cell[..., 3].clamp(max=1.0)), torch.exp(cell[..., 4].clamp(max=1.0))
+    return torch.stack([cx - w / 2, cy - h / 2, cx + w / 2, cy + h / 2], -1)
+
+
 def decode(raw: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     """Per class: the best cell's box (x1, y1, x2, y2 as fractions) and its probability. B x C x 4, B x C."""
     b, c, _, gh, gw = raw.shape
@@ -61,11 +69,7 @@ def decode(raw: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     best = obj.argmax(-1)
     prob = torch.sigmoid(obj.gather(-1, best[..., None])[..., 0])
     cell = raw.reshape(b, c, 5, -1).gather(-1, best[:, :, None, None].expand(b, c, 5, 1))[..., 0]
-    gy, gx = (best // gw).float(), (best % gw).float()
-    cx = (gx + torch.sigmoid(cell[:, :, 1])) / gw
-    cy = (gy + torch.sigmoid(cell[:, :, 2])) / gh
-    w, h = torch.exp(cell[:, :, 3].clamp(max=1.0)), torch.exp(cell[:, :, 4].clamp(max=1.0))
-    return torch.stack([cx - w / 2, cy - h / 2, cx + w / 2, cy + h / 2], -1), prob
+    return _cell_boxes((best % gw).float(), (best // gw).float(), cell, gw, gh), prob
 
 
 def detection_loss(raw: torch.Tensor, boxes: torch.Tensor, present: torch.Tensor) -> torch.Tensor:
@@ -83,13 +87,9 @@ def detection_loss(raw: torch.Tensor, boxes: torch.Tensor, present: torch.Tensor
     if len(bi) == 0:
         return obj_loss
     cell = raw[bi, ci, :, gy[bi, ci], gx[bi, ci]]            # K x 5
-    pcx = (gx[bi, ci] + torch.sigmoid(cell[:, 1])) / gw
-    pcy = (gy[bi, ci] + torch.sigmoid(cell[:, 2])) / gh
-    pw, ph = torch.exp(cell[:, 3].clamp(max=1.0)), torch.exp(cell[:, 4].clamp(max=1.0))
-    pred = torch.stack([pcx - pw / 2, pcy - ph / 2, pcx + pw / 2, pcy + ph / 2], -1)
+    pred = _cell_boxes(gx[bi, ci], gy[bi, ci], cell, gw, gh)
     true = boxes[bi, ci]
-    scale = torch.tensor([FRAME_SIZE[0], FRAME_SIZE[1]] * 2, dtype=torch.float32)
-    edge_loss = (torch.abs(pred - true) * scale).mean()          # in pixels
+    edge_loss = (torch.abs(pred - true) * torch.tensor(BOX_SCALE, dtype=torch.float32)).mean()   # in pixels
     tw, th = (true[:, 2] - true[:, 0]).clamp(min=1e-3), (true[:, 3] - true[:, 1]).clamp(min=1e-3)
     size_loss = (torch.abs(cell[:, 3] - torch.log(tw)) + torch.abs(cell[:, 4] - torch.log(th))).mean()
     return obj_loss + edge_loss + size_loss
@@ -155,38 +155,25 @@ def box_iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def train_detector(train: FrameSet, val: FrameSet, epochs: int, seed: int, width: int = 32, batch: int = 32,
                    lr: float = 3e-3, log=print) -> tuple[Detector, list[dict]]:
-    """Adam with a cosine schedule; returns the detector and a history of (epoch, loss, val IoU)."""
+    """AdamW with a one-cycle schedule; returns the detector and a history of (epoch, loss, val IoU)."""
     torch.manual_seed(seed)
-    rng = np.random.default_rng(seed)
     net = GridDetector(width)
     opt = torch.optim.AdamW(net.parameters(), lr=lr, weight_decay=1e-4)
-    steps = epochs * math.ceil(len(train) / batch)
-    sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=lr, total_steps=steps, pct_start=0.15)
     x_all, b_all, p_all = to_tensor(train.frames), torch.from_numpy(train.boxes), torch.from_numpy(train.present)
-    history = []
-    for epoch in range(epochs):
-        net.train()
-        order = rng.permutation(len(train))
-        total, start = 0.0, time.perf_counter()
-        for i in range(0, len(order), batch):
-            idx = torch.from_numpy(order[i:i + batch])
-            x = x_all[idx]
-            # Brightness/contrast jitter on top of the rendered randomisation.
-            gain = torch.empty(len(idx), 1, 1, 1).uniform_(0.8, 1.2)
-            bias = torch.empty(len(idx), 1, 1, 1).uniform_(-0.08, 0.08)
-            loss = detection_loss(net((x * gain + bias).clamp(0, 1)), b_all[idx], p_all[idx])
-            opt.zero_grad()
-            loss.backward()
-            opt.step()
-            sched.step()
-            total += float(loss.detach()) * len(idx)
-        det = Detector(net)
-        iou = keyboard_iou(det, val)
-        row = {"epoch": epoch + 1, "loss": total / len(train), "val_iou_mean": float(iou.mean()),
-               "val_iou_p05": float(np.quantile(iou, 0.05)), "seconds": time.perf_counter() - start}
-        history.append(row)
-        log(row)
-    return Detector(net.eval()), history
+
+    def batch_loss(idx: torch.Tensor) -> torch.Tensor:
+        # Brightness/contrast jitter on top of the rendered randomisation.
+        gain = torch.empty(len(idx), 1, 1, 1).uniform_(0.8, 1.2)
+        bias = torch.empty(len(idx), 1, 1, 1).uniform_(-0.08, 0.08)
+        return detection_loss(net((x_all[idx] * gain + bias).clamp(0, 1)), b_all[idx], p_all[idx])
+
+    def measure() -> dict:
+        iou = keyboard_iou(Detector(net), val)
+        return {"val_iou_mean": float(iou.mean()), "val_iou_p05": float(np.quantile(iou, 0.05))}
+
+    history = run_epochs(net, opt, lr, len(train), epochs, batch, np.random.default_rng(seed), batch_loss, measure,
+                         "loss", log)
+    return Detector(net), history
 
 
 def keyboard_iou(det: Detector, frames: FrameSet, batch: int = 256) -> np.ndarray:

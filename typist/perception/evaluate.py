@@ -7,7 +7,7 @@ from ..keyboard import builtin_keyboard
 from ..robot_model import load_robot
 from .dataset import FrameSet
 from .detector import Detector, box_iou
-from .frames import FRAME_SIZE, intrinsics
+from .frames import BOX_SCALE, intrinsics
 from .start_points import RULES, start_points
 
 IOU_GOAL = 0.9
@@ -20,9 +20,8 @@ def evaluate_detector(det: Detector, frames: FrameSet, table_z: float, batch: in
     (mm, keyboard plane) of the start points over 'A' and 'L' that each rule gives from the detected
     box, beside the same from the true box. Start points are measured on the home frames only."""
     k = intrinsics(load_robot().camera)
-    scale = np.array([FRAME_SIZE[0], FRAME_SIZE[1]] * 2)
-    pred = np.concatenate([det.predict_batch(frames.frames[i:i + batch])[0] for i in range(0, len(frames), batch)])
-    prob = np.concatenate([det.predict_batch(frames.frames[i:i + batch])[1] for i in range(0, len(frames), batch)])
+    outputs = [det.predict_batch(frames.frames[i:i + batch]) for i in range(0, len(frames), batch)]
+    pred, prob = (np.concatenate(parts) for parts in zip(*outputs))
     iou = box_iou(pred, frames.boxes)
     errors = {(src, rule): np.zeros((len(frames), 2)) for src in ("detected", "true") for rule in RULES}
     keyboards = {}
@@ -31,7 +30,7 @@ def evaluate_detector(det: Detector, frames: FrameSet, table_z: float, batch: in
         kb = keyboards.setdefault(name, builtin_keyboard(name))
         for src, box in (("detected", pred[i, 0]), ("true", frames.boxes[i, 0])):
             for rule in RULES:
-                pts = start_points(box * scale, kb, frames.camera_pose[i], k, table_z, rule)
+                pts = start_points(box * BOX_SCALE, kb, frames.camera_pose[i], k, table_z, rule)
                 errors[src, rule][i] = [np.linalg.norm(pts[arm][:2] - frames.ref_base[i, j, :2]) * 1000
                                         for j, arm in enumerate(("left", "right"))]
     rows = []

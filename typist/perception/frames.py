@@ -15,6 +15,7 @@ from ..robot_model import CameraSpec
 
 FRAME_SIZE = (136, 80)         # W, H
 CODE_SHAPE = (40, 68)          # H, W: Table 2's input
+BOX_SCALE = np.array([FRAME_SIZE[0], FRAME_SIZE[1]] * 2)    # boxes as fractions (x1, y1, x2, y2) -> pixels
 
 
 def learning_frame(driver: Driver) -> np.ndarray:
@@ -48,3 +49,12 @@ def pixel_to_plane(uv: np.ndarray, camera_pose: np.ndarray, k: np.ndarray, z: fl
     t = (z - origin[2]) / rays[:, 2]
     return origin + rays * t[:, None]
 
+
+
+def box_in_full_frame(box_px: np.ndarray, full_shape: tuple[int, int]) -> tuple[float, float, float, float]:
+    """A box in a learning frame (px) -> the same box in the full camera frame of `full_shape` (H, W):
+    the learning frame is the full width scaled down, with rows cropped evenly (drivers.base.fit_frame)."""
+    h, w = full_shape
+    top = (h - w * FRAME_SIZE[1] / FRAME_SIZE[0]) / 2
+    x1, y1, x2, y2 = (float(v) * w / FRAME_SIZE[0] for v in box_px)
+    return x1, y1 + top, x2, y2 + top
