@@ -7,6 +7,7 @@ finger extends at a time.
 """
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -84,7 +85,7 @@ def press_once(driver: Driver, arm: str, actuation_m: float, hold: bool = False,
     start = driver.time()
     event, tip, ext, others = None, None, 0.0, []
     stroke = driver.model.press_stroke
-    history = []        # (time, extension): a stalled finger stops extending
+    history = deque()   # (time, extension), oldest first: a stalled finger stops extending
     while driver.time() - start < PRESS_TIMEOUT_S:
         driver.advance(driver.control_dt)
         for ev in driver.keystrokes():
@@ -96,10 +97,12 @@ def press_once(driver: Driver, arm: str, actuation_m: float, hold: bool = False,
                 others.append(ev)
         now, extension = driver.time(), driver.press_extension(arm)
         history.append((now, extension))
+        while len(history) > 1 and now - history[1][0] >= STALL_WINDOW_S:
+            history.popleft()   # history[0]: the newest sample at least a window old, once there is one
         if event is not None or extension > stroke - 5e-4:
             break
-        past = [e for t, e in history if now - t >= STALL_WINDOW_S]
-        if past and now - start > STALL_WINDOW_S * 2 and extension - past[-1] < STALL_TRAVEL_M:
+        then, before = history[0]
+        if now - then >= STALL_WINDOW_S and now - start > STALL_WINDOW_S * 2 and extension - before < STALL_TRAVEL_M:
             break
     if not hold:
         driver.release(arm)

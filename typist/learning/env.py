@@ -175,7 +175,6 @@ class ReferenceKeysEnv(gym.Env):
     # -- what the robot sees --------------------------------------------------------------------
     def _observe(self) -> np.ndarray:
         frame = learning_frame(self.driver)
-        self._frame = frame
         if self.observation_kind == "pixels":
             grey = cv2.cvtColor(frame, cv2.COLOR_RGB2GRAY)
             small = cv2.resize(grey, (CODE_SHAPE[1], CODE_SHAPE[0]), interpolation=cv2.INTER_AREA)
