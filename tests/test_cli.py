@@ -41,6 +41,11 @@ def no_robot(monkeypatch):
     (["dataset", "--out", "frames.npz", "--frames", "0"], "--frames must be a positive number"),
     (["train", "--algo", "ppo", "--data", "a.npz", "--val", "b.npz"], "--algo must be one of"),
     (["train", "--algo", "cae", "--data", "/no/such.npz", "--val", "/no/such.npz"], "frames file /no/such.npz not found"),
+    (["train", "--algo", "detector"], "needs --data and --val"),
+    (["train", "--algo", "hddpg", "--episodes", "0"], "--episodes must be a positive number"),
+    (["train", "--algo", "dql", "--config", "/no/such.yaml"], "cannot read config"),
+    (["train", "--algo", "ddpg", "--resume", "--out", "/no/such/ddpg.pt"], "no checkpoint"),
+    (["bench", "--chart", "fig.svg"], "--chart must name a .png file"),
 ])
 def test_bad_input_is_one_line_and_exit_2(capsys, tmp_path, no_robot, args, message):
     bad = tmp_path / "bad.json"
@@ -66,7 +71,7 @@ def test_type_json_contract(capsys):
 
 
 def test_calibrate_json_contract(capsys):
-    code, out, err = run(capsys, "calibrate", "--keyboard", "laptop-b", "--json", "--seed", "1")
+    code, out, err = run(capsys, "calibrate", "--keyboard", "laptop-b", "--json", "--seed", "1", "--policy", "scripted")
     assert code == 0, err
     payload = json.loads(out)
     assert payload["success"] is True
@@ -76,13 +81,47 @@ def test_calibrate_json_contract(capsys):
 
 
 def test_bench_json_contract(capsys):
-    code, out, err = run(capsys, "bench", "--keyboard", "E", "--trials", "2", "--json", "--seed", "7")
+    code, out, err = run(capsys, "bench", "--keyboard", "E", "--trials", "2", "--json", "--seed", "7",
+                         "--policy", "scripted")
     assert code == 0, err
     payload = json.loads(out)
     (row,) = payload["rows"]
     assert row["keyboard"] == "E" and row["policy"] == "scripted" and row["trials"] == 2
     assert 0 <= row["success_rate"] <= 1 and row["mean_error_mm"] >= 0
     assert row["seeds"] == [7, 8] and payload["seed"] == 7
+    assert row["detector"] == "opencv" and payload["paper"]["simulation_average"]["hddpg"] == 0.9614
+
+
+def test_bench_compares_policies_with_the_paper_and_draws_fig_8(capsys, tmp_path):
+    chart = tmp_path / "fig8.png"
+    code, out, err = run(capsys, "bench", "--keyboard", "A", "--trials", "1", "--policy", "hddpg",
+                         "--policy", "scripted", "--chart", str(chart))
+    assert code == 0, err
+    assert "hddpg (paper)" in out and "92.00% real" in out and "96.14% sim" in out
+    assert chart.stat().st_size > 5_000
+
+
+def test_missing_policy_model_is_a_clear_error_before_moving(capsys, monkeypatch, tmp_path, no_robot):
+    import typist.model_files as model_files
+    from typist.policies import get_policy
+    monkeypatch.setattr(model_files, "MODELS_DIR", tmp_path)
+    get_policy.cache_clear()
+    try:
+        code, out, err = run(capsys, "calibrate", "--policy", "ddpg")
+    finally:
+        get_policy.cache_clear()
+    assert code == 2
+    assert "model file" in err and "not found" in err and "typist train --algo ddpg" in err
+    assert len([line for line in err.splitlines() if line.strip()]) == 1
+
+
+def test_calibrate_with_the_shipped_hddpg(capsys):
+    """The default policy is the trained HDDPG; these seeds are the first three of the bench's row."""
+    for seed in (0, 1, 2):
+        code, out, err = run(capsys, "calibrate", "--keyboard", "C", "--json", "--seed", str(seed))
+        payload = json.loads(out)
+        assert payload["policy"] == "hddpg"
+        assert code == 0 and payload["success"] and payload["pressed"] == {"left": "a", "right": "l"}, payload
 
 
 def test_record_writes_a_video(capsys, tmp_path):
@@ -106,7 +145,7 @@ def test_a_missing_detector_model_says_how_to_train_one(capsys, monkeypatch, no_
     monkeypatch.setattr(Detector, "default_file", "no-such-detector.pt")
     calibrate.learned_detector.cache_clear()
     try:
-        code, out, err = run(capsys, "calibrate", "--detector", "learned")
+        code, out, err = run(capsys, "calibrate", "--detector", "learned", "--policy", "scripted")
     finally:
         calibrate.learned_detector.cache_clear()
     assert code == 2 and out == ""

@@ -123,7 +123,7 @@ def test_same_seed_same_episode():
     try:
         oa, ia = a.reset(seed=11)
         ob, ib = b.reset(seed=11)
-        assert np.array_equal(oa, ob) and ia == ib
+        assert np.array_equal(oa, ob) and np.array_equal(ia.pop("critic_state"), ib.pop("critic_state")) and ia == ib
         act = np.array([0.3, -0.2, 0, 0.1, 0.5, 0], np.float32)
         assert np.array_equal(a.step(act)[0], b.step(act)[0])
     finally:

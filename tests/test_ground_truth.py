@@ -13,7 +13,9 @@ from typist.typewriter import type_text
 
 PACKAGE = Path(__file__).resolve().parents[1] / "typist"
 TYPING_PATH = ["calibrate.py", "typewriter.py", "motion.py", "keyframe.py", "editor.py", "policies.py",
-               "perception/keyboard_detector.py", "drivers/base.py"]
+               "perception/keyboard_detector.py", "drivers/base.py", "learning/observation.py",
+               "learning/networks.py", "learning/wrappers.py", "perception/frames.py", "perception/start_points.py",
+               "perception/detector.py", "perception/cae.py", "perception/roi.py"]
 
 
 class Tripwire:
@@ -38,6 +40,24 @@ def test_calibrate_and_type_with_the_ground_truth_cut_off(sim):
     with pytest.raises(AssertionError, match="read the ground truth"):
         truth.key_centre(0)
     world._truth = saved
+
+
+@pytest.mark.parametrize("policy", ["hddpg", "ddpg", "dql"])
+def test_learned_policies_calibrate_with_the_ground_truth_cut_off(sim, policy):
+    """The trained agents see only camera frames: with the truth behind a tripwire they still run (and
+    press exactly as they do with it, same seed)."""
+    kb = builtin_keyboard("D")
+    runs = []
+    for cut in (False, True):
+        driver, _ = sim(kb, seed=5)
+        world = driver._world
+        saved = world._truth
+        if cut:
+            world._truth = Tripwire()
+        cal = calibrate(driver, kb, get_policy(policy))
+        world._truth = saved
+        runs.append((cal.pressed, {a: None if r.tip is None else r.tip.round(6).tolist() for a, r in cal.presses.items()}))
+    assert runs[0] == runs[1]
 
 
 @pytest.mark.parametrize("module", TYPING_PATH)

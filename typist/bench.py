@@ -45,8 +45,65 @@ class BenchRow:
         }
 
 
+# The paper's figures (Fig. 8 gives only the simulation averages in numbers; Table 4 the real robot's
+# per object, its "DRL" column being the DQL baseline).
+PAPER = {
+    "simulation_average": {"hddpg": 0.9614, "ddpg": 0.94, "dql": 0.9285},
+    "real_robot": {"A": {"hddpg": 0.92, "ddpg": 0.85, "dql": 0.85}, "B": {"hddpg": 0.92, "ddpg": 0.86, "dql": 0.89},
+                   "C": {"hddpg": 0.90, "ddpg": 0.89, "dql": 0.88}, "D": {"hddpg": 0.93, "ddpg": 0.90, "dql": 0.84},
+                   "E": {"hddpg": 0.94, "ddpg": 0.90, "dql": 0.88}},
+    "real_robot_average": {"hddpg": 0.922, "ddpg": 0.88, "dql": 0.868},
+}
+
+
+def comparison_rows(rows: list[dict]) -> tuple[list[str], list[list[str]]]:
+    """A Table-4-like grid: one line per object, our success per policy and the paper's beside it
+    (real robot per object; the last line the averages, against the paper's simulation averages)."""
+    policies = list(dict.fromkeys(r["policy"] for r in rows))
+    objects = list(dict.fromkeys(r["keyboard"] for r in rows))
+    paper_cols = [p for p in policies if p in PAPER["simulation_average"]]
+    header = ["object", *[f"{p} (typist)" for p in policies], *[f"{p} (paper)" for p in paper_cols]]
+    cell = {(r["keyboard"], r["policy"]): r["success_rate"] for r in rows}
+
+    def pct(v):
+        return "-" if v is None else f"{v * 100:.2f}%"
+    body = []
+    for obj in objects:
+        real = PAPER["real_robot"].get(obj, {})
+        body.append([obj, *[pct(cell.get((obj, p))) for p in policies],
+                     *[(pct(real[p]) + " real") if p in real else "-" for p in paper_cols]])
+    means = [np.mean([cell[(o, p)] for o in objects if cell.get((o, p)) is not None]) for p in policies]
+    body.append(["average", *[pct(m) for m in means],
+                 *[pct(PAPER["simulation_average"][p]) + " sim" for p in paper_cols]])
+    return header, body
+
+
+def bench_chart(rows: list[dict], path, title: str = "") -> None:
+    """Grouped bars like the paper's Fig. 8: success per object, one bar per policy."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    policies = list(dict.fromkeys(r["policy"] for r in rows))
+    objects = list(dict.fromkeys(r["keyboard"] for r in rows))
+    cell = {(r["keyboard"], r["policy"]): r["success_rate"] or 0.0 for r in rows}
+    fig, ax = plt.subplots(figsize=(9, 4.5), dpi=110)
+    width = 0.8 / len(policies)
+    for i, pol in enumerate(policies):
+        xs = np.arange(len(objects)) + (i - (len(policies) - 1) / 2) * width
+        ax.bar(xs, [100 * cell.get((o, pol), 0.0) for o in objects], width, label=pol)
+    ax.set_xticks(np.arange(len(objects)), objects)
+    ax.set_ylabel("success rate (%)")
+    ax.set_ylim(0, 105)
+    ax.set_title("calibration success per object" + (f" ({title})" if title else ""))
+    ax.grid(axis="y", alpha=0.3)
+    ax.legend(loc="lower right")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
 def run_trial(keyboard: Keyboard, policy_name: str, seed: int, yaw_range_deg: float = 5.0,
-              detector: str = "opencv", randomize: bool = False):
+              detector: str | None = None, randomize: bool = False):
     """One calibration on a fresh scene; returns (success, per-arm errors, sim seconds). A keyboard
     the camera could not find, or keys the arms could not reach, is a failed trial (no presses)."""
     driver, truth = sim.open_sim(keyboard, seed, yaw_range_deg, randomize=randomize)
@@ -60,11 +117,12 @@ def run_trial(keyboard: Keyboard, policy_name: str, seed: int, yaw_range_deg: fl
 
 
 def bench_row(keyboard: Keyboard, label: str, policy_name: str, trials: int, seed: int,
-              yaw_range_deg: float = 5.0, on_trial=None, pool=None, detector: str = "opencv",
+              yaw_range_deg: float = 5.0, on_trial=None, pool=None, detector: str | None = None,
               randomize: bool = False) -> BenchRow:
     """One row: `trials` calibrations on seeds seed..seed+trials-1, in `pool` (an executor) if given.
     Results are gathered in seed order, so a row is the same however many processes ran it."""
     start = time.perf_counter()
+    detector = detector or get_policy(policy_name).detector
     successes, errors, misses, sim_total = 0, [], 0, 0.0
     args = [(keyboard, policy_name, seed + i, yaw_range_deg, detector, randomize) for i in range(trials)]
     results = (pool.map(run_trial, *zip(*args)) if pool is not None else (run_trial(*a) for a in args))

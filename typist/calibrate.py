@@ -14,7 +14,7 @@ import numpy as np
 from .drivers.base import Driver, KeyEvent
 from .keyboard import Keyboard, reference_keys
 from .keyframe import KeyFrame, KeyFrameError, from_reference_presses
-from .motion import HOVER_M, PressResult, move_tips_and_wait, press_once
+from .motion import PressResult
 from .perception.keyboard_detector import DetectionError, KeyboardDetection, detect_keyboard
 from .policies import ReferencePolicy
 
@@ -75,18 +75,17 @@ def learned_detector():
     return Detector.load()
 
 
-def calibrate(driver: Driver, keyboard: Keyboard, policy: ReferencePolicy, detector: str = "opencv") -> Calibration:
+def calibrate(driver: Driver, keyboard: Keyboard, policy: ReferencePolicy, detector: str | None = None) -> Calibration:
+    """`detector` None: the one the policy expects (the learned policies trained on the learned one's starts)."""
     start = driver.time()
     key_a, key_l = reference_keys(keyboard)
     go_home(driver)
     driver.keystrokes()                     # forget anything before calibration
-    detection = locate_keyboard(driver, keyboard, detector)
-    points = policy.press_points(keyboard, detection)
-    est_top = detection.z + keyboard.height_mm / 1000
-    targets = {arm: np.array([*points[arm], est_top + HOVER_M]) for arm in points}
-    move_tips_and_wait(driver, targets)
+    detection = locate_keyboard(driver, keyboard, detector or policy.detector)
+    pressed = policy.press_reference_keys(driver, keyboard, detection)
+    idle = [arm for arm in ("left", "right") if arm not in pressed]
+    presses = {arm: pressed.get(arm) or PressResult(arm, None, None, 0.0, []) for arm in ("left", "right")}
     act = keyboard.actuation_mm / 1000
-    presses = {arm: press_once(driver, arm, act) for arm in ("left", "right")}
     events = [ev for r in presses.values() for ev in r.events]
     expected = {"left": key_a, "right": key_l}
     extra_downs = [ev for r in presses.values() for ev in r.other_events if ev.down]
@@ -104,6 +103,8 @@ def calibrate(driver: Driver, keyboard: Keyboard, policy: ReferencePolicy, detec
             if success:     # 'A' and 'L' themselves lie at the wrong spacing: the layout is wrong
                 raise
             reason = (f"pressed {kl.name!r} and {kr.name!r}, whose spacing does not fit the layout either")
+    elif idle:
+        reason = f"the policy did not press with the {' and '.join(idle)} arm"
     else:
         reason = "a reference press registered no key" if len(hit) < 2 else "both arms pressed the same key"
     if not success and not reason:

@@ -44,7 +44,7 @@ JsonOpt = Annotated[bool, typer.Option("--json", help="Print exactly one JSON ob
 KeyboardOpt = Annotated[Optional[str], typer.Option(
     "--keyboard", help=f"Built-in keyboard: {', '.join(BUILTIN_NAMES)} (after the paper's Table 3).")]
 KeyboardFileOpt = Annotated[Optional[Path], typer.Option("--keyboard-file", help="Any keyboard-layout-editor JSON file.")]
-PolicyOpt = Annotated[str, typer.Option("--policy", help="Reference-key policy: scripted (learned ones once trained).")]
+PolicyOpt = Annotated[str, typer.Option("--policy", help="Reference-key policy: hddpg (the paper's, trained), ddpg, dql or scripted (no learning).")]
 YawOpt = Annotated[float, typer.Option("--yaw-range", help="Keyboard yaw range in degrees, +-, up to 15.")]
 GuiOpt = Annotated[bool, typer.Option("--gui", help="Show the PyBullet window (needs a display).")]
 RecordOpt = Annotated[Optional[Path], typer.Option("--record", help="Write a video of the run (FILE.mp4).")]
@@ -52,7 +52,7 @@ ViewOpt = Annotated[str, typer.Option("--view", help="Video view: overview or he
 RobotOpt = Annotated[str, typer.Option("--robot", help="sim (PyBullet, default) or thormang3 (the real robot).")]
 BridgeOpt = Annotated[str, typer.Option("--rosbridge", help="thormang3: rosbridge HOST:PORT.")]
 KeyDevOpt = Annotated[Optional[str], typer.Option("--key-device", help="thormang3: the keyboard's /dev/input/eventN.")]
-DetectorOpt = Annotated[str, typer.Option("--detector", help="Keyboard detector for calibration: opencv (outline + layout) or learned (models/detector.pt).")]
+DetectorOpt = Annotated[Optional[str], typer.Option("--detector", help="Keyboard detector for calibration: opencv (outline + layout), learned (models/detector.pt) or hybrid; default the policy's own (learned for the agents, opencv for scripted).")]
 RandomizeOpt = Annotated[bool, typer.Option("--randomize", help="Simulator: randomise light, colours, camera mounting, noise and blur.")]
 
 
@@ -195,17 +195,18 @@ def _try_calibrate(driver, kb, policy, detector):
 
 
 @app.command("calibrate")
-def calibrate_cmd(keyboard: KeyboardOpt = None, keyboard_file: KeyboardFileOpt = None, policy: PolicyOpt = "scripted",
+def calibrate_cmd(keyboard: KeyboardOpt = None, keyboard_file: KeyboardFileOpt = None, policy: PolicyOpt = "hddpg",
                   seed: SeedOpt = 0, yaw_range: YawOpt = 5.0, as_json: JsonOpt = False, gui: GuiOpt = False,
                   record: RecordOpt = None, view: ViewOpt = "overview", robot: RobotOpt = "sim",
                   rosbridge: BridgeOpt = "localhost:9090", key_device: KeyDevOpt = None,
-                  detector: DetectorOpt = "opencv", randomize: RandomizeOpt = False) -> None:
+                  detector: DetectorOpt = None, randomize: RandomizeOpt = False) -> None:
     """Find the keyboard, press 'A' (left arm) and 'L' (right arm), fit the key frame."""
     from .policies import get_policy
     from .scoring import frame_error, press_errors_mm
     kb = _keyboard(keyboard, keyboard_file)
     pol = get_policy(policy)
     _check_yaw(yaw_range)
+    detector = detector or pol.detector
     _check_detector(detector)
     with _session(robot, kb, seed, yaw_range, gui, rosbridge, key_device, record, view,
                   randomize=randomize) as (driver, truth):
@@ -243,7 +244,7 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
              record: RecordOpt = None, view: ViewOpt = "overview", robot: RobotOpt = "sim",
              rosbridge: BridgeOpt = "localhost:9090", key_device: KeyDevOpt = None,
              escapes: Annotated[bool, typer.Option("--escapes", help="Read \\n, \\t and \\\\ in TEXT as newline, tab, backslash.")] = False,
-             detector: DetectorOpt = "opencv", randomize: RandomizeOpt = False) -> None:
+             detector: DetectorOpt = None, randomize: RandomizeOpt = False) -> None:
     """Calibrate, then type TEXT, checking every keystroke; reports what the computer received."""
     from .drivers.base import DriverError
     from .editor import Editor
@@ -260,6 +261,7 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
     plan_strokes(kb, text)              # characters the keyboard cannot type: error before moving
     pol = get_policy(policy)
     _check_yaw(yaw_range)
+    detector = detector or pol.detector
     _check_detector(detector)
     editor = Editor(kb)
     writer, report = None, None
@@ -310,15 +312,16 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
 @app.command("bench")
 def bench_cmd(keyboard: Annotated[Optional[list[str]], typer.Option("--keyboard", help="Built-in keyboard (repeatable; default all seven).")] = None,
               keyboard_file: Annotated[Optional[list[Path]], typer.Option("--keyboard-file", help="KLE file (repeatable).")] = None,
-              policy: Annotated[Optional[list[str]], typer.Option("--policy", help="Policy (repeatable; default scripted).")] = None,
+              policy: Annotated[Optional[list[str]], typer.Option("--policy", help="Policy (repeatable; default the paper's three agents and scripted).")] = None,
               trials: Annotated[int, typer.Option("--trials", help="Calibration trials per keyboard and policy.")] = 60,
               seed: SeedOpt = 0, yaw_range: YawOpt = 5.0, as_json: JsonOpt = False,
               jobs: Annotated[int, typer.Option("--jobs", help="Processes running trials in parallel.")] = 1,
-              detector: Annotated[Optional[list[str]], typer.Option("--detector", help="Keyboard detector (repeatable; default opencv): opencv or learned.")] = None,
-              randomize: RandomizeOpt = False) -> None:
+              detector: Annotated[Optional[list[str]], typer.Option("--detector", help="Keyboard detector (repeatable; default each policy's own: learned for the agents, opencv for scripted).")] = None,
+              randomize: RandomizeOpt = False,
+              chart: Annotated[Optional[Path], typer.Option("--chart", help="Write a bar chart of success per keyboard and policy (FILE.png, like the paper's Fig. 8).")] = None) -> None:
     """Calibration success rate and press error per keyboard and policy (trial i uses seed + i)."""
-    from .bench import bench_row
-    from .policies import get_policy
+    from .bench import PAPER, bench_chart, bench_row, comparison_rows
+    from .policies import LEARNED, SCRIPTED, get_policy
     if trials <= 0:
         raise InputError(f"--trials must be a positive number, not {trials}")
     if jobs <= 0:
@@ -328,10 +331,13 @@ def bench_cmd(keyboard: Annotated[Optional[list[str]], typer.Option("--keyboard"
     kbs += [(str(p), load_keyboard(p)) for p in (keyboard_file or [])]
     for _, kb in kbs:
         reference_keys(kb)
-    policies = [get_policy(p).name for p in (policy or ["scripted"])]
-    detectors = detector or ["opencv"]
+    if chart is not None and chart.suffix.lower() != ".png":
+        raise InputError(f"--chart must name a .png file, not {chart}")
+    policies = [get_policy(p).name for p in (policy or [*LEARNED, *SCRIPTED])]
+    detectors = detector or [None]
     for name in detectors:
-        _check_detector(name)
+        if name is not None:
+            _check_detector(name)
     rows = []
     start = time.perf_counter()
     import contextlib
@@ -346,12 +352,17 @@ def bench_cmd(keyboard: Annotated[Optional[list[str]], typer.Option("--keyboard"
         for label, kb in kbs:
             for pol in policies:
                 for det in detectors:
+                    det = det or get_policy(pol).detector
                     progress.update(task, description=f"{label} / {pol} / {det}")
                     rows.append(bench_row(kb, label, pol, trials, seed, yaw_range, on_trial=lambda: progress.advance(task),
                                           pool=pool, detector=det, randomize=randomize))
     total = time.perf_counter() - start
     payload = {"rows": [r.as_dict() for r in rows], "seed": seed, "trials": trials, "yaw_range_deg": yaw_range,
-               "randomize": randomize, "jobs": jobs, "seconds": round(total, 2)}
+               "randomize": randomize, "jobs": jobs, "seconds": round(total, 2), "paper": PAPER}
+    if chart is not None:
+        bench_chart(payload["rows"], chart, title=f"{trials} trials per bar, seeds {seed}..{seed + trials - 1}"
+                    f"{', randomised looks' if randomize else ''}")
+        payload["chart"] = str(chart)
     _emit(as_json, payload)
     if not as_json:
         t = Table(title=f"calibration bench: {trials} trials each, seeds {seed}..{seed + trials - 1}, yaw +-{yaw_range:g} deg"
@@ -362,7 +373,16 @@ def bench_cmd(keyboard: Annotated[Optional[list[str]], typer.Option("--keyboard"
             t.add_row(r["keyboard"], r["policy"], r["detector"], f"{r['success_rate'] * 100:.2f}%", str(r["mean_error_mm"]),
                       str(r["max_error_mm"]), str(r["misses"]), f"{r['seconds']:.1f}")
         out.print(t)
-        out.print(f"bench took {total:.1f} s")
+        header, body = comparison_rows(payload["rows"])
+        if len(header) > 1:
+            t = Table(title="success per object, typist (simulation) beside the paper (Fig. 8: simulation averages; "
+                            "Table 4: real robot)")
+            for col in header:
+                t.add_column(col, justify="right" if col != "object" else "left")
+            for r in body:
+                t.add_row(*r)
+            out.print(t)
+        out.print(f"bench took {total:.1f} s{'; chart: ' + str(chart) if chart else ''}")
 
 
 @app.command("dataset")
@@ -396,19 +416,29 @@ def dataset_cmd(out_file: Annotated[Path, typer.Option("--out", help="Where to w
                   f"(hands visible: left {payload['hands_visible'][0]:.0%}, right {payload['hands_visible'][1]:.0%})")
 
 
-TRAINABLE = ("detector", "cae")
+PERCEPTION_MODELS = ("detector", "cae")
+
+
+def _agent_names() -> tuple[str, ...]:
+    from .learning.config import ALGOS
+    return ALGOS
 
 
 @app.command("train")
-def train_cmd(algo: Annotated[str, typer.Option("--algo", help=f"What to train: {', '.join(TRAINABLE)}.")],
-              data: Annotated[Path, typer.Option("--data", help="Training frames (from `typist dataset`).")],
-              val: Annotated[Path, typer.Option("--val", help="Held-out frames for the figures.")],
-              epochs: Annotated[int, typer.Option("--epochs", help="Passes over the training frames.")] = 30,
+def train_cmd(algo: Annotated[str, typer.Option("--algo", help="What to train: detector, cae (from frames) or an agent: hddpg, ddpg, dql (in the environment).")],
+              data: Annotated[Optional[Path], typer.Option("--data", help="detector/cae: training frames (from `typist dataset`).")] = None,
+              val: Annotated[Optional[Path], typer.Option("--val", help="detector/cae: held-out frames for the figures.")] = None,
+              epochs: Annotated[int, typer.Option("--epochs", help="detector/cae: passes over the training frames.")] = 30,
+              episodes: Annotated[Optional[int], typer.Option("--episodes", help="Agents: training episodes (default: the config's).")] = None,
+              resume: Annotated[bool, typer.Option("--resume", help="Agents: go on from the last checkpoint beside --out.")] = False,
+              config: Annotated[Optional[Path], typer.Option("--config", help="Agents: a yaml overriding settings of learning/configs/ALGO.yaml.")] = None,
               out_file: Annotated[Optional[Path], typer.Option("--out", help="Model file (default models/ALGO.pt).")] = None,
               seed: SeedOpt = 0, as_json: JsonOpt = False) -> None:
-    """Train the detector or the CAE on dataset frames; writes the model and its figures (MODEL.json)."""
-    if algo not in TRAINABLE:
-        raise InputError(f"--algo must be one of {', '.join(TRAINABLE)}, not '{algo}'")
+    """Train a model: the detector or the CAE on dataset frames, or a reference-key agent in the environment."""
+    if algo not in PERCEPTION_MODELS:
+        return _train_agent(algo, episodes, resume, config, out_file, seed, as_json)
+    if data is None or val is None:
+        raise InputError(f"--algo {algo} needs --data and --val (frames from `typist dataset`)")
     if epochs <= 0:
         raise InputError(f"--epochs must be a positive number, not {epochs}")
     for path in (data, val):
@@ -461,6 +491,57 @@ def train_cmd(algo: Annotated[str, typer.Option("--algo", help=f"What to train: 
         else:
             out.print(f"reconstruction on held-out frames: MSE {figures['val']['mse']:.5f}, "
                       f"PSNR {figures['val']['psnr_db']:.2f} dB")
+
+
+def _train_agent(algo, episodes, resume, config, out_file, seed, as_json) -> None:
+    """`typist train --algo hddpg|ddpg|dql`: episodes in the environment, a progress bar, the log, the model."""
+    if algo not in _agent_names():
+        raise InputError(f"--algo must be one of {', '.join(PERCEPTION_MODELS + _agent_names())}, not '{algo}'")
+    from .learning.config import ConfigError, load_config
+    try:
+        cfg = load_config(algo, config)
+    except ConfigError as e:
+        raise InputError(str(e)) from None
+    episodes = cfg["episodes"] if episodes is None else episodes
+    if episodes <= 0:
+        raise InputError(f"--episodes must be a positive number, not {episodes}")
+    from .model_files import model_path
+    out_file = out_file or model_path(f"{algo}.pt")
+    ckpt = out_file.with_suffix(".ckpt") / "state.pt"
+    if resume and not ckpt.is_file():
+        raise InputError(f"--resume: no checkpoint at {ckpt} (train without --resume first)")
+    import numpy as np
+
+    from .learning.plots import plot_training
+    from .learning.train import train
+    command = "typist " + " ".join(sys.argv[1:])
+    recent: list[dict] = []
+    with Progress(TextColumn(f"training {algo}"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[stats]}"),
+                  TimeElapsedColumn(), console=err, disable=as_json) as bar:
+        task = bar.add_task("train", total=episodes, stats="")
+
+        def on_episode(row):
+            recent.append(row)
+            del recent[:-100]
+            ev = row.get("eval")
+            last = f" | held-out {ev['success_rate']:.1%}" if ev else ""
+            stats = (f"last 100: success {np.mean([r['success'] for r in recent]):.0%}, "
+                     f"reward {np.mean([r['reward'] for r in recent]):.1f}, noise {row['noise']:.3f}{last}")
+            if ev:
+                bar.console.print(f"episode {row['episode']}: held-out success {ev['success_rate']:.1%}, "
+                                  f"press error {ev['mean_error_mm'] or float('nan'):.2f} mm", highlight=False)
+            bar.update(task, completed=row["episode"], stats=stats)
+        result = train(algo, episodes, seed, out_file, resume, config, command, on_episode)
+    plots = plot_training(out_file.parent)
+    payload = {"algo": algo, "out": str(out_file), "seed": seed, "episodes": result.episodes,
+               "seconds": round(result.seconds, 1), "best": result.best, "episodes_to_96": result.episodes_to_goal,
+               "log": str(out_file.with_suffix(".csv")), "plots": [str(p) for p in plots]}
+    _emit(as_json, payload)
+    if not as_json:
+        b = result.best
+        out.print(f"wrote {out_file} ({payload['seconds']} s); best held-out success {b.get('success_rate', 0):.1%} "
+                  f"at episode {b.get('episode')}, episodes to 96%: {result.episodes_to_goal or 'not reached'}; "
+                  f"log {payload['log']}; plots {', '.join(payload['plots'])}")
 
 
 @app.command("keyboards")

@@ -1,18 +1,34 @@
 """Reference-key policies: how the robot gets its fingertips onto 'A' and 'L' during calibration.
 
-`scripted` is the non-learned baseline: it presses where the camera says the keys are (OpenCV outline
-+ layout, `perception.keyboard_detector`). Learned policies (the paper's HDDPG, DDPG and DQL) plug in
-here by name with the same interface once they are trained.
+Every policy takes the driver, the layout and the camera's keyboard estimate and returns each arm's
+press (motion.PressResult), or no entry for an arm that never pressed.
+
+- `scripted`: no learning; presses once where the camera says the keys are (the detection + layout).
+- `hddpg`, `ddpg`, `dql` (and any other trained agent in models/): the paper's closed loop. Each arm
+  starts 10 mm above the detector's estimate of its key (the start rule the policy was trained with);
+  then, for at most the trained number of steps, one head-camera frame -> the policy's state
+  (learning.observation, exactly as in training) -> a move of at most 2 mm per arm and, when the
+  policy says so, a physical press with that arm. What the policy sees is the camera alone.
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Protocol
 
 import numpy as np
 
+from .drivers.base import Driver
 from .keyboard import Keyboard, reference_keys
+from .kinematics import IKError
+from .model_files import ModelFileError, load_model, model_path
+from .motion import HOVER_M, PressResult, move_tips_and_wait, press_once
 from .perception.keyboard_detector import KeyboardDetection
+from .robot_model import ARMS
+
+POLICY_KIND = "reference-policy"        # the model-file kind learning.train writes
+PRESS_THRESHOLD = 0.5
 
 
 class PolicyError(ValueError):
@@ -21,30 +37,123 @@ class PolicyError(ValueError):
 
 class ReferencePolicy(Protocol):
     name: str
+    detector: str           # the keyboard detector it expects by default
 
-    def press_points(self, keyboard: Keyboard, detection: KeyboardDetection) -> dict[str, np.ndarray]:
-        """Base-frame xy (m) where each arm should press its reference key ('left' -> 'A', 'right' -> 'L')."""
+    def press_reference_keys(self, driver: Driver, keyboard: Keyboard,
+                             detection: KeyboardDetection) -> dict[str, PressResult]:
+        """Press 'A' with the left arm and 'L' with the right; an arm that never pressed has no entry."""
+
+
+def _start_tips(keyboard: Keyboard, detection: KeyboardDetection) -> dict[str, np.ndarray]:
+    """Base-frame points HOVER_M above where the detection puts 'A' (left) and 'L' (right)."""
+    key_a, key_l = reference_keys(keyboard)
+    pts = detection.to_base(np.array([key_a.center, key_l.center]), keyboard.height_mm)
+    top = detection.z + keyboard.height_mm / 1000
+    return {arm: np.array([*pts[i, :2], top + HOVER_M]) for i, arm in enumerate(ARMS)}
 
 
 @dataclass(frozen=True)
 class ScriptedPolicy:
     """Press at the vision estimate of the key centres, no learning."""
     name: str = "scripted"
+    detector: str = "opencv"
 
-    def press_points(self, keyboard: Keyboard, detection: KeyboardDetection) -> dict[str, np.ndarray]:
-        key_a, key_l = reference_keys(keyboard)
-        pts = detection.to_base(np.array([key_a.center, key_l.center]), keyboard.height_mm)
-        return {"left": pts[0, :2], "right": pts[1, :2]}
-
-
-POLICIES = {"scripted": ScriptedPolicy}
-LEARNED = ("hddpg", "ddpg", "dql")     # the paper's agents, not trained yet
+    def press_reference_keys(self, driver, keyboard, detection):
+        move_tips_and_wait(driver, _start_tips(keyboard, detection))
+        act = keyboard.actuation_mm / 1000
+        return {arm: press_once(driver, arm, act) for arm in ARMS}
 
 
+class LearnedPolicy:
+    """A trained agent from models/NAME.pt run closed-loop on the camera (see the module's text)."""
+    detector = "learned"        # it trained on the learned detector's starts
+
+    def __init__(self, name: str, path: str | Path | None = None):
+        from .learning.networks import Actor, QNetwork
+        self.name = name
+        how = f"train it with `typist train --algo {name}` (or restore {model_path(name + '.pt')} from the repository)"
+        data = load_model(path or model_path(f"{name}.pt"), POLICY_KIND, how)
+        cfg = dict(data["config"])
+        try:
+            self.agent, self.observation, self.max_steps = cfg.pop("agent"), cfg.pop("observation"), cfg.pop("max_steps")
+            cfg.pop("start")
+            self.full_press = bool(cfg.pop("full_press", False))    # a press decision, not a force
+            self.net = (QNetwork(**cfg) if self.agent == "dql" else Actor(**cfg)).eval()
+            self.net.load_state_dict(data["state_dict"])
+        except (KeyError, TypeError, RuntimeError) as e:
+            raise ModelFileError(f"model file for '{name}' does not hold a usable policy ({e}); {how}") from None
+        self.meta = data["meta"]
+        self._perception = None
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        """The greedy Box(6) action for a (40, 68) state."""
+        import torch
+
+        from .learning.networks import to_batch
+        from .learning.wrappers import discrete_to_box
+        with torch.no_grad():
+            out = self.net(to_batch(obs, getattr(self.net, "in_channels", 1)))[0]
+        if self.agent == "dql":
+            return discrete_to_box(int(out.argmax()))
+        action = out.numpy().copy()
+        if self.full_press:
+            action[2::3] = (action[2::3] >= PRESS_THRESHOLD).astype(np.float32)
+        return action
+
+    def state(self, driver: Driver) -> np.ndarray:
+        from .learning.observation import observe
+        if self._perception is None:
+            self._perception = _perception(self.observation)
+        return observe(driver, self.observation, *self._perception)
+
+    def press_reference_keys(self, driver, keyboard, detection):
+        tips = _start_tips(keyboard, detection)
+        move_tips_and_wait(driver, tips)
+        act_m = keyboard.actuation_mm / 1000
+        step_m = 0.002
+        presses: dict[str, PressResult] = {}
+        for _ in range(self.max_steps):
+            a = self.act(self.state(driver))
+            goals = {arm: tips[arm] + np.array([a[3 * i + 1], -a[3 * i], 0.0]) * step_m   # +x: the robot's right
+                     for i, arm in enumerate(ARMS) if arm not in presses}
+            try:
+                move_tips_and_wait(driver, goals)
+                tips.update(goals)
+            except IKError:
+                pass            # out of reach: the arms stay, as in training
+            for i, arm in enumerate(ARMS):
+                if arm not in presses and a[3 * i + 2] >= PRESS_THRESHOLD:
+                    presses[arm] = press_once(driver, arm, act_m, force_fraction=float(a[3 * i + 2]))
+            if len(presses) == len(ARMS):
+                break
+        return presses
+
+
+@functools.lru_cache(maxsize=2)
+def _perception(observation: str):
+    """The detector and encoder an observation needs (loaded once per process)."""
+    if observation != "hddpg":
+        return None, None
+    from .perception.cae import Encoder
+    from .perception.detector import Detector
+    return Detector.load(), Encoder.load()
+
+
+SCRIPTED = {"scripted": ScriptedPolicy}
+LEARNED = ("hddpg", "ddpg", "dql")     # the paper's agents; other trained ones are found in models/
+
+
+def policy_names() -> list[str]:
+    extra = sorted(p.stem for p in model_path("").glob("*.pt") if p.stem not in LEARNED
+                   and model_path(p.stem + ".csv").exists())
+    return list(LEARNED) + extra + list(SCRIPTED)
+
+
+@functools.lru_cache(maxsize=8)
 def get_policy(name: str) -> ReferencePolicy:
     key = name.strip().lower()
-    if key in POLICIES:
-        return POLICIES[key]()
-    if key in LEARNED:
-        raise PolicyError(f"policy '{name}' has no trained model yet; use --policy scripted")
-    raise PolicyError(f"unknown policy '{name}'; choose from: {', '.join(list(POLICIES) + list(LEARNED))}")
+    if key in SCRIPTED:
+        return SCRIPTED[key]()
+    if key in policy_names():
+        return LearnedPolicy(key)
+    raise PolicyError(f"unknown policy '{name}'; choose from: {', '.join(policy_names())}")

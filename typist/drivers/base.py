@@ -131,6 +131,18 @@ class Driver(abc.ABC):
         """The head camera's current image, HxWx3 uint8 RGB; with `size` (W, H), brought to that size
         keeping the full horizontal field of view (rows are cropped evenly top and bottom, or added)."""
 
+    def camera_region(self, region: tuple[int, int, int, int], size: tuple[int, int]) -> np.ndarray:
+        """The part (u0, v0, u1, v1), in pixels of a full camera frame, of the head camera's current image,
+        area-resized to `size` (W, H). Parts outside the frame are black."""
+        frame = self.camera_frame()
+        u0, v0, u1, v1 = map(int, region)
+        h, w = frame.shape[:2]
+        pad = max(0, -u0, -v0, u1 - w, v1 - h)
+        if pad:
+            frame = cv2.copyMakeBorder(frame, pad, pad, pad, pad, cv2.BORDER_CONSTANT)
+        crop = frame[v0 + pad:v1 + pad, u0 + pad:u1 + pad]
+        return cv2.resize(crop, tuple(size), interpolation=cv2.INTER_AREA)
+
     @abc.abstractmethod
     def keystrokes(self) -> list[KeyEvent]:
         """Keystroke events since the last call (the keyboard's own report), oldest first."""

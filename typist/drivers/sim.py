@@ -18,6 +18,7 @@ import os
 import time
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from ..keyboard import Keyboard, keyboard_to_base_xy, reference_keys
@@ -247,12 +248,16 @@ class SimWorld:
         return -p.getJointState(self.key_bodies[i], 0, physicsClientId=self.client)[0]
 
     # Rendering ----------------------------------------------------------------------------------
-    def render(self, eye, target, up, width, height, vfov_deg, near=0.05, far=3.0, segmentation=False):
+    def render(self, eye, target, up, width, height, vfov_deg, near=0.05, far=3.0, segmentation=False,
+               frustum=None):
         """An RGB image (HxWx3 uint8) in the scene's light; with `segmentation`, also the per-pixel
-        body/link mask (pybullet's objectUniqueId + ((linkIndex + 1) << 24))."""
+        body/link mask (pybullet's objectUniqueId + ((linkIndex + 1) << 24)). `frustum` (left, right,
+        bottom, top at the near plane) replaces the symmetric field of view: an off-axis view, i.e. a
+        crop of the full image rendered at its own resolution."""
         c, a = self.client, self.appearance
         view = p.computeViewMatrix(eye, target, up, physicsClientId=c)
-        proj = p.computeProjectionMatrixFOV(vfov_deg, width / height, near, far, physicsClientId=c)
+        proj = (p.computeProjectionMatrix(*frustum, near, far, physicsClientId=c) if frustum is not None else
+                p.computeProjectionMatrixFOV(vfov_deg, width / height, near, far, physicsClientId=c))
         flags = p.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX if segmentation else p.ER_NO_SEGMENTATION_MASK
         out = p.getCameraImage(width, height, view, proj, renderer=p.ER_TINY_RENDERER, shadow=0,
                                lightDirection=list(a.light_direction), lightColor=list(a.light_color),
@@ -264,17 +269,25 @@ class SimWorld:
         return rgb
 
     def render_camera(self, camera_pose: np.ndarray, size: tuple[int, int], hfov_deg: float, near: float,
-                      far: float, segmentation: bool = False):
+                      far: float, segmentation: bool = False, region=None):
         """What a camera at `camera_pose` (nominal optical frame in the base frame, 4x4) sees: the
         appearance's mounting error applied, the full horizontal field of view at `size` (W, H), blur
-        and noise added to the RGB image."""
+        and noise added to the RGB image. `region` ((u0, v0, u1, v1) in pixels of a full frame of
+        `size`) renders only that part of the view, at its own pixel size."""
         pose = camera_pose @ self.appearance.camera_error
         eye = pose[:3, 3] + [0, 0, self.base_z]
         forward, down = pose[:3, 2], pose[:3, 1]
         width, height = size
         vfov = math.degrees(2 * math.atan(math.tan(math.radians(hfov_deg) / 2) * height / width))
+        frustum = None
+        if region is not None:
+            u0, v0, u1, v1 = map(float, region)
+            f = (width / 2) / math.tan(math.radians(hfov_deg) / 2)          # px; square pixels
+            frustum = ((u0 - width / 2) / f * near, (u1 - width / 2) / f * near,
+                       (height / 2 - v1) / f * near, (height / 2 - v0) / f * near)
+            width, height = int(round(u1 - u0)), int(round(v1 - v0))
         out = self.render(eye.tolist(), (eye + forward).tolist(), (-down).tolist(), width, height, vfov, near, far,
-                          segmentation)
+                          segmentation, frustum)
         if segmentation:
             return degrade(out[0], self.appearance, self._noise), out[1]
         return degrade(out, self.appearance, self._noise)
@@ -398,6 +411,18 @@ class SimDriver(Driver):
         cam = self.model.camera
         size = size or (cam.width, cam.height)
         return self._world.render_camera(self.camera_pose(), size, cam.hfov_deg, cam.near, cam.far)
+
+    def camera_region(self, region: tuple[int, int, int, int], size: tuple[int, int]) -> np.ndarray:
+        # Only the region is rendered (an off-axis view): the same pixels as cropping a full frame.
+        cam = self.model.camera
+        crop = self._world.render_camera(self.camera_pose(), (cam.width, cam.height), cam.hfov_deg, cam.near,
+                                         cam.far, region=region)
+        u0, v0, u1, v1 = map(int, region)       # what lies outside the camera's frame it cannot see
+        crop[:max(0, -v0)] = 0
+        crop[max(0, cam.height - v0):] = 0
+        crop[:, :max(0, -u0)] = 0
+        crop[:, max(0, cam.width - u0):] = 0
+        return cv2.resize(crop, tuple(size), interpolation=cv2.INTER_AREA)
 
     def jump_to(self, q: dict[str, float]) -> None:
         """Simulator only: put arm joints at `q` at once (still inside the safety limits). Datasets and

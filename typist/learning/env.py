@@ -11,9 +11,10 @@ Actions (Eq. 6): Box(6) = [left x, left y, left press, right x, right y, right p
 (+x: to the robot's right, +y: away from the robot), scaled to `step_mm`; press in [0, 1], a press
 when >= 0.5 with that fraction of the finger's force.
 
-Observations, 40x68 float32 in [0, 1]:
-  "hddpg"  the CAE code of the learning frame times the ROI mask of the detector's boxes;
-  "pixels" the learning frame itself, grey, brought to 40x68 (the paper's DDPG and DQL baselines).
+Observations, float32 in [0, 1] (learning.observation):
+  "hddpg"  40x68, the CAE code of the learning frame times the ROI mask of the detector's boxes;
+  "pixels" 40x68, the learning frame itself, grey (the paper's DDPG and DQL baselines);
+  "fovea"  2x40x68, typist's: the camera's pixels around each fingertip.
 
 What the policy sees comes only from the camera (and the detector/CAE on it). The simulator's ground
 truth is used for the reward (Eq. 8, learning.reward) and `info` only. The robot is driven through the
@@ -23,7 +24,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import cv2
 import gymnasium as gym
 import numpy as np
 
@@ -35,13 +35,12 @@ from ..kinematics import IKError
 from ..motion import HOVER_M, plan_tips, press_once
 from ..perception.cae import Encoder
 from ..perception.detector import Detector
-from ..perception.frames import BOX_SCALE, CODE_SHAPE, intrinsics, learning_frame
-from ..perception.roi import apply_roi
+from ..perception.frames import BOX_SCALE, intrinsics, learning_frame
 from ..perception.start_points import RULES, start_points
 from ..robot_model import ARMS
+from .observation import OBSERVATIONS, observation_shape, observe
 from .reward import UNIT_M, eq8
 
-OBSERVATIONS = ("hddpg", "pixels")
 PRESS_THRESHOLD = 0.5
 MAX_STEPS = 30
 STEP_MM = 2.0
@@ -76,8 +75,8 @@ class ReferenceKeysEnv(gym.Env):
         self.step_m = step_mm / 1000
         self.render_mode = render_mode
         self.detector = detector or Detector.load()
-        self.encoder = encoder if encoder is not None or observation == "pixels" else Encoder.load()
-        self.observation_space = gym.spaces.Box(0.0, 1.0, CODE_SHAPE, np.float32)
+        self.encoder = encoder if encoder is not None or observation != "hddpg" else Encoder.load()
+        self.observation_space = gym.spaces.Box(0.0, 1.0, observation_shape(observation), np.float32)
         self.action_space = gym.spaces.Box(np.array([-1, -1, 0] * 2, np.float32), np.array([1, 1, 1] * 2, np.float32))
         self._worlds: dict[str, tuple[SimWorld, SimDriver, SimGroundTruth]] = {}
         self._homes: dict[str, dict[str, float]] = {}
@@ -96,6 +95,10 @@ class ReferenceKeysEnv(gym.Env):
         rng = self.np_random
         labels = list(self.keyboards)
         self.label = labels[int(rng.integers(len(labels)))] if len(labels) > 1 else labels[0]
+        if options and options.get("keyboard") is not None:     # evaluations ask for each keyboard in turn
+            if options["keyboard"] not in self.keyboards:
+                raise ValueError(f"keyboard '{options['keyboard']}' is not one of this environment's")
+            self.label = options["keyboard"]
         self.keyboard: Keyboard = self.keyboards[self.label]
         world, self.driver, self._truth = self._scene(self.label)
         world.set_pose(sample_pose(self.keyboard, int(rng.integers(2**31)), self.config))
@@ -127,7 +130,7 @@ class ReferenceKeysEnv(gym.Env):
         ref = reference_keys(self.keyboard)
         self._ref = {arm: self._truth.key_centre(k.index) for arm, k in zip(ARMS, ref)}
         start_err = {arm: float(np.linalg.norm(self._tips[arm][:2] - self._ref[arm][:2]) * 1000) for arm in ARMS}
-        return self._observe(), {"keyboard": self.label, "start_error_mm": start_err}
+        return self._observe(), {"keyboard": self.label, "start_error_mm": start_err, "critic_state": self._critic_state()}
 
     def step(self, action):
         if self.driver is None:
@@ -170,17 +173,20 @@ class ReferenceKeysEnv(gym.Env):
     def _info(self) -> dict:
         success = self._pressed == {"left": "a", "right": "l"} and sorted(self._keys) == ["a", "l"]
         return {"keyboard": self.label, "pressed": dict(self._pressed), "press_error_mm": dict(self._error_mm),
-                "keys": list(self._keys), "success": success, "steps": self._steps}
+                "keys": list(self._keys), "success": success, "steps": self._steps, "critic_state": self._critic_state()}
+
+    def _critic_state(self) -> np.ndarray:
+        """Ground truth for a training-time critic only (asymmetric actor-critic): per arm, the fingertip's
+        offset from its true key in the action's axes (cm) and whether the arm has pressed."""
+        out = []
+        for arm in ARMS:
+            d = (self._tips[arm][:2] - self._ref[arm][:2]) / UNIT_M
+            out += [-d[1], d[0], float(self._done[arm])]
+        return np.array(out, np.float32)
 
     # -- what the robot sees --------------------------------------------------------------------
     def _observe(self) -> np.ndarray:
-        frame = learning_frame(self.driver)
-        if self.observation_kind == "pixels":
-            grey = cv2.cvtColor(frame, cv2.COLOR_RGB2GRAY)
-            small = cv2.resize(grey, (CODE_SHAPE[1], CODE_SHAPE[0]), interpolation=cv2.INTER_AREA)
-            return (small.astype(np.float32) / 255.0)
-        boxes = self.detector(frame).all()
-        return apply_roi(self.encoder(frame), boxes, frame.shape[:2]).astype(np.float32)
+        return observe(self.driver, self.observation_kind, self.detector, self.encoder)
 
     def render(self):
         if self.render_mode == "rgb_array" and self.driver is not None:

@@ -1,0 +1,42 @@
+"""The trained reference-key agents side by side, from their model files and training logs.
+
+    python benchmarks/agent_report.py [--models models]
+
+Prints one markdown row per agent: the command that trained it, episodes, environment steps, wall
+time, the held-out evaluations (success and press error at every evaluation, the best one shipped)
+and the episodes it took to first reach 96% on the held-out scenes.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+from pathlib import Path
+
+import torch
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--models", type=Path, default=Path(__file__).resolve().parents[1] / "models")
+    args = ap.parse_args()
+    print("| agent | episodes | env steps | wall (s) | held-out success by episode | best (episode) | "
+          "press error at best | episodes to 96% |")
+    print("|---|---|---|---|---|---|---|---|")
+    for path in sorted(args.models.glob("*.pt")):
+        data = torch.load(path, weights_only=True)
+        if data.get("kind") != "reference-policy":
+            continue
+        meta = data["meta"]
+        best = json.loads(meta["best"])
+        evals = list(csv.DictReader(path.with_suffix(".eval.csv").open()))
+        curve = ", ".join(f"{int(r['episode'])}: {float(r['success_rate']):.0%}" for r in evals)
+        err = best.get("mean_error_mm")
+        print(f"| {meta['algo']} | {meta['episodes']} | {meta['env_steps']} | {meta['train_seconds']} | {curve} | "
+              f"{best.get('success_rate', 0):.1%} ({best.get('episode')}) | "
+              f"{'-' if err is None else f'{err:.2f} mm'} | {meta['episodes_to_96'] or 'not reached'} |")
+        print(f"|  | `{meta['command']}` |  |  |  |  |  |  |")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,151 @@
+"""The learning agents: Table 2's actor, replay, smoke training of every algorithm, model files, resume."""
+from __future__ import annotations
+
+import csv
+
+import numpy as np
+import pytest
+import torch
+
+from typist.learning.config import ALGOS, ConfigError, load_config
+from typist.learning.distill import teacher_action
+from typist.learning.networks import Actor, Critic, QNetwork, to_batch
+from typist.learning.observation import FOVEA_PX, fovea_regions, observation_shape
+from typist.learning.replay import ReplayBuffer
+from typist.learning.train import POLICY_KIND, train
+from typist.model_files import ModelFileError
+from typist.policies import LearnedPolicy
+
+SMOKE = {"max_steps": 4, "warmup_steps": 4, "batch_size": 8, "eval_every": 1000, "eval_per_keyboard": 1,
+         "checkpoint_every": 2, "episodes_per_iteration": 2, "updates_per_iteration": 5}
+
+
+def smoke(tmp_path, algo):
+    """A config file making `algo`'s training tiny (only the settings that algorithm has)."""
+    path = tmp_path / f"smoke-{algo}.yaml"
+    keys = load_config(algo)
+    path.write_text("".join(f"{k}: {v}\n" for k, v in SMOKE.items() if k in keys))
+    return path
+
+
+@pytest.fixture
+def smoke_config(tmp_path):
+    return smoke(tmp_path, "hddpg")
+
+
+def test_actor_layers_match_table_2():
+    actor = Actor()
+    x = torch.rand(2, 1, 40, 68)
+    c1 = actor.trunk[1](actor.trunk[0](x))
+    c2 = actor.trunk[3](actor.trunk[2](c1))
+    assert c1.shape[-2:] == (18, 32) and c2.shape[-2:] == (7, 14)
+    assert actor.trunk[0].kernel_size == (5, 5) and actor.trunk[0].stride == (2, 2) and actor.trunk[0].padding == (0, 0)
+    assert actor.trunk[2].kernel_size == (5, 5) and actor.trunk[2].stride == (2, 2) and actor.trunk[2].padding == (0, 0)
+    assert actor.trunk[4](c2).shape == (2, 98)
+    assert actor.head.in_features == 98 and actor.head.out_features == 6
+    out = actor(x * 50 - 25).reshape(2, 2, 3)      # squashing: x/y in [-1, 1], press in [0, 1]
+    assert out[..., :2].abs().max() <= 1 and out[..., 2].min() >= 0 and out[..., 2].max() <= 1
+    assert Critic()(to_batch(np.zeros((3, 40, 68))), torch.zeros(3, 6)).shape == (3,)
+    assert QNetwork()(x).shape == (2, 36)
+
+
+def test_paper_hyperparameters_are_the_defaults():
+    for algo in ("hddpg", "ddpg"):
+        cfg = load_config(algo)
+        assert (cfg["replay_size"], cfg["batch_size"], cfg["actor_lr"], cfg["critic_lr"], cfg["gamma"],
+                cfg["max_steps"], cfg["channels"]) == (10000, 64, 0.0004, 0.002, 0.98, 30, 1)
+        assert not cfg["twin_q"] and not cfg["asymmetric_critic"] and cfg["augment_shift"] == 0 and cfg["n_step"] == 1
+    assert load_config("hddpg")["observation"] == "hddpg" and load_config("ddpg")["observation"] == "pixels"
+    assert load_config("dql")["agent"] == "dql"
+
+
+def test_config_rejects_unknown_settings(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("actor_rate: 0.1\n")
+    with pytest.raises(ConfigError, match="actor_rate"):
+        load_config("hddpg", bad)
+    with pytest.raises(ConfigError, match="unknown algorithm"):
+        load_config("ppo")
+
+
+def test_replay_n_step_returns_and_terminals():
+    buf = ReplayBuffer(10, (6,), gamma=0.5, n_step=2)
+    obs = [np.full((40, 68), i / 10, np.float32) for i in range(4)]
+    a = np.zeros(6, np.float32)
+    buf.add(obs[0], a, 1.0, obs[1], False, False)
+    assert len(buf) == 0                                  # waits for its second reward
+    buf.add(obs[1], a, 2.0, obs[2], False, False)
+    buf.add(obs[2], a, 4.0, obs[3], True, True)           # terminal: flushes the window
+    assert len(buf) == 3
+    np.testing.assert_allclose(buf.rewards[:3], [1 + 0.5 * 2, 2 + 0.5 * 4, 4])
+    np.testing.assert_allclose(buf.discounts[:3], [0.25, 0.0, 0.0])
+    np.testing.assert_allclose(buf.next_obs[0] / 255, obs[2], atol=1 / 255)
+
+
+@pytest.mark.parametrize("algo", ALGOS)
+def test_smoke_training_saves_a_loadable_policy(algo, tmp_path):
+    out = tmp_path / f"{algo}.pt"
+    result = train(algo, 3, 0, out, config_file=smoke(tmp_path, algo), command="test", keyboards=("A",))
+    assert result.episodes == 3 and len(result.evaluations) == 1
+    rows = list(csv.DictReader(out.with_suffix(".csv").open()))
+    assert [int(r["episode"]) for r in rows] == [1, 2, 3] and all(int(r["steps"]) <= 4 for r in rows)
+    data = torch.load(out, weights_only=True)           # weights only: nothing executable in the file
+    assert data["kind"] == POLICY_KIND and data["meta"]["episodes"] == 3 and data["meta"]["seed"] == 0
+    policy = LearnedPolicy(algo, out)
+    obs = np.random.default_rng(0).random(observation_shape(policy.observation), dtype=np.float32)
+    action = policy.act(obs)
+    assert action.shape == (6,) and np.all(action >= [-1, -1, 0] * 2) and np.all(action <= [1, 1, 1] * 2)
+    # The saved weights are the trained network's own: reload them into a fresh one.
+    net = type(policy.net)(**{k: v for k, v in data["config"].items()
+                              if k not in ("agent", "observation", "start", "max_steps", "full_press")})
+    net.load_state_dict(data["state_dict"])
+    channels = getattr(net, "in_channels", 1)
+    with torch.no_grad():
+        assert torch.equal(net(to_batch(obs, channels)), policy.net(to_batch(obs, channels)))
+
+
+def test_resume_continues_exactly(tmp_path, smoke_config):
+    straight, split = tmp_path / "a" / "hddpg.pt", tmp_path / "b" / "hddpg.pt"
+    train("hddpg", 4, 1, straight, config_file=smoke_config, keyboards=("A",))
+    train("hddpg", 2, 1, split, config_file=smoke_config, keyboards=("A",))
+    train("hddpg", 4, 1, split, resume=True, config_file=smoke_config, keyboards=("A",))
+
+    def rewards(p):
+        return [(r["episode"], r["reward"], r["steps"]) for r in csv.DictReader(p.with_suffix(".csv").open())]
+    assert rewards(straight) == rewards(split)
+    ckpt = [torch.load(p.with_suffix(".ckpt") / "state.pt", weights_only=True)["agent"]["actor"]
+            for p in (straight, split)]
+    assert all(torch.equal(ckpt[0][k], ckpt[1][k]) for k in ckpt[0])
+
+
+def test_missing_or_corrupt_policy_file_says_how_to_train(tmp_path):
+    with pytest.raises(ModelFileError, match="typist train --algo hddpg"):
+        LearnedPolicy("hddpg", tmp_path / "none.pt")
+    bad = tmp_path / "bad.pt"
+    bad.write_bytes(b"not a model")
+    with pytest.raises(ModelFileError, match="typist train --algo hddpg"):
+        LearnedPolicy("hddpg", bad)
+
+
+def test_teacher_moves_onto_the_key_then_presses():
+    # left arm 0.5 cm right of and 0.1 cm behind its key; right arm 1 mm off; neither has pressed
+    a = teacher_action(np.array([0.5, -0.1, 0, 0.1, 0.0, 0], np.float32), step_mm=2.0, tolerance_mm=2.5)
+    np.testing.assert_allclose(a, [-1, 0.5, 0, 0, 0, 1])
+    done = teacher_action(np.array([0.0, 0.0, 1, 3.0, 0.0, 0], np.float32), 2.0, 2.5)
+    np.testing.assert_allclose(done, [0, 0, 0, -1, 0, 0])     # an arm that pressed is left alone
+
+
+def test_fovea_is_the_camera_around_each_fingertip(sim):
+    from typist.drivers.base import Driver
+    from typist.keyboard import builtin_keyboard
+    from typist.perception.frames import project
+    driver, _ = sim(builtin_keyboard("B"), seed=2)
+    regions = fovea_regions(driver)
+    tips = driver.tip_positions()
+    for arm, (u0, v0, u1, v1) in regions.items():
+        assert (u1 - u0, v1 - v0) == FOVEA_PX
+        u, v = project(tips[arm][None], driver.camera_pose(), driver.model.camera.intrinsics())[0]
+        assert abs((u0 + u1) / 2 - u) <= 1 and abs((v0 + v1) / 2 - v) <= 1
+        # The simulator renders only the region; it is the same image as a crop of the full frame.
+        fast = driver.camera_region(regions[arm], FOVEA_PX)
+        np.testing.assert_array_equal(fast, Driver.camera_region(driver, regions[arm], FOVEA_PX))

@@ -1,0 +1,26 @@
+# The paper's DQL baseline: deep Q-learning on the raw frame with the discretised actions
+# (each arm: stay, +-x, +-y, press; 36 joint actions), epsilon-greedy, a target network.
+agent: dql
+observation: pixels         # paper: no CAE for the baselines
+start: fit
+randomize: true
+yaw_range_deg: 5.0
+episodes: 3000
+max_steps: 30
+replay_size: 10000          # paper
+batch_size: 64              # paper
+critic_lr: 0.0005           # the Q-network's learning rate
+gamma: 0.98                 # paper
+tau: 0.005                  # target network: soft updates
+epsilon: 1.0                # epsilon-greedy, multiplied by epsilon_decay after every episode
+epsilon_decay: 0.998
+epsilon_min: 0.05
+reward_scale: 1.0           # Eq. 8 as it is (paper); the 1 mm maximum is 100
+warmup_steps: 300
+updates_per_step: 1
+channels: 1
+critic_hidden: 64
+n_step: 1
+eval_every: 250
+eval_per_keyboard: 8
+checkpoint_every: 100

@@ -1,0 +1,129 @@
+"""typist's policy: a camera-only student taught by a teacher that knows where the keys are (DAgger).
+
+Not reinforcement learning: the paper's agents learn from Eq. 8 alone, which at this budget is the
+hard part (see the model cards). Here the teacher reads the simulator's truth during training only
+(the environment's `info["critic_state"]`: each fingertip's offset from its key) and says, at every
+state the student visits, what it should do: move each fingertip straight at its key (a full step, or
+what is left of the way) and press once within `press_tolerance_mm`. The student, Table 2's actor
+(wider, and on the "fovea" state: the pixels around each fingertip), learns to say the same from the
+camera alone: squared error on the moves, cross-entropy on the press decision (Ross et al. 2011), the
+states shifted at random by a few pixels (as DrQ does) so that it learns where the key lies from the
+finger, not from where both sit in the image.
+
+Iteration i collects `episodes_per_iteration` episodes in which each step follows the teacher with
+probability beta_i = beta_decay ** i (1 at first) and the student otherwise, labels every visited state
+with the teacher's action, adds them to all earlier ones and trains the student on the lot.
+"""
+from __future__ import annotations
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from .ddpg import random_shift
+from .networks import Actor, to_batch
+from .observation import observation_shape
+
+PRESS = 0.5
+
+
+def teacher_action(critic_state: np.ndarray, step_mm: float, tolerance_mm: float) -> np.ndarray:
+    """The privileged teacher: per arm, the move onto the key (in steps, at most 1 per axis) and a press
+    (1) once the fingertip is within the tolerance. `critic_state`: per arm dx, dy (cm), done."""
+    action = np.zeros(6, np.float32)
+    for i in range(2):
+        offset_mm = critic_state[3 * i:3 * i + 2] * 10
+        if critic_state[3 * i + 2]:
+            continue                       # this arm has pressed: nothing more to say
+        if np.linalg.norm(offset_mm) <= tolerance_mm:
+            action[3 * i + 2] = 1.0
+        else:
+            action[3 * i:3 * i + 2] = np.clip(-offset_mm / step_mm, -1, 1)
+    return action
+
+
+class DistillAgent:
+    """The student, with the `act` / `end_episode` interface of the RL agents (learning.train)."""
+
+    def __init__(self, cfg: dict, seed: int):
+        torch.manual_seed(seed)
+        self.cfg = cfg
+        self.rng = np.random.default_rng(seed)
+        self.in_channels = observation_shape(cfg["observation"])[0] if cfg["observation"] == "fovea" else 1
+        self.actor = Actor(cfg["channels"], self.in_channels, cfg["hidden"])
+        self.opt = torch.optim.AdamW(self.actor.parameters(), lr=cfg["lr"], weight_decay=cfg["weight_decay"])
+        self.noise = 1.0                    # beta: the teacher's share of the steps, for the log
+        self.iteration = 0
+        self.obs: list[np.ndarray] = []     # the aggregated dataset, states as bytes
+        self.labels: list[np.ndarray] = []
+        self.masks: list[np.ndarray] = []   # per arm: 1 while it has not pressed
+        self._teacher_next: np.ndarray | None = None
+
+    def student(self, obs: np.ndarray) -> np.ndarray:
+        with torch.no_grad():
+            a = self.actor(to_batch(obs, self.in_channels))[0].numpy().copy()
+        a[2::3] = (a[2::3] >= PRESS).astype(np.float32)
+        return a
+
+    def act(self, obs: np.ndarray, explore: bool) -> np.ndarray:
+        if explore and self._teacher_next is not None and self.rng.random() < self.noise:
+            return self._teacher_next
+        return self.student(obs)
+
+    def observe(self, obs: np.ndarray, critic_state: np.ndarray) -> None:
+        """Label the state the episode is in (called before `act`)."""
+        label = teacher_action(critic_state, self.cfg["step_mm"], self.cfg["press_tolerance_mm"])
+        self._teacher_next = label
+        self.obs.append(np.clip(np.rint(obs * 255), 0, 255).astype(np.uint8))
+        self.labels.append(label)
+        self.masks.append(1.0 - critic_state[[2, 5]].astype(np.float32))
+
+    def end_episode(self) -> None:
+        self._teacher_next = None
+
+    def end_iteration(self) -> dict[str, float]:
+        """Train on everything gathered so far; the next iteration leans less on the teacher."""
+        cfg = self.cfg
+        x = torch.as_tensor(np.array(self.obs))
+        y = torch.as_tensor(np.array(self.labels)).view(-1, 2, 3)
+        m = torch.as_tensor(np.array(self.masks))
+        n = len(x)
+        steps = cfg["updates_per_iteration"]
+        gen = torch.Generator().manual_seed(int(self.rng.integers(2 ** 31)))
+        self.actor.train()
+        total = 0.0
+        for _ in range(steps):
+            idx = torch.randint(0, n, (cfg["batch_size"],), generator=gen)
+            batch = to_batch(x[idx].float() / 255, self.in_channels)
+            if cfg["augment_shift"]:    # the same shift for the fingertip and the keys: their offset stays
+                batch = random_shift(batch, cfg["augment_shift"], gen)
+            out = self.actor(batch).view(-1, 2, 3)
+            raw_press = torch.logit(out[..., 2].clamp(1e-6, 1 - 1e-6))
+            move = ((out[..., :2] - y[idx][..., :2]) ** 2).sum(-1)
+            press = F.binary_cross_entropy_with_logits(raw_press, y[idx][..., 2], reduction="none",
+                                                       pos_weight=torch.tensor(cfg["press_pos_weight"]))
+            loss = ((move + cfg["press_weight"] * press) * m[idx]).sum() / m[idx].sum().clamp(min=1)
+            self.opt.zero_grad()
+            loss.backward()
+            self.opt.step()
+            total += loss.item()
+        self.actor.eval()
+        self.iteration += 1
+        self.noise = cfg["beta_decay"] ** self.iteration
+        return {"loss": total / steps, "states": n, "updates": steps}
+
+    def policy_module(self) -> torch.nn.Module:
+        return self.actor
+
+    def state_dict(self) -> dict:
+        return {"actor": self.actor.state_dict(), "opt": self.opt.state_dict(), "noise": self.noise,
+                "iteration": self.iteration, "obs": torch.as_tensor(np.array(self.obs)),
+                "labels": torch.as_tensor(np.array(self.labels)), "masks": torch.as_tensor(np.array(self.masks))}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.actor.load_state_dict(state["actor"])
+        self.opt.load_state_dict(state["opt"])
+        self.noise, self.iteration = float(state["noise"]), int(state["iteration"])
+        self.obs = list(state["obs"].numpy())
+        self.labels = list(state["labels"].numpy())
+        self.masks = list(state["masks"].numpy())

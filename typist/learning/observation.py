@@ -1,0 +1,60 @@
+"""What a reference-key policy sees: the head camera's current image turned into its state.
+
+Shared by the training environment and the calibration that runs a trained policy on any driver, so
+the robot sees at run time exactly what it saw while it learned.
+
+  "hddpg"  (40, 68): the CAE code of the learning frame times the ROI mask of the detector's boxes
+           (the paper's state);
+  "pixels" (40, 68): the learning frame itself, grey, area-resized (the paper's DDPG and DQL baselines);
+  "fovea"  (2, 40, 68): typist's. For each arm, the camera's pixels around where forward kinematics
+           puts its fingertip in the image (FOVEA_PX of the full frame, about 20 x 12 cm of table, grey,
+           halved): the keys under the finger at 3 mm a pixel instead of the whole view at 15.
+           Left arm first.
+"""
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from ..perception.frames import CODE_SHAPE, learning_frame, project
+from ..perception.roi import apply_roi
+from ..robot_model import ARMS
+
+OBSERVATIONS = ("hddpg", "pixels", "fovea")
+FOVEA_PX = (136, 80)            # (W, H) of the full camera frame around each fingertip
+
+
+def observation_shape(kind: str) -> tuple[int, ...]:
+    return (len(ARMS), *CODE_SHAPE) if kind == "fovea" else CODE_SHAPE
+
+
+def observe(driver, kind: str, detector=None, encoder=None) -> np.ndarray:
+    """The state, float32 in [0, 1], from the driver's camera (and its joint encoders for "fovea")."""
+    if kind == "fovea":
+        return fovea(driver)
+    frame = learning_frame(driver)
+    if kind == "pixels":
+        grey = cv2.cvtColor(frame, cv2.COLOR_RGB2GRAY)
+        small = cv2.resize(grey, (CODE_SHAPE[1], CODE_SHAPE[0]), interpolation=cv2.INTER_AREA)
+        return small.astype(np.float32) / 255.0
+    if kind != "hddpg":
+        raise ValueError(f"observation must be one of {', '.join(OBSERVATIONS)}, not '{kind}'")
+    boxes = detector(frame).all()
+    return apply_roi(encoder(frame), boxes, frame.shape[:2]).astype(np.float32)
+
+
+def fovea_regions(driver) -> dict[str, tuple[int, int, int, int]]:
+    """Per arm, the full-frame pixel box centred where the robot believes its fingertip appears (FK of
+    the encoders through the camera pose it computes from its head joints)."""
+    tips = driver.tip_positions()
+    uv = project(np.array([tips[arm] for arm in ARMS]), driver.camera_pose(), driver.model.camera.intrinsics())
+    w, h = FOVEA_PX
+    return {arm: (int(round(u - w / 2)), int(round(v - h / 2)), int(round(u - w / 2)) + w, int(round(v - h / 2)) + h)
+            for arm, (u, v) in zip(ARMS, uv)}
+
+
+def fovea(driver) -> np.ndarray:
+    size = (CODE_SHAPE[1], CODE_SHAPE[0])
+    crops = [cv2.cvtColor(driver.camera_region(region, size), cv2.COLOR_RGB2GRAY)
+             for region in fovea_regions(driver).values()]
+    return np.stack(crops).astype(np.float32) / 255.0

@@ -1,0 +1,74 @@
+"""Training curves like the paper's Fig. 7, from the CSV logs that training writes beside each model.
+
+Fig. 7a: accumulated reward per episode, every algorithm whose log is present on one plot; Fig. 7b:
+average press error per episode. Raw values are faint, a moving average over `window` episodes on top.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .train import read_log
+
+PAPER_ALGOS = ("hddpg", "ddpg", "dql")
+COLOURS = {"hddpg": "tab:red", "ddpg": "tab:blue", "dql": "tab:green"}
+
+
+def _moving(values: np.ndarray, window: int) -> np.ndarray:
+    out = np.full(len(values), np.nan)
+    ok = ~np.isnan(values)
+    for i in range(len(values)):
+        lo = max(0, i - window + 1)
+        seg = values[lo:i + 1][ok[lo:i + 1]]
+        if len(seg):
+            out[i] = seg.mean()
+    return out
+
+
+def _logs(folder: Path) -> dict[str, list[dict]]:
+    found = {}
+    for csv_path in sorted(folder.glob("*.csv")):
+        name = csv_path.stem
+        if name.endswith(".eval") or not csv_path.with_suffix(".pt").exists():
+            continue
+        rows = read_log(csv_path)
+        if rows and "reward" in rows[0]:
+            found[name] = rows
+    order = [a for a in PAPER_ALGOS if a in found] + sorted(set(found) - set(PAPER_ALGOS))
+    return {a: found[a] for a in order}
+
+
+def plot_training(folder: Path, window: int = 100) -> list[Path]:
+    """Writes training_reward.png (Fig. 7a) and training_error.png (Fig. 7b) into `folder`."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    logs = _logs(Path(folder))
+    if not logs:
+        return []
+    written = []
+    for column, ylabel, name, title in (
+            ("reward", "accumulated reward per episode (Eq. 8)", "training_reward.png", "Fig. 7a: reward"),
+            ("mean_error_mm", "average press error (mm)", "training_error.png", "Fig. 7b: press error")):
+        fig, ax = plt.subplots(figsize=(8, 4.5), dpi=110)
+        for algo, rows in logs.items():
+            ep = np.array([int(r["episode"]) for r in rows])
+            val = np.array([float(r[column]) if r[column] not in ("", None) else np.nan for r in rows])
+            colour = COLOURS.get(algo)
+            ax.plot(ep, val, color=colour, alpha=0.12, linewidth=0.6)
+            ax.plot(ep, _moving(val, window), color=colour, linewidth=1.8, label=f"{algo} ({window}-episode mean)")
+        ax.set_xlabel("episode")
+        ax.set_ylabel(ylabel)
+        if column == "mean_error_mm":
+            ax.set_ylim(0, 25)
+        ax.set_title(title)
+        ax.grid(alpha=0.3)
+        ax.legend()
+        fig.tight_layout()
+        path = Path(folder) / name
+        fig.savefig(path)
+        plt.close(fig)
+        written.append(path)
+    return written

@@ -1,0 +1,254 @@
+"""Training a reference-key agent in `typist/ReferenceKeys-v0`, with a log, checkpoints and resume.
+
+Episode e of a run with seed S resets the environment with seed S * 1_000_000 + e, so the scenes a run
+trains on are fixed by its seed. Every `eval_every` episodes the greedy policy (no exploration) runs on
+the same held-out scenes for every algorithm (`EVAL_SEED_BASE` + k, `eval_per_keyboard` per keyboard);
+the shipped policy is the one with the best held-out success (ties: lower press error), and "episodes to
+96%" is the first evaluation that reached 96%.
+
+Files, for a model path `models/hddpg.pt`: `models/hddpg.csv` (one row per episode), `models/hddpg.eval.csv`
+(one row per evaluation), and `models/hddpg.ckpt/` (agent, optimisers and replay memory, for --resume;
+not shipped).
+"""
+from __future__ import annotations
+
+import csv
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import torch
+
+from ..keyboard import BUILTIN_NAMES
+from ..model_files import save_model
+from .config import load_config
+from .ddpg import DDPGAgent
+from .distill import DistillAgent
+from .dql import DQLAgent
+from .env import ReferenceKeysEnv
+from .replay import ReplayBuffer
+from .wrappers import DiscreteActions
+
+EVAL_SEED_BASE = 900_000_000
+POLICY_KIND = "reference-policy"
+GOAL_SUCCESS = 0.96
+LOG_FIELDS = ("episode", "seed", "keyboard", "reward", "steps", "success", "error_left_mm", "error_right_mm",
+              "mean_error_mm", "start_error_mm", "noise", "wall_s")
+
+
+AGENTS = {"ddpg": DDPGAgent, "dql": DQLAgent, "distill": DistillAgent}
+
+
+def make_agent(cfg: dict, seed: int):
+    return AGENTS[cfg["agent"]](cfg, seed)
+
+
+def make_env(cfg: dict, keyboards=None):
+    env = ReferenceKeysEnv(keyboards, observation=cfg["observation"], randomize=cfg["randomize"],
+                           yaw_range_deg=cfg["yaw_range_deg"], start=cfg["start"], max_steps=cfg["max_steps"])
+    return DiscreteActions(env) if cfg["agent"] == "dql" else env
+
+
+def run_episode(env, agent, seed: int, explore: bool, keyboard: str | None = None,
+                on_step: Callable | None = None) -> dict:
+    """One episode; `on_step(obs, action, reward, next_obs, terminated, over, info, next_info)` sees
+    every transition."""
+    obs, info = env.reset(seed=seed, options={"keyboard": keyboard} if keyboard else None)
+    start_err = float(np.mean(list(info["start_error_mm"].values())))
+    total, over = 0.0, False
+    labels = explore and hasattr(agent, "observe")       # the distilled student learns from every state
+    while not over:
+        if labels:
+            agent.observe(obs, info["critic_state"])
+        action = agent.act(obs, explore)
+        nxt, reward, terminated, truncated, next_info = env.step(action)
+        over = terminated or truncated
+        total += reward
+        if on_step:
+            on_step(obs, action, reward, nxt, terminated, over, info, next_info)
+        obs, info = nxt, next_info
+    errs = info["press_error_mm"]
+    found = [e for e in errs.values() if e is not None]
+    return {"keyboard": info["keyboard"], "reward": total, "steps": info["steps"], "success": bool(info["success"]),
+            "error_left_mm": errs["left"], "error_right_mm": errs["right"],
+            "mean_error_mm": float(np.mean(found)) if found else None, "start_error_mm": start_err}
+
+
+def evaluate(env, agent, per_keyboard: int, keyboards=BUILTIN_NAMES) -> dict:
+    """Greedy episodes on the held-out scenes: success rate and mean press error, overall and per keyboard."""
+    rows = [run_episode(env, agent, EVAL_SEED_BASE + k, explore=False, keyboard=kb)
+            for kb in keyboards for k in range(per_keyboard)]
+    errs = [r["mean_error_mm"] for r in rows if r["mean_error_mm"] is not None]
+    per = {kb: float(np.mean([r["success"] for r in rows if r["keyboard"] == kb])) for kb in keyboards}
+    return {"success_rate": float(np.mean([r["success"] for r in rows])),
+            "mean_error_mm": float(np.mean(errs)) if errs else None, "per_keyboard": per}
+
+
+@dataclass
+class TrainResult:
+    algo: str
+    episodes: int
+    seconds: float
+    best: dict = field(default_factory=dict)          # the best evaluation: episode, success_rate, ...
+    episodes_to_goal: int | None = None               # first evaluation at >= 96%
+    evaluations: list[dict] = field(default_factory=list)
+
+
+def _paths(out: Path) -> dict[str, Path]:
+    return {"log": out.with_suffix(".csv"), "eval": out.with_suffix(".eval.csv"), "ckpt": out.with_suffix(".ckpt")}
+
+
+def _fmt(v):
+    return "" if v is None else (f"{v:.4f}" if isinstance(v, float) else v)
+
+
+def train(algo: str, episodes: int, seed: int, out: Path, resume: bool = False, config_file: Path | None = None,
+          command: str = "", on_episode: Callable[[dict], None] | None = None,
+          keyboards=BUILTIN_NAMES) -> TrainResult:
+    cfg = load_config(algo, config_file)
+    torch.set_num_threads(1)
+    paths = _paths(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    agent = make_agent(cfg, seed)
+    discrete = cfg["agent"] == "dql"
+    asymmetric = bool(cfg.get("asymmetric_critic"))
+    distill = cfg["agent"] == "distill"
+    buffer = None if distill else ReplayBuffer(cfg["replay_size"], () if discrete else (6,), cfg["gamma"], cfg["n_step"],
+                                               np.int64 if discrete else np.float32, extra_dim=6 if asymmetric else 0)
+    env = make_env(cfg, keyboards)
+    first, elapsed, steps_done = 1, 0.0, 0
+    best_state, result = None, TrainResult(algo, 0, 0.0)
+    if resume:
+        state = torch.load(paths["ckpt"] / "state.pt", weights_only=True)
+        if state["algo"] != algo or state["seed"] != seed:
+            raise ValueError(f"checkpoint in {paths['ckpt']} is of {state['algo']} seed {state['seed']}, "
+                             f"not {algo} seed {seed}")
+        agent.load_state_dict(state["agent"])
+        agent.rng.bit_generator.state = json.loads(state["rng"])
+        if buffer is not None:
+            buffer.load(paths["ckpt"] / "replay.npz")
+        first, elapsed, steps_done = state["episode"] + 1, state["wall_s"], state["steps"]
+        best_state = state.get("best_policy")
+        result = TrainResult(algo, 0, 0.0, json.loads(state["best"]), state.get("episodes_to_goal"),
+                             json.loads(state["evaluations"]))
+        _truncate_csv(paths["log"], state["episode"])
+        _truncate_csv(paths["eval"], state["episode"])
+    else:
+        for p in (paths["log"], paths["eval"]):
+            p.unlink(missing_ok=True)
+    started = time.perf_counter() - elapsed
+    rng = np.random.default_rng(seed + 7)          # mini-batch sampling
+    if resume and "sample_rng" in state:       # (checkpoints of the first runs lack them)
+        rng.bit_generator.state = json.loads(state["sample_rng"])
+        if hasattr(agent, "gen"):
+            agent.gen.set_state(state["torch_gen"])
+
+    def on_step(obs, action, reward, nxt, terminated, over, info, next_info):
+        nonlocal steps_done
+        buffer.add(obs, action, reward * cfg["reward_scale"], nxt, terminated, over,
+                   *((info["critic_state"], next_info["critic_state"]) if asymmetric else ()))
+        steps_done += 1
+        if steps_done >= cfg["warmup_steps"] and len(buffer) >= cfg["batch_size"]:
+            for _ in range(cfg["updates_per_step"]):
+                agent.update(buffer.sample(cfg["batch_size"], rng))
+
+    eval_env = None
+    for ep in range(first, episodes + 1):
+        row = run_episode(env, agent, seed * 1_000_000 + ep, explore=True, on_step=None if distill else on_step)
+        row = {"episode": ep, "seed": seed * 1_000_000 + ep, **row, "noise": agent.noise,
+               "wall_s": time.perf_counter() - started}
+        agent.end_episode()
+        if distill and ep % cfg["episodes_per_iteration"] == 0:
+            agent.end_iteration()
+        _append_csv(paths["log"], LOG_FIELDS, row)
+        if ep % cfg["eval_every"] == 0 or ep == episodes:
+            eval_env = eval_env or make_env(cfg)
+            ev = {"episode": ep, **evaluate(eval_env, agent, cfg["eval_per_keyboard"]),
+                  "wall_s": time.perf_counter() - started}
+            result.evaluations.append(ev)
+            _append_csv(paths["eval"], ("episode", "success_rate", "mean_error_mm", "wall_s", *BUILTIN_NAMES),
+                        {**{k: ev[k] for k in ("episode", "success_rate", "mean_error_mm", "wall_s")},
+                         **ev["per_keyboard"]})
+            if _better(ev, result.best):
+                result.best = ev
+                best_state = {k: v.detach().clone() for k, v in agent.policy_module().state_dict().items()}
+            if result.episodes_to_goal is None and ev["success_rate"] >= GOAL_SUCCESS:
+                result.episodes_to_goal = ep
+            row = {**row, "eval": ev}
+        if ep % cfg["checkpoint_every"] == 0 or ep == episodes:
+            _checkpoint(paths["ckpt"], algo, seed, ep, agent, buffer, time.perf_counter() - started, steps_done,
+                        best_state, result, rng)
+        if on_episode:
+            on_episode(row)
+    env.close()
+    if eval_env is not None:
+        eval_env.close()
+    result.episodes, result.seconds = episodes, time.perf_counter() - started
+    policy = agent.policy_module()
+    if best_state is not None:
+        policy.load_state_dict(best_state)
+    meta = {"command": command, "algo": algo, "seed": seed, "episodes": episodes,
+            "train_seconds": round(result.seconds, 1), "env_steps": steps_done, "torch_threads": 1,
+            "best": json.dumps(result.best), "episodes_to_96": result.episodes_to_goal,
+            "config": json.dumps(cfg)}
+    save_model(out, POLICY_KIND, {"agent": cfg["agent"], "observation": cfg["observation"], "start": cfg["start"],
+                                  "max_steps": cfg["max_steps"], **({"full_press": True} if distill else {}),
+                                  **policy.config}, policy, meta)
+    return result
+
+
+def _better(ev: dict, best: dict) -> bool:
+    if not best:
+        return True
+    if ev["success_rate"] != best["success_rate"]:
+        return ev["success_rate"] > best["success_rate"]
+    return (ev["mean_error_mm"] or 1e9) < (best["mean_error_mm"] or 1e9)
+
+
+def _checkpoint(folder: Path, algo, seed, episode, agent, buffer, wall_s, steps, best_state, result, rng) -> None:
+    folder.mkdir(parents=True, exist_ok=True)
+    if buffer is not None:
+        buffer.save(folder / "replay.tmp.npz")
+    torch.save({"algo": algo, "seed": seed, "episode": episode, "agent": agent.state_dict(),
+                "rng": json.dumps(agent.rng.bit_generator.state), "wall_s": wall_s, "steps": steps,
+                "best_policy": best_state, "best": json.dumps(result.best),
+                "episodes_to_goal": result.episodes_to_goal, "evaluations": json.dumps(result.evaluations),
+                "sample_rng": json.dumps(rng.bit_generator.state),
+                **({"torch_gen": agent.gen.get_state()} if hasattr(agent, "gen") else {})},
+               folder / "state.tmp.pt")
+    # Both files replace the old ones only once both are written: a kill mid-save leaves a usable pair.
+    if buffer is not None:
+        (folder / "replay.tmp.npz").replace(folder / "replay.npz")
+    (folder / "state.tmp.pt").replace(folder / "state.pt")
+
+
+def _append_csv(path: Path, fields, row: dict) -> None:
+    new = not path.exists()
+    with path.open("a", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(fields), extrasaction="ignore")
+        if new:
+            w.writeheader()
+        w.writerow({k: _fmt(row.get(k)) for k in fields})
+
+
+def _truncate_csv(path: Path, last_episode: int) -> None:
+    """Drop rows after the checkpoint (a run killed between checkpoints logged episodes it will redo)."""
+    if not path.exists():
+        return
+    with path.open(newline="") as f:
+        rows = list(csv.DictReader(f))
+        fields = rows[0].keys() if rows else None
+    if fields is None:
+        return
+    with path.open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(fields))
+        w.writeheader()
+        w.writerows(r for r in rows if int(r["episode"]) <= last_episode)
+
+
+def read_log(path: Path) -> list[dict]:
+    with Path(path).open(newline="") as f:
+        return list(csv.DictReader(f))
