@@ -96,7 +96,7 @@ def bench_chart(rows: list[dict], path, title: str = "") -> None:
     ax.set_ylim(0, 105)
     ax.set_title("calibration success per object" + (f" ({title})" if title else ""))
     ax.grid(axis="y", alpha=0.3)
-    ax.legend(loc="lower right")
+    ax.legend(ncol=len(policies), loc="upper center", bbox_to_anchor=(0.5, -0.08), frameon=False)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)

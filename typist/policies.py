@@ -69,7 +69,12 @@ class LearnedPolicy:
     detector = "learned"        # it trained on the learned detector's starts
 
     def __init__(self, name: str, path: str | Path | None = None):
+        import torch
+
         from .learning.networks import Actor, QNetwork
+        # Networks this small run fastest on one thread, and parallel bench workers then share the cores
+        # instead of oversubscribing them.
+        torch.set_num_threads(1)
         self.name = name
         how = f"train it with `typist train --algo {name}` (or restore {model_path(name + '.pt')} from the repository)"
         data = load_model(path or model_path(f"{name}.pt"), POLICY_KIND, how)

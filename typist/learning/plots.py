@@ -2,6 +2,8 @@
 
 Fig. 7a: accumulated reward per episode, every algorithm whose log is present on one plot; Fig. 7b:
 average press error per episode. Raw values are faint, a moving average over `window` episodes on top.
+The training episodes explore (noise, epsilon, the fovea student's teacher), so a third plot shows the
+held-out evaluations of the greedy policies (success on the same 56 scenes for every agent).
 """
 from __future__ import annotations
 
@@ -12,7 +14,7 @@ import numpy as np
 from .train import read_log
 
 PAPER_ALGOS = ("hddpg", "ddpg", "dql")
-COLOURS = {"hddpg": "tab:red", "ddpg": "tab:blue", "dql": "tab:green"}
+COLOURS = {"hddpg": "tab:red", "ddpg": "tab:blue", "dql": "tab:green", "fovea": "tab:orange"}
 
 
 def _moving(values: np.ndarray, window: int) -> np.ndarray:
@@ -40,7 +42,7 @@ def _logs(folder: Path) -> dict[str, list[dict]]:
 
 
 def plot_training(folder: Path, window: int = 100) -> list[Path]:
-    """Writes training_reward.png (Fig. 7a) and training_error.png (Fig. 7b) into `folder`."""
+    """Writes training_reward.png (Fig. 7a), training_error.png (Fig. 7b) and training_heldout.png into `folder`."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -71,4 +73,23 @@ def plot_training(folder: Path, window: int = 100) -> list[Path]:
         fig.savefig(path)
         plt.close(fig)
         written.append(path)
+    fig, ax = plt.subplots(figsize=(8, 4.5), dpi=110)
+    for algo in logs:
+        ev_path = Path(folder) / f"{algo}.eval.csv"
+        if ev_path.exists():
+            rows = read_log(ev_path)
+            ax.plot([int(r["episode"]) for r in rows], [100 * float(r["success_rate"]) for r in rows], "o-",
+                    color=COLOURS.get(algo), label=algo)
+    ax.axhline(96.14, color="grey", linestyle="--", linewidth=1, label="paper: HDDPG 96.14%")
+    ax.set_xlabel("episode")
+    ax.set_ylabel("held-out success (%), greedy policy")
+    ax.set_ylim(-2, 102)
+    ax.set_title("held-out evaluations (56 scenes, randomised looks)")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    path = Path(folder) / "training_heldout.png"
+    fig.savefig(path)
+    plt.close(fig)
+    written.append(path)
     return written

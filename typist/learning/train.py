@@ -158,6 +158,8 @@ def train(algo: str, episodes: int, seed: int, out: Path, resume: bool = False, 
     eval_env = None
     for ep in range(first, episodes + 1):
         row = run_episode(env, agent, seed * 1_000_000 + ep, explore=True, on_step=None if distill else on_step)
+        if distill:
+            steps_done += row["steps"]
         row = {"episode": ep, "seed": seed * 1_000_000 + ep, **row, "noise": agent.noise,
                "wall_s": time.perf_counter() - started}
         agent.end_episode()

@@ -4,7 +4,7 @@ observation: pixels         # paper: the DDPG baseline sees the frame, no CAE, n
 start: fit                  # typist: Eq. 7 ("eq7") leaves laptops 50-70 mm off, out of 30 x 2 mm reach
 randomize: true             # looks, light, camera mounting, noise (perception issue)
 yaw_range_deg: 5.0          # paper
-episodes: 3000              # paper: 14,000; typist stops far earlier (see the model cards)
+episodes: 1000              # paper: 14,000 (see the model cards for what 1000 reached)
 max_steps: 30               # paper
 replay_size: 10000          # paper
 batch_size: 64              # paper

@@ -5,7 +5,7 @@ observation: pixels         # paper: no CAE for the baselines
 start: fit
 randomize: true
 yaw_range_deg: 5.0
-episodes: 3000
+episodes: 1000              # paper: 14,000 (see the model cards for what 1000 reached)
 max_steps: 30
 replay_size: 10000          # paper
 batch_size: 64              # paper

@@ -6,7 +6,7 @@ observation: hddpg          # paper: CAE code x ROI mask
 start: fit                  # typist: Eq. 7 ("eq7") leaves laptops 50-70 mm off, out of 30 x 2 mm reach
 randomize: true             # looks, light, camera mounting, noise (perception issue)
 yaw_range_deg: 5.0          # paper
-episodes: 3000              # paper: 14,000; typist stops far earlier (see the model cards)
+episodes: 1000              # paper: 14,000 (see the model cards for what 1000 reached)
 max_steps: 30               # paper
 replay_size: 10000          # paper
 batch_size: 64              # paper
@@ -17,7 +17,7 @@ tau: 0.005                  # soft target updates (paper: soft, value not given)
 noise_sigma: 0.3            # Eq. 5: Gaussian exploration noise on the actor's action ...
 noise_decay: 0.999          # ... multiplied by r_d after every episode ...
 noise_min: 0.05             # ... down to this floor
-reward_scale: 1.0           # Eq. 8 as it is (paper); the 1 mm maximum is 100
+reward_scale: 0.01          # as in its one run: R / 100 (the paper's agents: 1.0)
 warmup_steps: 300           # random-noise steps before the first update
 updates_per_step: 4          # four updates per environment step (paper: one)
 channels: 16                # Table 2's layers, 16 channels each (1 in the paper)
