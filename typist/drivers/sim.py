@@ -372,6 +372,9 @@ class SimDriver(Driver):
         self._world = world
         w, c = world, world.client
         self._arm_idx = {n: w.joint_index[n] for n in self.model.arm_joints}
+        # The head's servos hold their pose too (they were left free, and the head swung with the torso
+        # whenever the arms moved: the camera moved under a policy that looks while it moves).
+        self._head_idx = {n: w.joint_index[n] for n in self.model.head_joints}
         self._press_idx = {arm: w.joint_index[self.model.arms[arm].press_joint] for arm in ARMS}
         self._all_idx = {n: i for n, i in w.joint_index.items()
                          if p.getJointInfo(w.robot, i, physicsClientId=c)[2] != p.JOINT_FIXED}
@@ -441,11 +444,14 @@ class SimDriver(Driver):
 
     def _hold_arms(self) -> None:
         """Stiff position servos, kinematically: every physics step the arm joints are where they
-        were commanded (with the commanded velocity, so contacts see a moving arm)."""
+        were commanded (with the commanded velocity, so contacts see a moving arm), the head joints
+        at the head pose."""
         w = self._world
         for name, idx in self._arm_idx.items():
             p.resetJointState(w.robot, idx, self._q_cmd[name], self._qd_cmd[name], physicsClientId=w.client)
             self._qd_cmd[name] = 0.0
+        for name, idx in self._head_idx.items():
+            p.resetJointState(w.robot, idx, self.model.head_pose[name], 0.0, physicsClientId=w.client)
 
     def _hw_press(self, arm: str, extension: float, force: float) -> None:
         w = self._world
