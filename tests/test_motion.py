@@ -30,3 +30,23 @@ def test_targets_outside_joint_limits_or_workspace_are_refused(sim):
         driver.move_joints(raised)
     driver.advance(0.1)
     assert driver.joint_positions()["l_arm_sh_p1"] == pytest.approx(before["l_arm_sh_p1"])
+
+
+def test_the_head_holds_still_while_the_arms_move(sim):
+    """The camera is on the head: a closed-loop policy looks between moves, so the head must not swing
+    with the torso (it did, 0.04 rad after six moves, before its servos held it)."""
+    import numpy as np
+
+    from typist.keyboard import builtin_keyboard
+    from typist.motion import move_tips_and_wait
+    driver, _ = sim(builtin_keyboard("D"), seed=3)
+    before = driver.joint_positions()
+    tips = driver.tip_positions()
+    targets = {arm: tips[arm] + np.array([0.12, -0.05 if arm == "left" else 0.05, -0.05]) for arm in tips}
+    move_tips_and_wait(driver, targets)
+    for _ in range(4):
+        targets = {arm: t + np.array([0.002, 0.0, 0.0]) for arm, t in targets.items()}
+        move_tips_and_wait(driver, targets)
+    after = driver.joint_positions()
+    for name in driver.model.head_joints:
+        assert abs(after[name] - before[name]) < 1e-6, name
