@@ -28,7 +28,6 @@ from .perception.keyboard_detector import KeyboardDetection
 from .robot_model import ARMS
 
 POLICY_KIND = "reference-policy"        # the model-file kind learning.train writes
-PRESS_THRESHOLD = 0.5
 
 
 class PolicyError(ValueError):
@@ -94,16 +93,14 @@ class LearnedPolicy:
         """The greedy Box(6) action for a (40, 68) state."""
         import torch
 
+        from .learning.actions import full_force
         from .learning.networks import to_batch
         from .learning.wrappers import discrete_to_box
         with torch.no_grad():
             out = self.net(to_batch(obs, getattr(self.net, "in_channels", 1)))[0]
         if self.agent == "dql":
             return discrete_to_box(int(out.argmax()))
-        action = out.numpy().copy()
-        if self.full_press:
-            action[2::3] = (action[2::3] >= PRESS_THRESHOLD).astype(np.float32)
-        return action
+        return full_force(out.numpy()) if self.full_press else out.numpy().copy()
 
     def state(self, driver: Driver) -> np.ndarray:
         from .learning.observation import observe
@@ -112,36 +109,36 @@ class LearnedPolicy:
         return observe(driver, self.observation, *self._perception)
 
     def press_reference_keys(self, driver, keyboard, detection):
+        from .learning.actions import STEP_MM, base_move, presses
         tips = _start_tips(keyboard, detection)
         move_tips_and_wait(driver, tips)
         act_m = keyboard.actuation_mm / 1000
-        step_m = 0.002
-        presses: dict[str, PressResult] = {}
+        pressed: dict[str, PressResult] = {}
         for _ in range(self.max_steps):
             a = self.act(self.state(driver))
-            goals = {arm: tips[arm] + np.array([a[3 * i + 1], -a[3 * i], 0.0]) * step_m   # +x: the robot's right
-                     for i, arm in enumerate(ARMS) if arm not in presses}
+            goals = {arm: tips[arm] + base_move(a, i, STEP_MM / 1000) for i, arm in enumerate(ARMS) if arm not in pressed}
             try:
                 move_tips_and_wait(driver, goals)
                 tips.update(goals)
             except IKError:
                 pass            # out of reach: the arms stay, as in training
             for i, arm in enumerate(ARMS):
-                if arm not in presses and a[3 * i + 2] >= PRESS_THRESHOLD:
-                    presses[arm] = press_once(driver, arm, act_m, force_fraction=float(a[3 * i + 2]))
-            if len(presses) == len(ARMS):
+                if arm not in pressed and presses(a, i):
+                    pressed[arm] = press_once(driver, arm, act_m, force_fraction=float(a[3 * i + 2]))
+            if len(pressed) == len(ARMS):
                 break
-        return presses
+        return pressed
 
 
 @functools.lru_cache(maxsize=2)
 def _perception(observation: str):
-    """The detector and encoder an observation needs (loaded once per process)."""
+    """The detector and encoder an observation needs (loaded once per process; the detector is the
+    one calibration already loaded to find the keyboard)."""
     if observation != "hddpg":
         return None, None
+    from .calibrate import learned_detector
     from .perception.cae import Encoder
-    from .perception.detector import Detector
-    return Detector.load(), Encoder.load()
+    return learned_detector(), Encoder.load()
 
 
 SCRIPTED = {"scripted": ScriptedPolicy}

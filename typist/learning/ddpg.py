@@ -21,10 +21,8 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from .actions import HIGH, LOW
 from .networks import Actor, Critic, StateCritic, soft_update, to_batch
-
-LOW = np.array([-1, -1, 0] * 2, np.float32)
-HIGH = np.array([1, 1, 1] * 2, np.float32)
 
 
 def random_shift(x: torch.Tensor, pad: int, gen: torch.Generator) -> torch.Tensor:

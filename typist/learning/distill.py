@@ -20,11 +20,10 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from .actions import full_force
 from .ddpg import random_shift
 from .networks import Actor, to_batch
 from .observation import observation_shape
-
-PRESS = 0.5
 
 
 def teacher_action(critic_state: np.ndarray, step_mm: float, tolerance_mm: float) -> np.ndarray:
@@ -61,9 +60,7 @@ class DistillAgent:
 
     def student(self, obs: np.ndarray) -> np.ndarray:
         with torch.no_grad():
-            a = self.actor(to_batch(obs, self.in_channels))[0].numpy().copy()
-        a[2::3] = (a[2::3] >= PRESS).astype(np.float32)
-        return a
+            return full_force(self.actor(to_batch(obs, self.in_channels))[0].numpy())
 
     def act(self, obs: np.ndarray, explore: bool) -> np.ndarray:
         if explore and self._teacher_next is not None and self.rng.random() < self.noise:

@@ -38,12 +38,11 @@ from ..perception.detector import Detector
 from ..perception.frames import BOX_SCALE, intrinsics, learning_frame
 from ..perception.start_points import RULES, start_points
 from ..robot_model import ARMS
+from .actions import HIGH, LOW, STEP_MM, action_xy, base_move, presses
 from .observation import OBSERVATIONS, observation_shape, observe
 from .reward import UNIT_M, eq8
 
-PRESS_THRESHOLD = 0.5
 MAX_STEPS = 30
-STEP_MM = 2.0
 START_PATH_SPACING_M = 0.03
 
 
@@ -77,7 +76,7 @@ class ReferenceKeysEnv(gym.Env):
         self.detector = detector or Detector.load()
         self.encoder = encoder if encoder is not None or observation != "hddpg" else Encoder.load()
         self.observation_space = gym.spaces.Box(0.0, 1.0, observation_shape(observation), np.float32)
-        self.action_space = gym.spaces.Box(np.array([-1, -1, 0] * 2, np.float32), np.array([1, 1, 1] * 2, np.float32))
+        self.action_space = gym.spaces.Box(LOW, HIGH)
         self._worlds: dict[str, tuple[SimWorld, SimDriver, SimGroundTruth]] = {}
         self._homes: dict[str, dict[str, float]] = {}
         self.driver: SimDriver | None = None
@@ -142,8 +141,7 @@ class ReferenceKeysEnv(gym.Env):
         goals = dict(self._tips)
         for i, arm in enumerate(ARMS):
             if not self._done[arm]:
-                dx, dy = a[3 * i] * self.step_m, a[3 * i + 1] * self.step_m
-                goals[arm] = self._tips[arm] + np.array([dy, -dx, 0.0])
+                goals[arm] = self._tips[arm] + base_move(a, i, self.step_m)
         if any(not np.allclose(goals[arm], self._tips[arm]) for arm in ARMS):
             try:
                 q = d.ik.solve_or_raise(goals, self._q).q
@@ -155,7 +153,7 @@ class ReferenceKeysEnv(gym.Env):
         dist_cm: dict[str, float | None] = {arm: None for arm in ARMS}
         act = self.keyboard.actuation_mm / 1000
         for i, arm in enumerate(ARMS):
-            if self._done[arm] or a[3 * i + 2] < PRESS_THRESHOLD:
+            if self._done[arm] or not presses(a, i):
                 continue
             result = press_once(d, arm, act, force_fraction=float(a[3 * i + 2]))
             self._done[arm] = True
@@ -180,8 +178,7 @@ class ReferenceKeysEnv(gym.Env):
         offset from its true key in the action's axes (cm) and whether the arm has pressed."""
         out = []
         for arm in ARMS:
-            d = (self._tips[arm][:2] - self._ref[arm][:2]) / UNIT_M
-            out += [-d[1], d[0], float(self._done[arm])]
+            out += [*action_xy((self._tips[arm][:2] - self._ref[arm][:2]) / UNIT_M), float(self._done[arm])]
         return np.array(out, np.float32)
 
     # -- what the robot sees --------------------------------------------------------------------

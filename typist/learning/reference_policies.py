@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..robot_model import ARMS
+from .actions import action_xy
 from .env import ReferenceKeysEnv
 
 
@@ -32,7 +33,7 @@ class TrueKeyPolicy:
         for i, arm in enumerate(ARMS):
             delta = env._ref[arm][:2] + self.offset - env._tips[arm][:2]   # ground truth: base-frame xy (m)
             arrived[arm] = np.linalg.norm(delta) <= self.tolerance
-            step = np.array([-delta[1], delta[0]]) / env.step_m      # action x: base -y; action y: base +x
+            step = action_xy(delta) / env.step_m
             action[3 * i:3 * i + 2] = step / max(1.0, float(np.abs(step).max()))
         for i, arm in enumerate(ARMS):
             ready = arrived[arm] and (all(arrived.values()) if self.together else arm == "left" or env._done["left"])
