@@ -13,9 +13,8 @@ import json
 from pathlib import Path
 
 from rich.console import Console
-from rich.table import Table
 
-from typist.bench import PAPER, bench_chart, comparison_rows
+from typist.bench import PAPER, bench_chart, comparison_table, rows_table
 
 
 def main() -> None:
@@ -31,22 +30,9 @@ def main() -> None:
     rows = [r for p in payloads for r in p["rows"]]
     first = payloads[0]
     console = Console()
-    t = Table(title=f"{first['trials']} trials per cell, seeds {first['seed']}..{first['seed'] + first['trials'] - 1}"
-                    f"{', randomised looks' if first['randomize'] else ', plain looks'}")
-    for col in ("keyboard", "policy", "detector", "success", "mean error (mm)", "max error (mm)", "misses"):
-        t.add_column(col)
-    for r in rows:
-        t.add_row(r["keyboard"], r["policy"], r["detector"], f"{r['success_rate'] * 100:.2f}%",
-                  str(r["mean_error_mm"]), str(r["max_error_mm"]), str(r["misses"]))
-    console.print(t)
-    header, body = comparison_rows(rows)
-    t = Table(title="success per object: typist (simulation) beside the paper (Table 4: real robot; "
-                    "averages: Fig. 8, simulation)")
-    for col in header:
-        t.add_column(col)
-    for r in body:
-        t.add_row(*r)
-    console.print(t)
+    console.print(rows_table(rows, f"{first['trials']} trials per cell, seeds {first['seed']}..{first['seed'] + first['trials'] - 1}"
+                                   f"{', randomised looks' if first['randomize'] else ', plain looks'}"))
+    console.print(comparison_table(rows))
     if args.chart:
         bench_chart(rows, args.chart, title=f"{first['trials']} trials per bar"
                     f"{', randomised looks' if first['randomize'] else ''}")

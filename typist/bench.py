@@ -78,6 +78,31 @@ def comparison_rows(rows: list[dict]) -> tuple[list[str], list[list[str]]]:
     return header, body
 
 
+def rows_table(rows: list[dict], title: str):
+    """The bench's rows as a rich table, one line per keyboard, policy and detector."""
+    from rich.table import Table
+    t = Table(title=title)
+    for col in ("keyboard", "policy", "detector", "success", "mean error (mm)", "max error (mm)", "misses", "wall (s)"):
+        t.add_column(col, justify="right" if col != "keyboard" else "left")
+    for r in rows:
+        t.add_row(r["keyboard"], r["policy"], r["detector"], f"{r['success_rate'] * 100:.2f}%", str(r["mean_error_mm"]),
+                  str(r["max_error_mm"]), str(r["misses"]), f"{r['seconds']:.1f}")
+    return t
+
+
+def comparison_table(rows: list[dict]):
+    """`comparison_rows` as a rich table."""
+    from rich.table import Table
+    header, body = comparison_rows(rows)
+    t = Table(title="success per object, typist (simulation) beside the paper (Fig. 8: simulation averages; "
+                    "Table 4: real robot)")
+    for col in header:
+        t.add_column(col, justify="right" if col != "object" else "left")
+    for r in body:
+        t.add_row(*r)
+    return t
+
+
 def bench_chart(rows: list[dict], path, title: str = "") -> None:
     """Grouped bars like the paper's Fig. 8: success per object, one bar per policy."""
     import matplotlib

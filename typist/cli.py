@@ -320,7 +320,7 @@ def bench_cmd(keyboard: Annotated[Optional[list[str]], typer.Option("--keyboard"
               randomize: RandomizeOpt = False,
               chart: Annotated[Optional[Path], typer.Option("--chart", help="Write a bar chart of success per keyboard and policy (FILE.png, like the paper's Fig. 8).")] = None) -> None:
     """Calibration success rate and press error per keyboard and policy (trial i uses seed + i)."""
-    from .bench import PAPER, bench_chart, bench_row, comparison_rows
+    from .bench import PAPER, bench_chart, bench_row, comparison_table, rows_table
     from .policies import LEARNED, SCRIPTED, get_policy
     if trials <= 0:
         raise InputError(f"--trials must be a positive number, not {trials}")
@@ -365,23 +365,9 @@ def bench_cmd(keyboard: Annotated[Optional[list[str]], typer.Option("--keyboard"
         payload["chart"] = str(chart)
     _emit(as_json, payload)
     if not as_json:
-        t = Table(title=f"calibration bench: {trials} trials each, seeds {seed}..{seed + trials - 1}, yaw +-{yaw_range:g} deg"
-                        f"{', randomised looks' if randomize else ''}")
-        for col in ("keyboard", "policy", "detector", "success", "mean error (mm)", "max error (mm)", "misses", "wall (s)"):
-            t.add_column(col, justify="right" if col != "keyboard" else "left")
-        for r in payload["rows"]:
-            t.add_row(r["keyboard"], r["policy"], r["detector"], f"{r['success_rate'] * 100:.2f}%", str(r["mean_error_mm"]),
-                      str(r["max_error_mm"]), str(r["misses"]), f"{r['seconds']:.1f}")
-        out.print(t)
-        header, body = comparison_rows(payload["rows"])
-        if len(header) > 1:
-            t = Table(title="success per object, typist (simulation) beside the paper (Fig. 8: simulation averages; "
-                            "Table 4: real robot)")
-            for col in header:
-                t.add_column(col, justify="right" if col != "object" else "left")
-            for r in body:
-                t.add_row(*r)
-            out.print(t)
+        out.print(rows_table(payload["rows"], f"calibration bench: {trials} trials each, seeds {seed}..{seed + trials - 1}, "
+                                              f"yaw +-{yaw_range:g} deg{', randomised looks' if randomize else ''}"))
+        out.print(comparison_table(payload["rows"]))
         out.print(f"bench took {total:.1f} s{'; chart: ' + str(chart) if chart else ''}")
 
 
