@@ -15,6 +15,8 @@ from pathlib import Path
 
 import torch
 
+from typist.policies import POLICY_KIND
+
 
 def main() -> None:
     ap = argparse.ArgumentParser()
@@ -25,7 +27,7 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|---|")
     for path in sorted(args.models.glob("*.pt")):
         data = torch.load(path, weights_only=True)
-        if data.get("kind") != "reference-policy":
+        if data.get("kind") != POLICY_KIND:
             continue
         meta = data["meta"]
         best = json.loads(meta["best"])

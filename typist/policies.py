@@ -27,7 +27,7 @@ from .motion import HOVER_M, PressResult, move_tips_and_wait, press_once
 from .perception.keyboard_detector import KeyboardDetection
 from .robot_model import ARMS
 
-POLICY_KIND = "reference-policy"        # the model-file kind learning.train writes
+POLICY_KIND = "reference-policy"        # the kind of model file learning.train writes and this reads
 
 
 class PolicyError(ValueError):

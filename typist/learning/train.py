@@ -24,6 +24,7 @@ import torch
 
 from ..keyboard import BUILTIN_NAMES
 from ..model_files import save_model
+from ..policies import POLICY_KIND
 from .config import load_config
 from .ddpg import DDPGAgent
 from .distill import DistillAgent
@@ -33,7 +34,6 @@ from .replay import ReplayBuffer
 from .wrappers import DiscreteActions
 
 EVAL_SEED_BASE = 900_000_000
-POLICY_KIND = "reference-policy"
 GOAL_SUCCESS = 0.96
 LOG_FIELDS = ("episode", "seed", "keyboard", "reward", "steps", "success", "error_left_mm", "error_right_mm",
               "mean_error_mm", "start_error_mm", "noise", "wall_s")
