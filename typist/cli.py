@@ -31,6 +31,12 @@ out = Console()
 err = Console(stderr=True)
 
 
+def _quiet(as_json: bool) -> bool:
+    """Progress bars go to stderr, so they stay on with --json when a person is watching the terminal
+    (a long --json bench was silent for half an hour); piped or logged stderr stays clean."""
+    return as_json and not err.is_terminal
+
+
 class InputError(ValueError):
     """Bad input or configuration: exit 2."""
 
@@ -276,7 +282,7 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
         if stopped is None:
             writer = Typewriter(driver, kb, cal.frame, editor)
             with Progress(TextColumn("typing"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                          console=err, transient=True, disable=as_json) as progress:
+                          console=err, transient=True, disable=_quiet(as_json)) as progress:
                 task = progress.add_task("typing", total=len(text))
                 try:
                     report = writer.type_text(text, progress=lambda typed: progress.update(
@@ -344,7 +350,7 @@ def bench_cmd(keyboard: Annotated[Optional[list[str]], typer.Option("--keyboard"
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                  console=err, transient=True, disable=as_json) as progress, (
+                  console=err, transient=True, disable=_quiet(as_json)) as progress, (
             # Spawned, not forked: a fork of a process whose torch thread pool is running can hang.
             ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn")) if jobs > 1
             else contextlib.nullcontext()) as pool:
@@ -387,7 +393,7 @@ def dataset_cmd(out_file: Annotated[Path, typer.Option("--out", help="Where to w
     kbs = {n: builtin_keyboard(n) for n in (keyboard or BUILTIN_NAMES)}
     start = time.perf_counter()
     with Progress(TextColumn("frames"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), console=err,
-                  transient=True, disable=as_json) as progress:
+                  transient=True, disable=_quiet(as_json)) as progress:
         task = progress.add_task("frames", total=frames)
         data = generate(kbs, frames, seed, randomize, yaw_range_deg=yaw_range,
                         progress=lambda n: progress.update(task, completed=n))
@@ -503,7 +509,7 @@ def _train_agent(algo, episodes, resume, config, out_file, seed, as_json) -> Non
     command = "typist " + " ".join(sys.argv[1:])
     recent: list[dict] = []
     with Progress(TextColumn(f"training {algo}"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[stats]}"),
-                  TimeElapsedColumn(), console=err, disable=as_json) as bar:
+                  TimeElapsedColumn(), console=err, disable=_quiet(as_json)) as bar:
         task = bar.add_task("train", total=episodes, stats="")
 
         def on_episode(row):
