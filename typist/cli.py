@@ -58,7 +58,7 @@ ViewOpt = Annotated[str, typer.Option("--view", help="Video view: overview or he
 RobotOpt = Annotated[str, typer.Option("--robot", help="sim (PyBullet, default) or thormang3 (the real robot).")]
 BridgeOpt = Annotated[str, typer.Option("--rosbridge", help="thormang3: rosbridge HOST:PORT.")]
 KeyDevOpt = Annotated[Optional[str], typer.Option("--key-device", help="thormang3: the keyboard's /dev/input/eventN.")]
-DetectorOpt = Annotated[Optional[str], typer.Option("--detector", help="Keyboard detector for calibration: opencv (outline + layout), learned (models/detector.pt) or hybrid; default the policy's own (learned for the agents, opencv for scripted).")]
+DetectorOpt = Annotated[Optional[str], typer.Option("--detector", help="Keyboard detector for calibration: opencv (outline + layout), learned (models/detector.pt) or hybrid; default the policy's own (hybrid for the agents, opencv for scripted).")]
 RandomizeOpt = Annotated[bool, typer.Option("--randomize", help="Simulator: randomise light, colours, camera mounting, noise and blur.")]
 
 
@@ -322,7 +322,7 @@ def bench_cmd(keyboard: Annotated[Optional[list[str]], typer.Option("--keyboard"
               trials: Annotated[int, typer.Option("--trials", help="Calibration trials per keyboard and policy.")] = 60,
               seed: SeedOpt = 0, yaw_range: YawOpt = 5.0, as_json: JsonOpt = False,
               jobs: Annotated[int, typer.Option("--jobs", help="Processes running trials in parallel.")] = 1,
-              detector: Annotated[Optional[list[str]], typer.Option("--detector", help="Keyboard detector (repeatable; default each policy's own: learned for the agents, opencv for scripted).")] = None,
+              detector: Annotated[Optional[list[str]], typer.Option("--detector", help="Keyboard detector (repeatable; default each policy's own: hybrid for the agents, opencv for scripted).")] = None,
               randomize: RandomizeOpt = False,
               chart: Annotated[Optional[Path], typer.Option("--chart", help="Write a bar chart of success per keyboard and policy (FILE.png, like the paper's Fig. 8).")] = None) -> None:
     """Calibration success rate and press error per keyboard and policy (trial i uses seed + i)."""

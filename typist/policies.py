@@ -5,7 +5,8 @@ press (motion.PressResult), or no entry for an arm that never pressed.
 
 - `scripted`: no learning; presses once where the camera says the keys are (the detection + layout).
 - `hddpg`, `ddpg`, `dql` (and any other trained agent in models/): the paper's closed loop. Each arm
-  starts 10 mm above the detector's estimate of its key (the start rule the policy was trained with);
+  starts 10 mm above the detector's estimate of its key (the start rule it was trained with, on the
+  `hybrid` detector's keyboard by default);
   then, for at most the trained number of steps, one head-camera frame -> the policy's state
   (learning.observation, exactly as in training) -> a move of at most 2 mm per arm and, when the
   policy says so, a physical press with that arm. What the policy sees is the camera alone.
@@ -65,7 +66,12 @@ class ScriptedPolicy:
 
 class LearnedPolicy:
     """A trained agent from models/NAME.pt run closed-loop on the camera (see the module's text)."""
-    detector = "learned"        # it trained on the learned detector's starts
+    # Their detector: the learned box refined by the OpenCV outline inside it (calibrate.locate_keyboard).
+    # They trained from the learned box's starts, but they press where they start or servo from there,
+    # so a better start helps them, and the outline measures the keyboard's yaw, which a box cannot.
+    # typist bench, seeds 0-59 x 7 keyboards, hddpg: 100% plain / 19.8% randomised with it, against
+    # 82.1% / 15.2% with the learned box alone.
+    detector = "hybrid"
 
     def __init__(self, name: str, path: str | Path | None = None):
         import torch
