@@ -34,7 +34,7 @@ def main() -> None:
         evals = list(csv.DictReader(path.with_suffix(".eval.csv").open()))
         curve = ", ".join(f"{int(r['episode'])}: {float(r['success_rate']):.0%}" for r in evals)
         err = best.get("mean_error_mm")
-        print(f"| {meta['algo']} | {meta['episodes']} | {meta['env_steps']} | {meta['train_seconds']} | {curve} | "
+        print(f"| {path.stem} | {meta['episodes']} | {meta['env_steps']} | {meta['train_seconds']} | {curve} | "
               f"{best.get('success_rate', 0):.1%} ({best.get('episode')}) | "
               f"{'-' if err is None else f'{err:.2f} mm'} | {meta['episodes_to_96'] or 'not reached'} |")
         print(f"|  | `{meta['command']}` |  |  |  |  |  |  |")

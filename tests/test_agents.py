@@ -17,7 +17,7 @@ from typist.model_files import ModelFileError
 from typist.policies import LearnedPolicy
 
 SMOKE = {"max_steps": 4, "warmup_steps": 4, "batch_size": 8, "eval_every": 1000, "eval_per_keyboard": 1,
-         "checkpoint_every": 2, "episodes_per_iteration": 2, "updates_per_iteration": 5}
+         "checkpoint_every": 2, "episodes_per_iteration": 2, "updates_per_iteration": 5, "actor_warmup_updates": 2}
 
 
 def smoke(tmp_path, algo):
@@ -116,6 +116,16 @@ def test_resume_continues_exactly(tmp_path, smoke_config):
     ckpt = [torch.load(p.with_suffix(".ckpt") / "state.pt", weights_only=True)["agent"]["actor"]
             for p in (straight, split)]
     assert all(torch.equal(ckpt[0][k], ckpt[1][k]) for k in ckpt[0])
+
+
+def test_fovea_rl_starts_from_the_students_actor():
+    from typist.learning.train import make_agent
+    agent, student = make_agent(load_config("fovea-rl"), 0), LearnedPolicy("fovea")
+    mine, theirs = agent.actor.state_dict(), student.net.state_dict()
+    assert mine.keys() == theirs.keys() and all(torch.equal(mine[k], theirs[k]) for k in mine)
+    obs = np.random.default_rng(1).random((2, 40, 68), dtype=np.float32)
+    # The same decisions as the student (a press is yes/no at full force for both).
+    np.testing.assert_allclose(agent.act(obs, explore=False), student.act(obs), atol=1e-6)
 
 
 def test_missing_or_corrupt_policy_file_says_how_to_train(tmp_path):

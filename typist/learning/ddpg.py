@@ -12,6 +12,13 @@ the state by up to that many cells, on both s and s'), the replay's `n_step` ret
 `asymmetric_critic`: the critic learns on the simulator's low-dimensional truth (each fingertip's offset
 from its key, whether the arm has pressed: the environment's `info["critic_state"]`) while the actor,
 the only part that is shipped and runs on the robot, still sees only the camera's state.
+
+For typist's `fovea-rl` (configs/fovea-rl.yaml) the same agent runs on the "fovea" state (one image
+per arm, so a 2-channel actor with a hidden layer), may start from another policy's actor
+(`init_actor`, a model file such as the DAgger student's), lets the critic learn alone for its first
+`actor_warmup_updates` updates so a fresh critic does not drag a good actor off, keeps the actor near
+the replay's actions with TD3+BC's regulariser (`bc_weight`, Fujimoto & Gu 2021), and makes each press
+a yes/no decision at full force (`full_press`).
 """
 from __future__ import annotations
 
@@ -21,8 +28,11 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from .actions import HIGH, LOW
+from ..model_files import load_model, model_path
+from ..policies import POLICY_KIND
+from .actions import HIGH, LOW, full_force
 from .networks import Actor, Critic, StateCritic, soft_update, to_batch
+from .observation import observation_shape
 
 
 def random_shift(x: torch.Tensor, pad: int, gen: torch.Generator) -> torch.Tensor:
@@ -40,7 +50,12 @@ class DDPGAgent:
         self.cfg = cfg
         self.rng = np.random.default_rng(seed)
         self.gen = torch.Generator().manual_seed(seed)
-        self.actor = Actor(cfg["channels"])
+        self.in_channels = observation_shape(cfg["observation"])[0] if cfg["observation"] == "fovea" else 1
+        self.actor = Actor(cfg["channels"], self.in_channels, cfg.get("hidden", 0))
+        if cfg.get("init_actor"):
+            # A relative path names a file in models/ (e.g. fovea.pt, the DAgger student).
+            data = load_model(model_path(cfg["init_actor"]), POLICY_KIND, "check init_actor in the config")
+            self.actor.load_state_dict(data["state_dict"])
         self.asymmetric = bool(cfg["asymmetric_critic"])
         self.critics = [StateCritic(6, cfg["critic_hidden"]) if self.asymmetric else Critic(cfg["channels"], cfg["critic_hidden"])
                         for _ in range(2 if cfg["twin_q"] else 1)]
@@ -54,10 +69,11 @@ class DDPGAgent:
     # -- acting ---------------------------------------------------------------------------------
     def act(self, obs: np.ndarray, explore: bool) -> np.ndarray:
         with torch.no_grad():
-            action = self.actor(to_batch(obs))[0].numpy()
+            action = self.actor(to_batch(obs, self.in_channels))[0].numpy()
         if explore:     # Eq. 5: mu'(s) = mu(s) + eps, eps ~ N(0, sigma_i)
             action = action + self.rng.normal(0.0, self.noise, action.shape).astype(np.float32)
-        return np.clip(action, LOW, HIGH)
+        action = np.clip(action, LOW, HIGH)
+        return full_force(action) if self.cfg.get("full_press") else action
 
     def end_episode(self) -> None:
         """Eq. 5's decay: eps_{i+1} = r_d * eps_i (down to a floor)."""
@@ -70,7 +86,8 @@ class DDPGAgent:
 
     def update(self, batch: dict[str, np.ndarray]) -> dict[str, float]:
         cfg = self.cfg
-        obs, nxt = self._aug(to_batch(batch["obs"])), self._aug(to_batch(batch["next_obs"]))
+        obs = self._aug(to_batch(batch["obs"], self.in_channels))
+        nxt = self._aug(to_batch(batch["next_obs"], self.in_channels))
         # What the critic judges: the image state, or (asymmetric) the training-time truth.
         c_obs, c_nxt = (torch.as_tensor(batch["extra"]), torch.as_tensor(batch["next_extra"])) if self.asymmetric \
             else (obs, nxt)
@@ -90,8 +107,15 @@ class DDPGAgent:
         self.critic_opt.step()
         self.updates += 1
         stats = {"critic_loss": critic_loss.item()}
-        if self.updates % (cfg["policy_delay"] if cfg["twin_q"] else 1) == 0:
-            actor_loss = -self.critics[0](c_obs, self.actor(obs)).mean()
+        if self.updates % (cfg["policy_delay"] if cfg["twin_q"] else 1) == 0 \
+                and self.updates > cfg.get("actor_warmup_updates", 0):
+            pi = self.actor(obs)
+            q = self.critics[0](c_obs, pi)
+            if cfg.get("bc_weight", 0):     # TD3+BC: stay near the replay's actions, Q normalised by its scale
+                lam = cfg["bc_weight"] / q.abs().mean().detach().clamp(min=1e-6)
+                actor_loss = -lam * q.mean() + F.mse_loss(pi, act)
+            else:
+                actor_loss = -q.mean()
             self.actor_opt.zero_grad()
             actor_loss.backward()
             self.actor_opt.step()

@@ -20,10 +20,10 @@ def _to_bytes(obs: np.ndarray) -> np.ndarray:
 
 class ReplayBuffer:
     def __init__(self, capacity: int, action_shape: tuple[int, ...], gamma: float, n_step: int = 1,
-                 action_dtype=np.float32, extra_dim: int = 0):
+                 action_dtype=np.float32, extra_dim: int = 0, obs_shape: tuple[int, ...] = CODE_SHAPE):
         self.capacity, self.gamma, self.n_step = capacity, gamma, n_step
-        self.obs = np.zeros((capacity, *CODE_SHAPE), np.uint8)
-        self.next_obs = np.zeros((capacity, *CODE_SHAPE), np.uint8)
+        self.obs = np.zeros((capacity, *obs_shape), np.uint8)
+        self.next_obs = np.zeros((capacity, *obs_shape), np.uint8)
         self.actions = np.zeros((capacity, *action_shape), action_dtype)
         self.rewards = np.zeros(capacity, np.float32)
         self.discounts = np.zeros(capacity, np.float32)     # gamma^k for the bootstrap, 0 at a terminal

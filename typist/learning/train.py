@@ -30,6 +30,7 @@ from .ddpg import DDPGAgent
 from .distill import DistillAgent
 from .dql import DQLAgent
 from .env import ReferenceKeysEnv
+from .observation import observation_shape
 from .replay import ReplayBuffer
 from .wrappers import DiscreteActions
 
@@ -117,7 +118,8 @@ def train(algo: str, episodes: int, seed: int, out: Path, resume: bool = False, 
     asymmetric = bool(cfg.get("asymmetric_critic"))
     distill = cfg["agent"] == "distill"
     buffer = None if distill else ReplayBuffer(cfg["replay_size"], () if discrete else (6,), cfg["gamma"], cfg["n_step"],
-                                               np.int64 if discrete else np.float32, extra_dim=6 if asymmetric else 0)
+                                               np.int64 if discrete else np.float32, extra_dim=6 if asymmetric else 0,
+                                               obs_shape=observation_shape(cfg["observation"]))
     env = make_env(cfg, keyboards)
     first, elapsed, steps_done = 1, 0.0, 0
     best_state, result = None, TrainResult(algo, 0, 0.0)
@@ -197,7 +199,7 @@ def train(algo: str, episodes: int, seed: int, out: Path, resume: bool = False, 
             "best": json.dumps(result.best), "episodes_to_96": result.episodes_to_goal,
             "config": json.dumps(cfg)}
     save_model(out, POLICY_KIND, {"agent": cfg["agent"], "observation": cfg["observation"], "start": cfg["start"],
-                                  "max_steps": cfg["max_steps"], **({"full_press": True} if distill else {}),
+                                  "max_steps": cfg["max_steps"], **({"full_press": True} if distill or cfg.get("full_press") else {}),
                                   **policy.config}, policy, meta)
     return result
 
