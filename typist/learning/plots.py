@@ -15,6 +15,13 @@ from .train import read_log
 
 PAPER_ALGOS = ("hddpg", "ddpg", "dql")
 COLOURS = {"hddpg": "tab:red", "ddpg": "tab:blue", "dql": "tab:green", "fovea": "tab:orange"}
+SPARE_COLOURS = ("tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan", "tab:grey")
+
+
+def _colours(algos) -> dict[str, str]:
+    """The paper's agents keep their colours in every plot; any other agent takes an unused one."""
+    spare = iter(SPARE_COLOURS * 4)
+    return {a: COLOURS.get(a) or next(spare) for a in algos}
 
 
 def _moving(values: np.ndarray, window: int) -> np.ndarray:
@@ -50,6 +57,7 @@ def plot_training(folder: Path, window: int = 100) -> list[Path]:
     logs = _logs(Path(folder))
     if not logs:
         return []
+    colours = _colours(logs)
     written = []
     for column, ylabel, name, title in (
             ("reward", "accumulated reward per episode (Eq. 8)", "training_reward.png", "Fig. 7a: reward"),
@@ -58,7 +66,7 @@ def plot_training(folder: Path, window: int = 100) -> list[Path]:
         for algo, rows in logs.items():
             ep = np.array([int(r["episode"]) for r in rows])
             val = np.array([float(r[column]) if r[column] not in ("", None) else np.nan for r in rows])
-            colour = COLOURS.get(algo)
+            colour = colours[algo]
             ax.plot(ep, val, color=colour, alpha=0.12, linewidth=0.6)
             ax.plot(ep, _moving(val, window), color=colour, linewidth=1.8, label=f"{algo} ({window}-episode mean)")
         ax.set_xlabel("episode")
@@ -79,7 +87,7 @@ def plot_training(folder: Path, window: int = 100) -> list[Path]:
         if ev_path.exists():
             rows = read_log(ev_path)
             ax.plot([int(r["episode"]) for r in rows], [100 * float(r["success_rate"]) for r in rows], "o-",
-                    color=COLOURS.get(algo), label=algo)
+                    color=colours[algo], label=algo)
     ax.axhline(96.14, color="grey", linestyle="--", linewidth=1, label="paper: HDDPG 96.14%")
     ax.set_xlabel("episode")
     ax.set_ylabel("held-out success (%), greedy policy")
