@@ -1,0 +1,1 @@
+augment_shift: 1
