@@ -120,8 +120,10 @@ def test_calibrate_with_the_shipped_hddpg(capsys):
     for seed in (0, 1, 2):
         code, out, err = run(capsys, "calibrate", "--keyboard", "C", "--json", "--seed", str(seed))
         payload = json.loads(out)
-        assert payload["policy"] == "hddpg"
+        assert payload["policy"] == "hddpg" and payload["detector"] == "hybrid"
         assert code == 0 and payload["success"] and payload["pressed"] == {"left": "a", "right": "l"}, payload
+        # A key frame good enough to type with (with the learned box alone it was 9 mm / 4 degrees off).
+        assert payload["frame_error"]["mm"] < 5 and payload["frame_error"]["deg"] < 1, payload
 
 
 def test_record_writes_a_video(capsys, tmp_path):

@@ -220,16 +220,18 @@ def calibrate_cmd(keyboard: KeyboardOpt = None, keyboard_file: KeyboardFileOpt =
     if cal is None:
         _emit(as_json, {"success": False, "pressed": {"left": None, "right": None},
                         "error_mm": {"left": None, "right": None}, "frame_error": {"mm": None, "deg": None},
-                        "policy": pol.name, "keyboard": kb.name, "seed": seed, "stopped": stopped})
+                        "policy": pol.name, "detector": detector, "keyboard": kb.name, "seed": seed,
+                        "stopped": stopped})
         raise JobFailed(stopped)
     scored = truth is not None
     payload = {"success": cal.success, "pressed": cal.pressed,
                "error_mm": press_errors_mm(cal, truth, kb) if scored else {"left": None, "right": None},
                "frame_error": frame_error(cal, truth, kb) if scored else {"mm": None, "deg": None},
-               "policy": pol.name, "keyboard": kb.name, "seed": seed, "sim_seconds": round(cal.sim_seconds, 3)}
+               "policy": pol.name, "detector": detector, "keyboard": kb.name, "seed": seed,
+               "sim_seconds": round(cal.sim_seconds, 3)}
     _emit(as_json, payload)
     if not as_json:
-        t = Table(title=f"calibration on {kb.name}, seed {seed}, policy {pol.name}")
+        t = Table(title=f"calibration on {kb.name}, seed {seed}, policy {pol.name}, detector {detector}")
         for col in ("arm", "wanted", "pressed", "error (mm)"):
             t.add_column(col)
         for arm, want in (("left", "a"), ("right", "l")):
