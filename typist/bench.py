@@ -116,12 +116,14 @@ def bench_chart(rows: list[dict], path, title: str = "") -> None:
     for i, pol in enumerate(policies):
         xs = np.arange(len(objects)) + (i - (len(policies) - 1) / 2) * width
         ax.bar(xs, [100 * cell.get((o, pol), 0.0) for o in objects], width, label=pol)
+    ax.axhline(100 * PAPER["simulation_average"]["hddpg"], color="grey", linestyle="--", linewidth=1,
+               label="paper: HDDPG, simulation")
     ax.set_xticks(np.arange(len(objects)), objects)
     ax.set_ylabel("success rate (%)")
     ax.set_ylim(0, 105)
     ax.set_title("calibration success per object" + (f" ({title})" if title else ""))
     ax.grid(axis="y", alpha=0.3)
-    ax.legend(ncol=len(policies), loc="upper center", bbox_to_anchor=(0.5, -0.08), frameon=False)
+    ax.legend(ncol=len(policies) + 1, loc="upper center", bbox_to_anchor=(0.5, -0.08), frameon=False, fontsize=8)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
