@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .calibrate import calibrate
+from .colours import colours_for
 from .drivers import sim
 from .keyboard import Keyboard
 from .kinematics import IKError
@@ -112,10 +113,11 @@ def bench_chart(rows: list[dict], path, title: str = "") -> None:
     objects = list(dict.fromkeys(r["keyboard"] for r in rows))
     cell = {(r["keyboard"], r["policy"]): r["success_rate"] or 0.0 for r in rows}
     fig, ax = plt.subplots(figsize=(9, 4.5), dpi=110)
+    colours = colours_for(policies)
     width = 0.8 / len(policies)
     for i, pol in enumerate(policies):
         xs = np.arange(len(objects)) + (i - (len(policies) - 1) / 2) * width
-        ax.bar(xs, [100 * cell.get((o, pol), 0.0) for o in objects], width, label=pol)
+        ax.bar(xs, [100 * cell.get((o, pol), 0.0) for o in objects], width, label=pol, color=colours[pol])
     ax.axhline(100 * PAPER["simulation_average"]["hddpg"], color="grey", linestyle="--", linewidth=1,
                label="paper: HDDPG, simulation")
     ax.set_xticks(np.arange(len(objects)), objects)

@@ -11,17 +11,10 @@ from pathlib import Path
 
 import numpy as np
 
+from ..colours import colours_for
 from .train import read_log
 
 PAPER_ALGOS = ("hddpg", "ddpg", "dql")
-COLOURS = {"hddpg": "tab:red", "ddpg": "tab:blue", "dql": "tab:green", "fovea": "tab:orange"}
-SPARE_COLOURS = ("tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan", "tab:grey")
-
-
-def _colours(algos) -> dict[str, str]:
-    """The paper's agents keep their colours in every plot; any other agent takes an unused one."""
-    spare = iter(SPARE_COLOURS * 4)
-    return {a: COLOURS.get(a) or next(spare) for a in algos}
 
 
 def _moving(values: np.ndarray, window: int) -> np.ndarray:
@@ -57,7 +50,7 @@ def plot_training(folder: Path, window: int = 100) -> list[Path]:
     logs = _logs(Path(folder))
     if not logs:
         return []
-    colours = _colours(logs)
+    colours = colours_for(logs)
     written = []
     for column, ylabel, name, title in (
             ("reward", "accumulated reward per episode (Eq. 8)", "training_reward.png", "Fig. 7a: reward"),

@@ -1,0 +1,12 @@
+"""One colour per policy in every chart (training curves, bench bars), so figures read alike."""
+from __future__ import annotations
+
+POLICY_COLOURS = {"hddpg": "tab:red", "ddpg": "tab:blue", "dql": "tab:green", "fovea": "tab:orange",
+                  "scripted": "tab:grey"}
+SPARE_COLOURS = ("tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan")
+
+
+def colours_for(names) -> dict[str, str]:
+    """The named policies keep their colours; any other takes the next spare one, in order."""
+    spare = iter(SPARE_COLOURS * 4)
+    return {n: POLICY_COLOURS.get(n) or next(spare) for n in names}
