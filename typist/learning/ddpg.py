@@ -32,7 +32,7 @@ from ..model_files import load_model, model_path
 from ..policies import POLICY_KIND
 from .actions import HIGH, LOW, full_force
 from .networks import Actor, Critic, StateCritic, soft_update, to_batch
-from .observation import observation_shape
+from .observation import observation_channels
 
 
 def random_shift(x: torch.Tensor, pad: int, gen: torch.Generator) -> torch.Tensor:
@@ -50,7 +50,7 @@ class DDPGAgent:
         self.cfg = cfg
         self.rng = np.random.default_rng(seed)
         self.gen = torch.Generator().manual_seed(seed)
-        self.in_channels = observation_shape(cfg["observation"])[0] if cfg["observation"] == "fovea" else 1
+        self.in_channels = observation_channels(cfg["observation"])
         self.actor = Actor(cfg["channels"], self.in_channels, cfg.get("hidden", 0))
         if cfg.get("init_actor"):
             # A relative path names a file in models/ (e.g. fovea.pt, the DAgger student).

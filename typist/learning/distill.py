@@ -23,7 +23,7 @@ import torch.nn.functional as F
 from .actions import full_force
 from .ddpg import random_shift
 from .networks import Actor, to_batch
-from .observation import observation_shape
+from .observation import observation_channels
 
 
 def teacher_action(critic_state: np.ndarray, step_mm: float, tolerance_mm: float) -> np.ndarray:
@@ -48,7 +48,7 @@ class DistillAgent:
         torch.manual_seed(seed)
         self.cfg = cfg
         self.rng = np.random.default_rng(seed)
-        self.in_channels = observation_shape(cfg["observation"])[0] if cfg["observation"] == "fovea" else 1
+        self.in_channels = observation_channels(cfg["observation"])
         self.actor = Actor(cfg["channels"], self.in_channels, cfg["hidden"])
         self.opt = torch.optim.AdamW(self.actor.parameters(), lr=cfg["lr"], weight_decay=cfg["weight_decay"])
         self.noise = 1.0                    # beta: the teacher's share of the steps, for the log

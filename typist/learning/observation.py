@@ -28,6 +28,12 @@ def observation_shape(kind: str) -> tuple[int, ...]:
     return (len(ARMS), *CODE_SHAPE) if kind == "fovea" else CODE_SHAPE
 
 
+def observation_channels(kind: str) -> int:
+    """The channels a network's first layer takes for this state: one image per arm for "fovea"."""
+    shape = observation_shape(kind)
+    return shape[0] if len(shape) == 3 else 1
+
+
 def observe(driver, kind: str, detector=None, encoder=None) -> np.ndarray:
     """The state, float32 in [0, 1], from the driver's camera (and its joint encoders for "fovea")."""
     if kind == "fovea":
