@@ -50,7 +50,7 @@ JsonOpt = Annotated[bool, typer.Option("--json", help="Print exactly one JSON ob
 KeyboardOpt = Annotated[Optional[str], typer.Option(
     "--keyboard", help=f"Built-in keyboard: {', '.join(BUILTIN_NAMES)} (after the paper's Table 3).")]
 KeyboardFileOpt = Annotated[Optional[Path], typer.Option("--keyboard-file", help="Any keyboard-layout-editor JSON file.")]
-PolicyOpt = Annotated[str, typer.Option("--policy", help="Reference-key policy: hddpg (the paper's, trained), ddpg, dql, fovea (typist's) or scripted (no learning).")]
+PolicyOpt = Annotated[str, typer.Option("--policy", help="Reference-key policy: hddpg (the paper's, trained), ddpg, dql, hddpg-td3, fovea (typist's), any other trained agent in models/, or scripted (no learning).")]
 YawOpt = Annotated[float, typer.Option("--yaw-range", help="Keyboard yaw range in degrees, +-, up to 15.")]
 GuiOpt = Annotated[bool, typer.Option("--gui", help="Show the PyBullet window (needs a display).")]
 RecordOpt = Annotated[Optional[Path], typer.Option("--record", help="Write a video of the run (FILE.mp4).")]
@@ -419,7 +419,7 @@ def _agent_names() -> tuple[str, ...]:
 
 
 @app.command("train")
-def train_cmd(algo: Annotated[str, typer.Option("--algo", help="What to train: detector, cae (from frames) or an agent: hddpg, ddpg, dql (the paper's), fovea (typist's), hddpg-ac (in the environment).")],
+def train_cmd(algo: Annotated[str, typer.Option("--algo", help="What to train: detector, cae (from frames) or an agent in the environment: hddpg, ddpg, dql (the paper's), hddpg-td3 (with TD3's remedy), fovea (typist's), fovea-rl, hddpg-ac (experiments).")],
               data: Annotated[Optional[Path], typer.Option("--data", help="detector/cae: training frames (from `typist dataset`).")] = None,
               val: Annotated[Optional[Path], typer.Option("--val", help="detector/cae: held-out frames for the figures.")] = None,
               epochs: Annotated[int, typer.Option("--epochs", help="detector/cae: passes over the training frames.")] = 30,
