@@ -76,7 +76,7 @@ def learned_detector():
 
 
 def calibrate(driver: Driver, keyboard: Keyboard, policy: ReferencePolicy, detector: str | None = None) -> Calibration:
-    """`detector` None: the one the policy expects (the learned policies trained on the learned one's starts)."""
+    """`detector` None: the policy's own (`policy.detector`: hybrid for the trained agents, opencv for scripted)."""
     start = driver.time()
     key_a, key_l = reference_keys(keyboard)
     go_home(driver)

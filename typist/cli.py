@@ -488,7 +488,8 @@ def train_cmd(algo: Annotated[str, typer.Option("--algo", help="What to train: d
 
 
 def _train_agent(algo, episodes, resume, config, out_file, seed, as_json) -> None:
-    """`typist train --algo hddpg|ddpg|dql`: episodes in the environment, a progress bar, the log, the model."""
+    """`typist train --algo AGENT` (any config in learning/configs/): episodes in the environment, a progress
+    bar, the log, the model."""
     if algo not in _agent_names():
         raise InputError(f"--algo must be one of {', '.join(PERCEPTION_MODELS + _agent_names())}, not '{algo}'")
     from .learning.config import ConfigError, load_config

@@ -24,6 +24,7 @@ from .actions import full_force
 from .ddpg import random_shift
 from .networks import Actor, to_batch
 from .observation import observation_channels
+from .replay import to_bytes
 
 
 def teacher_action(critic_state: np.ndarray, step_mm: float, tolerance_mm: float) -> np.ndarray:
@@ -71,7 +72,7 @@ class DistillAgent:
         """Label the state the episode is in (called before `act`)."""
         label = teacher_action(critic_state, self.cfg["step_mm"], self.cfg["press_tolerance_mm"])
         self._teacher_next = label
-        self.obs.append(np.clip(np.rint(obs * 255), 0, 255).astype(np.uint8))
+        self.obs.append(to_bytes(obs))
         self.labels.append(label)
         self.masks.append(1.0 - critic_state[[2, 5]].astype(np.float32))
 

@@ -14,7 +14,8 @@ import numpy as np
 from ..perception.frames import CODE_SHAPE
 
 
-def _to_bytes(obs: np.ndarray) -> np.ndarray:
+def to_bytes(obs: np.ndarray) -> np.ndarray:
+    """A state in [0, 1] stored as uint8 (the replay's and the DAgger dataset's storage)."""
     return np.clip(np.rint(np.asarray(obs) * 255), 0, 255).astype(np.uint8)
 
 
@@ -39,8 +40,8 @@ class ReplayBuffer:
     def add(self, obs, action, reward: float, next_obs, terminated: bool, episode_over: bool,
             extra=None, next_extra=None) -> None:
         """One environment step; `episode_over` (terminated or truncated) flushes the n-step window."""
-        self._pending.append((_to_bytes(obs), action, float(reward), extra))
-        nxt = _to_bytes(next_obs)
+        self._pending.append((to_bytes(obs), action, float(reward), extra))
+        nxt = to_bytes(next_obs)
         if len(self._pending) == self.n_step:
             self._emit(nxt, terminated, next_extra)
         if episode_over:
