@@ -3,6 +3,15 @@ import pytest
 from typist.drivers.sim import open_sim
 
 
+@pytest.fixture(autouse=True, scope="session")
+def _calibration_files_stay_in_a_temporary_home(tmp_path_factory):
+    """Camera calibrations go to $TYPIST_HOME/calibration; tests never write to the user's home."""
+    mp = pytest.MonkeyPatch()
+    mp.setenv("TYPIST_HOME", str(tmp_path_factory.mktemp("typist_home")))
+    yield
+    mp.undo()
+
+
 @pytest.fixture
 def sim():
     """open_sim(keyboard, seed) for a test; every scene opened is closed afterwards."""

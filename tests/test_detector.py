@@ -1,4 +1,5 @@
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,19 +12,22 @@ from typist.perception.keyboard_detector import DetectionError, detect_keyboard,
 def test_detector_finds_the_reference_keys_within_a_few_mm(sim, name):
     kb = builtin_keyboard(name)
     driver, truth = sim(kb, seed=9)
-    det = detect_keyboard(driver.camera_frame(), kb, driver.model.camera.intrinsics(), driver.camera_pose())
+    det = detect_keyboard(driver.camera_frame(), kb, driver.model.camera.intrinsics(), driver.camera_pose(),
+                          driver.table_z)
     a, l = reference_keys(kb)
     pts = det.to_base(np.array([a.center, l.center]), kb.height_mm)
     for key, pt in zip((a, l), pts):
         assert np.linalg.norm(pt[:2] - truth.key_centre(key.index)[:2]) < 0.005
     assert abs(math.degrees(det.yaw - truth.pose.yaw)) < 1.0
-    assert 0.95 < det.size_ratio < 1.05
+    assert 0.95 < det.size_ratio < 1.05 and det.mismatch < 0.05
 
 
-def test_an_empty_table_is_reported():
+def test_an_empty_table_is_reported(sim):
+    driver, _ = sim(builtin_keyboard("A"))
     frame = np.full((480, 640, 3), 200, np.uint8)
     with pytest.raises(DetectionError, match="no keyboard"):
-        detect_keyboard(frame, builtin_keyboard("A"), np.eye(3), np.eye(4))
+        detect_keyboard(frame, builtin_keyboard("A"), driver.model.camera.intrinsics(), driver.camera_pose(),
+                        driver.table_z)
 
 
 def test_eq7_follows_the_paper():
@@ -37,7 +41,7 @@ def test_a_keyboard_of_another_shape_is_a_layout_error_not_a_pose(sim):
     driver, _ = sim(builtin_keyboard("E"), seed=0)
     with pytest.raises(LayoutMismatch, match="wrong keyboard layout"):
         detect_keyboard(driver.camera_frame(), builtin_keyboard("laptop-b"), driver.model.camera.intrinsics(),
-                        driver.camera_pose())
+                        driver.camera_pose(), driver.table_z)
 
 
 def test_a_keyboard_turned_15_degrees_is_still_its_layout(sim):
@@ -45,5 +49,31 @@ def test_a_keyboard_turned_15_degrees_is_still_its_layout(sim):
     # corner: ordering corners by height alone took both right corners for the back edge.
     kb = builtin_keyboard("A")
     driver, truth = sim(kb, 10, yaw_range_deg=15.0)
-    det = detect_keyboard(driver.camera_frame(), kb, driver.model.camera.intrinsics(), driver.camera_pose())
+    det = detect_keyboard(driver.camera_frame(), kb, driver.model.camera.intrinsics(), driver.camera_pose(),
+                          driver.table_z)
     assert abs(math.degrees(det.yaw - truth.pose.yaw)) < 1.0
+
+
+def test_a_light_keyboard_on_a_dark_table_is_found(sim, tmp_path):
+    """KLE's own colours (a light case from `backcolor`, light keycaps from `c`) are what the camera
+    sees; on a dark table the keyboard is the light blob."""
+    import json
+    from dataclasses import replace
+
+    from typist.drivers.sim_appearance import PLAIN
+    from typist.keyboard import load_keyboard
+    layout = json.loads((Path(__file__).resolve().parents[1] / "typist" / "keyboards" / "C.json").read_text())
+    layout[0]["backcolor"] = "#e6e6e0"
+    layout[1].insert(0, {"c": "#f4f4f0"})
+    path = tmp_path / "light.json"
+    path.write_text(json.dumps(layout))
+    kb = load_keyboard(path)
+    assert kb.case_color[0] > 0.85 and all(key.color is not None and key.color[0] > 0.9 for key in kb.keys)
+    driver, truth = sim(kb, seed=4)
+    driver._world.apply_appearance(replace(PLAIN, table_rgba=(0.15, 0.13, 0.12, 1.0)))
+    frame = driver.camera_frame()
+    assert frame.mean() < 120          # mostly dark table
+    det = detect_keyboard(frame, kb, driver.model.camera.intrinsics(), driver.camera_pose(), driver.table_z)
+    a, l = reference_keys(kb)
+    for key, pt in zip((a, l), det.to_base(np.array([a.center, l.center]), kb.height_mm)):
+        assert np.linalg.norm(pt[:2] - truth.key_centre(key.index)[:2]) < 0.003

@@ -108,14 +108,17 @@ def test_training_smoke_runs_and_round_trips(frames, tmp_path):
                        enc.encode_batch(frames.frames[:2]), atol=1e-6)
 
 
-def test_hybrid_detector_finds_the_keyboard_where_a_fixed_threshold_fails(sim):
-    from typist.calibrate import go_home, locate_keyboard
-    from typist.perception.keyboard_detector import DetectionError
+@pytest.mark.parametrize("detector", ["opencv", "hybrid"])
+def test_calibration_finds_the_keyboard_in_a_randomised_scene(sim, detector):
+    """Seed 0's dark table in dim light defeated the old fixed threshold; with the camera's mounting and
+    the table's height measured (1 deg and 4 mm off as set up), both detectors find the keyboard."""
+    from typist.calibrate import go_home, locate_keyboard, measure_table
+    from typist.camera_calibration import apply, self_calibrate
     kb = builtin_keyboard("A")
-    driver, truth = sim(kb, 0, randomize=True)        # a dark table in dim light (seed 0)
+    driver, truth = sim(kb, 0, randomize=True)
+    apply(driver, self_calibrate(driver))
+    driver.table_z = measure_table(driver)
     go_home(driver)
-    with pytest.raises(DetectionError):
-        locate_keyboard(driver, kb, "opencv")
-    det = locate_keyboard(driver, kb, "hybrid")
-    assert np.hypot(det.x - truth.pose.x, det.y - truth.pose.y) < 0.02       # the camera is mounted 1 deg off
-    assert abs(det.yaw - truth.pose.yaw) < np.radians(2)
+    det = locate_keyboard(driver, kb, detector)
+    assert np.hypot(det.x - truth.pose.x, det.y - truth.pose.y) < 0.004
+    assert abs(det.yaw - truth.pose.yaw) < np.radians(0.6)

@@ -1,6 +1,7 @@
 """Exact typing on every built-in keyboard and on a public KLE preset, checked by the editor."""
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from typist.calibrate import calibrate
@@ -62,13 +63,14 @@ def test_shift_comes_from_the_other_arm_and_the_split_is_between_a_and_l():
 def test_a_wrong_key_is_erased_and_retyped_with_the_refined_frame(sim):
     """Shift the calibrated key frame 12 mm along the rows (more than half a key): some presses land
     on a neighbour, which the editor shows; Backspace erases it and the refit frame gets it right."""
-    import math
+    from typist.keyframe import from_reference_presses
     kb = builtin_keyboard("A")
     driver, cal, editor = calibrated(sim, kb, seed=1)
-    f = cal.frame
-    f.x += math.sin(f.yaw) * 0.012
-    f.y -= math.cos(f.yaw) * 0.012
-    f.prior = (f.x, f.y, f.yaw)
+    # A calibration that went wrong consistently: both reference presses believed 12 mm to the left of
+    # where they were, so the frame agrees with its own evidence and only a wrong key can correct it.
+    along = cal.frame.to_base([[12.0, 0.0]])[0] - cal.frame.to_base([[0.0, 0.0]])[0]
+    (ka, ta), (kl, tl) = [(cal.frame.keys[i], cal.frame.pairs[i][1]) for i in (0, 1)]
+    f = from_reference_presses(kb, ka, np.append(ta - along, 0), kl, np.append(tl - along, 0), cal.frame.top_z)
     text = "hello world, typing with a biased frame"
     report = type_text(driver, kb, f, text, editor)
     assert report.typed == text

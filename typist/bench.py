@@ -11,13 +11,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from .calibrate import calibrate
+from .camera_calibration import CameraCalibrationError
 from .colours import colours_for
 from .drivers import sim
 from .keyboard import Keyboard
 from .kinematics import IKError
 from .perception.keyboard_detector import DetectionError
 from .policies import get_policy
-from .scoring import press_errors_mm
+from .scoring import camera_error, press_errors_mm
 
 
 @dataclass
@@ -26,21 +27,35 @@ class BenchRow:
     policy: str
     detector: str
     trials: int
-    successes: int
+    successes: int              # the paper's: first presses alone
     errors_mm: list[float]
     misses: int                 # reference presses that registered no key
     seconds: float              # wall time of the row
     sim_seconds: float          # simulated time of all its calibrations
     seeds: tuple[int, int]      # first and last scene seed
+    camera_calibration: bool = True
+    closed_loop: bool = True
+    successes_after_retries: int = 0
+    retries: int = 0            # keystroke-feedback presses over all trials
+    camera_errors: list[tuple[float, float]] = None     # per trial with a calibrated camera: (mm, deg)
+    failures: dict[str, int] = None     # why trials failed before pressing, counted
 
     def as_dict(self) -> dict:
         errs = np.array(self.errors_mm) if self.errors_mm else np.array([np.nan])
+        cams = np.array(self.camera_errors) if self.camera_errors else np.full((1, 2), np.nan)
+
+        def stat(values, fn):
+            return None if np.isnan(values).all() else round(float(fn(values)), 3)
         return {
-            "keyboard": self.keyboard, "policy": self.policy, "detector": self.detector, "trials": self.trials,
+            "keyboard": self.keyboard, "policy": self.policy, "detector": self.detector,
+            "camera_calibration": self.camera_calibration, "closed_loop": self.closed_loop, "trials": self.trials,
             "success_rate": round(self.successes / self.trials, 4) if self.trials else None,
-            "mean_error_mm": None if np.isnan(errs).all() else round(float(np.nanmean(errs)), 3),
-            "max_error_mm": None if np.isnan(errs).all() else round(float(np.nanmax(errs)), 3),
-            "successes": self.successes, "misses": self.misses,
+            "success_after_retries": round(self.successes_after_retries / self.trials, 4) if self.trials else None,
+            "mean_error_mm": stat(errs, np.nanmean), "max_error_mm": stat(errs, np.nanmax),
+            "camera_error_mm": stat(cams[:, 0], np.nanmean), "camera_error_deg": stat(cams[:, 1], np.nanmean),
+            "max_camera_error_mm": stat(cams[:, 0], np.nanmax), "max_camera_error_deg": stat(cams[:, 1], np.nanmax),
+            "successes": self.successes, "successes_after_retries": self.successes_after_retries,
+            "retries": self.retries, "misses": self.misses, "failures": dict(self.failures or {}),
             "seconds": round(self.seconds, 2), "sim_seconds": round(self.sim_seconds, 2),
             "seeds": list(self.seeds),
         }
@@ -57,14 +72,24 @@ PAPER = {
 }
 
 
+def variant(row: dict) -> str:
+    """A row's pipeline in a word or three: its policy, and the calibration steps it went without."""
+    label = row["policy"]
+    if not row.get("camera_calibration", True):
+        label += " -camera"
+    if not row.get("closed_loop", True):
+        label += " -loop"
+    return label
+
+
 def comparison_rows(rows: list[dict]) -> tuple[list[str], list[list[str]]]:
-    """A Table-4-like grid: one line per object, our success per policy and the paper's beside it
+    """A Table-4-like grid: one line per object, our success per pipeline and the paper's beside it
     (real robot per object; the last line the averages, against the paper's simulation averages)."""
-    policies = list(dict.fromkeys(r["policy"] for r in rows))
+    policies = list(dict.fromkeys(variant(r) for r in rows))
     objects = list(dict.fromkeys(r["keyboard"] for r in rows))
-    paper_cols = [p for p in policies if p in PAPER["simulation_average"]]
+    paper_cols = [p for p in dict.fromkeys(r["policy"] for r in rows) if p in PAPER["simulation_average"]]
     header = ["object", *[f"{p} (typist)" for p in policies], *[f"{p} (paper)" for p in paper_cols]]
-    cell = {(r["keyboard"], r["policy"]): r["success_rate"] for r in rows}
+    cell = {(r["keyboard"], variant(r)): r["success_rate"] for r in rows}
 
     def pct(v):
         return "-" if v is None else f"{v * 100:.2f}%"
@@ -83,11 +108,15 @@ def rows_table(rows: list[dict], title: str):
     """The bench's rows as a rich table, one line per keyboard, policy and detector."""
     from rich.table import Table
     t = Table(title=title)
-    for col in ("keyboard", "policy", "detector", "success", "mean error (mm)", "max error (mm)", "misses", "wall (s)"):
+    for col in ("keyboard", "policy", "detector", "camera", "loop", "success", "retried", "error mm", "max mm",
+                "camera err mm/deg", "misses", "wall s"):
         t.add_column(col, justify="right" if col != "keyboard" else "left")
     for r in rows:
-        t.add_row(r["keyboard"], r["policy"], r["detector"], f"{r['success_rate'] * 100:.2f}%", str(r["mean_error_mm"]),
-                  str(r["max_error_mm"]), str(r["misses"]), f"{r['seconds']:.1f}")
+        cam = "-" if r.get("camera_error_mm") is None else f"{r['camera_error_mm']:.2f} / {r['camera_error_deg']:.3f}"
+        t.add_row(r["keyboard"], r["policy"], r["detector"], "on" if r.get("camera_calibration", True) else "off",
+                  "on" if r.get("closed_loop", True) else "off", f"{r['success_rate'] * 100:.2f}%",
+                  "-" if r.get("success_after_retries") is None else f"{r['success_after_retries'] * 100:.2f}%",
+                  str(r["mean_error_mm"]), str(r["max_error_mm"]), cam, str(r["misses"]), f"{r['seconds']:.1f}")
     return t
 
 
@@ -109,9 +138,9 @@ def bench_chart(rows: list[dict], path, title: str = "") -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    policies = list(dict.fromkeys(r["policy"] for r in rows))
+    policies = list(dict.fromkeys(variant(r) for r in rows))
     objects = list(dict.fromkeys(r["keyboard"] for r in rows))
-    cell = {(r["keyboard"], r["policy"]): r["success_rate"] or 0.0 for r in rows}
+    cell = {(r["keyboard"], variant(r)): r["success_rate"] or 0.0 for r in rows}
     fig, ax = plt.subplots(figsize=(9, 4.5), dpi=110)
     colours = colours_for(policies)
     width = 0.8 / len(policies)
@@ -132,38 +161,57 @@ def bench_chart(rows: list[dict], path, title: str = "") -> None:
 
 
 def run_trial(keyboard: Keyboard, policy_name: str, seed: int, yaw_range_deg: float = 5.0,
-              detector: str | None = None, randomize: bool = False):
-    """One calibration on a fresh scene; returns (success, per-arm errors, sim seconds). A keyboard
-    the camera could not find, or keys the arms could not reach, is a failed trial (no presses)."""
+              detector: str | None = None, randomize: bool = False, camera: bool = True,
+              closed_loop: bool = True) -> dict:
+    """One calibration on a fresh scene (its camera self-calibrated anew, never saved). A keyboard the
+    camera could not find, a camera that could not be calibrated, or keys the arms could not reach
+    is a failed trial (no presses; `failure` says why)."""
     driver, truth = sim.open_sim(keyboard, seed, yaw_range_deg, randomize=randomize)
+    out = {"success": False, "after": False, "errors": {"left": None, "right": None}, "retries": 0,
+           "camera": None, "failure": None}
     try:
-        cal = calibrate(driver, keyboard, get_policy(policy_name), detector)
-        return cal.success, press_errors_mm(cal, truth, keyboard), cal.sim_seconds
-    except (DetectionError, IKError):
-        return False, {"left": None, "right": None}, driver.time()
+        cal = calibrate(driver, keyboard, get_policy(policy_name), detector, camera=camera,
+                        closed_loop=closed_loop, save_camera=False)
+        out.update(success=cal.success, after=cal.success_after_retries, retries=len(cal.retries),
+                   errors=press_errors_mm(cal, truth, keyboard))
+        if camera:
+            err = camera_error(driver, truth)
+            out["camera"] = (err["mm"], err["deg"])
+    except (DetectionError, IKError, CameraCalibrationError) as e:
+        out["failure"] = type(e).__name__
     finally:
+        out["sim_seconds"] = driver.time()
         driver.close()
+    return out
 
 
 def bench_row(keyboard: Keyboard, label: str, policy_name: str, trials: int, seed: int,
               yaw_range_deg: float = 5.0, on_trial=None, pool=None, detector: str | None = None,
-              randomize: bool = False) -> BenchRow:
+              randomize: bool = False, camera: bool = True, closed_loop: bool = True) -> BenchRow:
     """One row: `trials` calibrations on seeds seed..seed+trials-1, in `pool` (an executor) if given.
     Results are gathered in seed order, so a row is the same however many processes ran it."""
     start = time.perf_counter()
     detector = detector or get_policy(policy_name).detector
-    successes, errors, misses, sim_total = 0, [], 0, 0.0
-    args = [(keyboard, policy_name, seed + i, yaw_range_deg, detector, randomize) for i in range(trials)]
+    row = BenchRow(label, policy_name, detector, trials, 0, [], 0, 0.0, 0.0, (seed, seed + trials - 1), camera,
+                   closed_loop, 0, 0, [], {})
+    args = [(keyboard, policy_name, seed + i, yaw_range_deg, detector, randomize, camera, closed_loop)
+            for i in range(trials)]
     results = (pool.map(run_trial, *zip(*args)) if pool is not None else (run_trial(*a) for a in args))
-    for ok, errs, sim_s in results:
-        successes += ok
-        sim_total += sim_s
-        for e in errs.values():
+    for r in results:
+        row.successes += r["success"]
+        row.successes_after_retries += r["after"]
+        row.retries += r["retries"]
+        row.sim_seconds += r["sim_seconds"]
+        if r["camera"] is not None:
+            row.camera_errors.append(r["camera"])
+        if r["failure"]:
+            row.failures[r["failure"]] = row.failures.get(r["failure"], 0) + 1
+        for e in r["errors"].values():
             if e is None:
-                misses += 1
+                row.misses += 1
             else:
-                errors.append(e)
+                row.errors_mm.append(e)
         if on_trial:
             on_trial()
-    return BenchRow(label, policy_name, detector, trials, successes, errors, misses, time.perf_counter() - start, sim_total,
-                    (seed, seed + trials - 1))
+    row.seconds = time.perf_counter() - start
+    return row

@@ -1,8 +1,19 @@
-"""Calibration: find the keyboard, press 'A' with the left arm and 'L' with the right, fit the key frame.
+"""Calibration: measure the setup, find the keyboard, press 'A' with the left arm and 'L' with the
+right, fit the key frame.
 
-Uses only what the robot senses: one head-camera frame, joint encoders (FK) and the keyboard's own
-keystroke report. Success is the paper's (DESIGN.md): the first key the left arm registers is 'A', the
-first the right arm registers is 'L', and nothing else registered.
+Uses only what the robot senses: head-camera frames, joint encoders (FK), the finger's contact sensing
+and the keyboard's own keystroke report. In order:
+1. the camera's mounting, from the hands' markers (camera_calibration; reused while valid);
+2. the table's height, by touching it beside the keyboard (the robot was only told it roughly);
+3. the keyboard's pose from one frame (perception.keyboard_detector, or the learned detector);
+4. the reference presses by the policy, from start points over the estimated keys, corrected in
+   closed loop first (closed_loop: the fingertip and its key in one image);
+5. keystroke feedback: a press that registered the wrong key tells where the finger really was (the
+   layout says where that key lies), so the arm moves by the difference and presses again; a press
+   that registered nothing is aimed again from the other arm's key. At most `retries` per arm.
+
+Success is the paper's (DESIGN.md): the first key the left arm registers is 'A', the first the right
+arm registers is 'L', and nothing else registered. `success_after_retries` counts step 5's work too.
 """
 from __future__ import annotations
 
@@ -11,53 +22,54 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .camera_calibration import CameraCalibration, ensure_calibrated
 from .drivers.base import Driver, KeyEvent
-from .keyboard import Keyboard, reference_keys
+from .keyboard import Key, Keyboard, reference_keys
 from .keyframe import KeyFrame, KeyFrameError, from_reference_presses
-from .motion import PressResult
+from .kinematics import IKError
+from .motion import HOVER_M, PressResult, go_home, move_tips_and_wait, other, press_once, touch
 from .perception.keyboard_detector import DetectionError, KeyboardDetection, detect_keyboard
-from .policies import ReferencePolicy
+from .policies import ReferencePolicy, start_tips
+from .robot_model import ARMS
+
+DETECTORS = ("opencv", "learned", "hybrid")
+TABLE_PROBE_HEIGHTS_M = (0.035, 0.015, -0.005)   # over the table as set up; each probe reaches a stroke lower
+MAX_RETRIES = 2             # keystroke-feedback presses per arm after its first reference press
 
 
 @dataclass
 class Calibration:
-    success: bool
-    presses: dict[str, PressResult]
+    success: bool                       # the paper's: the first presses alone
+    presses: dict[str, PressResult]     # each arm's first press
     frame: KeyFrame | None              # None when the presses could not define one
     detection: KeyboardDetection
     events: list[KeyEvent] = field(default_factory=list)   # everything the keyboard reported
     sim_seconds: float = 0.0
     reason: str = ""
+    success_after_retries: bool = False
+    retries: list[PressResult] = field(default_factory=list)   # the presses keystroke feedback asked for
+    camera: CameraCalibration | None = None     # None: the camera taken as mounted as drawn
+    table_z: float | None = None        # the table's height as touched
 
     @property
     def pressed(self) -> dict[str, str | None]:
         return {arm: (r.event.name if r.event else None) for arm, r in self.presses.items()}
 
 
-def go_home(driver: Driver) -> None:
-    """Both arms to the home pose (hands beside the keyboard, out of the camera's way)."""
-    home = driver.ik.home().q
-    driver.move_joints(home)
-    driver.wait_motion()
-
-
-DETECTORS = ("opencv", "learned", "hybrid")
-
-
 def locate_keyboard(driver: Driver, keyboard: Keyboard, detector: str = "opencv") -> KeyboardDetection:
-    """The keyboard's pose from one head-camera frame: `opencv` fits the layout's case to the dark
-    outline (perception.keyboard_detector); `learned` uses the trained detector's box and the table
-    height measured at setup (perception.start_points.detection_from_box); `hybrid` finds the box
-    with the learned detector and fits the outline inside it."""
+    """The keyboard's pose from one head-camera frame, through the robot's camera model and on its
+    table: `opencv` fits the layout's case to what differs from the table (perception.keyboard_detector);
+    `learned` uses the trained detector's box (perception.start_points.detection_from_box); `hybrid`
+    finds the box with the learned detector and fits the case inside it."""
+    k = driver.model.camera.intrinsics()
     if detector == "opencv":
-        return detect_keyboard(driver.camera_frame(), keyboard, driver.model.camera.intrinsics(),
-                               driver.camera_pose())
+        return detect_keyboard(driver.camera_frame(), keyboard, k, driver.camera_pose(), driver.table_z)
     if detector == "hybrid":
         from .perception.frames import box_in_full_frame, learning_frame
         box = learned_detector()(learning_frame(driver)).keyboard
         frame = driver.camera_frame()
         region = None if box is None else box_in_full_frame(box, frame.shape[:2])
-        return detect_keyboard(frame, keyboard, driver.model.camera.intrinsics(), driver.camera_pose(), region)
+        return detect_keyboard(frame, keyboard, k, driver.camera_pose(), driver.table_z, region)
     if detector != "learned":
         raise ValueError(f"unknown detector '{detector}'; choose from {', '.join(DETECTORS)}")
     from .perception.frames import intrinsics, learning_frame
@@ -66,7 +78,7 @@ def locate_keyboard(driver: Driver, keyboard: Keyboard, detector: str = "opencv"
     if box is None:
         raise DetectionError("the learned detector found no keyboard in view")
     return detection_from_box(box, keyboard, driver.camera_pose(), intrinsics(driver.model.camera),
-                              driver.model.table_z)
+                              driver.table_z)
 
 
 @functools.lru_cache(maxsize=1)
@@ -75,38 +87,107 @@ def learned_detector():
     return Detector.load()
 
 
-def calibrate(driver: Driver, keyboard: Keyboard, policy: ReferencePolicy, detector: str | None = None) -> Calibration:
-    """`detector` None: the policy's own (`policy.detector`: hybrid for the trained agents, opencv for scripted)."""
+def measure_table(driver: Driver, arm: str = "left") -> float:
+    """The table top's height by touch: the fingertip goes down beside the keyboard (where the arm rests
+    at home) from above the height the robot was set up for, a stroke at a time, until it meets the table."""
+    home = driver.ik.tip_positions(driver.ik.home().q)[arm]
+    try:
+        for height in TABLE_PROBE_HEIGHTS_M:
+            move_tips_and_wait(driver, {arm: np.array([home[0], home[1], driver.model.table_z + height])})
+            tip = touch(driver, arm)
+            if tip is not None:
+                return float(tip[2])
+    finally:
+        go_home(driver)
+    lowest = driver.model.table_z + TABLE_PROBE_HEIGHTS_M[-1] - driver.model.press_stroke
+    raise DetectionError(f"the finger found no table beside the keyboard down to {lowest:.3f} m "
+                         "(its set-up height is far off)")
+
+
+def _aim_from(keyboard: Keyboard, detection: KeyboardDetection, target: Key, pressed: Key, tip: np.ndarray) -> np.ndarray:
+    """Where `target` lies, given that the fingertip at `tip` pressed the key `pressed`: the layout's
+    offset between the two keys, turned by the keyboard's estimated yaw, from the press point."""
+    ends = detection.to_base(np.array([target.center, pressed.center]), 0.0)
+    return np.array([*(tip[:2] + ends[0, :2] - ends[1, :2]), tip[2]])
+
+
+def feedback_presses(driver: Driver, keyboard: Keyboard, detection: KeyboardDetection,
+                     first: dict[str, PressResult], retries: int) -> tuple[dict[str, PressResult], list[PressResult]]:
+    """Keystroke feedback: press again, at most `retries` times per arm, where the registered keys say
+    the reference key is. Returns each arm's last press and the retries made, in order."""
+    expected = dict(zip(ARMS, reference_keys(keyboard)))
+    last, made = dict(first), []
+    act = keyboard.actuation_mm / 1000
+    for _ in range(retries):
+        todo = [arm for arm in ARMS if last[arm].event is None or last[arm].event.key_index != expected[arm].index]
+        for arm in todo:
+            source = last[arm] if last[arm].event is not None else last[other(arm)]
+            if source.event is None:
+                continue            # nothing registered anywhere yet: nothing to aim from
+            goal = _aim_from(keyboard, detection, expected[arm], keyboard.keys[source.event.key_index], source.tip)
+            try:
+                move_tips_and_wait(driver, {arm: goal + np.array([0.0, 0.0, act + HOVER_M])})
+            except IKError:
+                continue
+            last[arm] = press_once(driver, arm, act)
+            made.append(last[arm])
+    return last, made
+
+
+def _is_reference(result: PressResult, key: Key) -> bool:
+    return result.event is not None and result.event.key_index == key.index
+
+
+def calibrate(driver: Driver, keyboard: Keyboard, policy: ReferencePolicy, detector: str | None = None,
+              camera: bool = True, closed_loop: bool = True, retries: int = MAX_RETRIES,
+              save_camera: bool = True) -> Calibration:
+    """`detector` None: the policy's own (`policy.detector`). `camera`: use the camera's measured mounting
+    (a valid calibration of this setup, or a new self-calibration, kept in the setup's file with
+    `save_camera`); off, the camera is taken as mounted as drawn. `closed_loop`: correct the start
+    points with the fingertip and its key in one image before the policy acts. `retries`: keystroke-
+    feedback presses per arm after a wrong or empty first press (0: the paper's single attempt)."""
     start = driver.time()
-    key_a, key_l = reference_keys(keyboard)
+    expected = dict(zip(ARMS, reference_keys(keyboard)))
     go_home(driver)
     driver.keystrokes()                     # forget anything before calibration
+    cam_cal = ensure_calibrated(driver, save=save_camera)[0] if camera else None
+    driver.table_z = measure_table(driver)
     detection = locate_keyboard(driver, keyboard, detector or policy.detector)
-    pressed = policy.press_reference_keys(driver, keyboard, detection)
-    idle = [arm for arm in ("left", "right") if arm not in pressed]
-    presses = {arm: pressed.get(arm) or PressResult(arm, None, None, 0.0, []) for arm in ("left", "right")}
-    act = keyboard.actuation_mm / 1000
-    events = [ev for r in presses.values() for ev in r.events]
-    expected = {"left": key_a, "right": key_l}
+    tips = start_tips(keyboard, detection)
+    if closed_loop:
+        from .closed_loop import correct_start
+        tips = correct_start(driver, keyboard, detection, tips)
+    pressed = policy.press_reference_keys(driver, keyboard, detection, tips)
+    presses = {arm: pressed.get(arm) or PressResult(arm, None, None, 0.0, []) for arm in ARMS}
     extra_downs = [ev for r in presses.values() for ev in r.other_events if ev.down]
-    success = all(r.event is not None and r.event.key_index == expected[arm].index for arm, r in presses.items()) \
-        and not extra_downs
+    success = all(_is_reference(presses[arm], expected[arm]) for arm in ARMS) and not extra_downs
+    final, made = feedback_presses(driver, keyboard, detection, presses, retries) if not success else (presses, [])
+    events = [ev for r in list(presses.values()) + made for ev in r.events]
+    after = all(_is_reference(final[arm], expected[arm]) for arm in ARMS)
     frame, reason = None, ""
-    hit = {arm: r for arm, r in presses.items() if r.event is not None}
+    hit = {arm: r for arm, r in final.items() if r.event is not None}
     if len(hit) == 2 and hit["left"].event.key_index != hit["right"].event.key_index:
-        kl, kr = (keyboard.keys[hit[a].event.key_index] for a in ("left", "right"))
-        # Key tops: where the tip was at actuation, plus the actuation travel.
-        top = float(np.mean([hit[a].tip[2] for a in hit])) + act
+        kl, kr = (keyboard.keys[hit[a].event.key_index] for a in ARMS)
+        act = keyboard.actuation_mm / 1000
+        top = float(np.mean([hit[a].tip[2] for a in hit])) + act   # key tops: the tips at actuation + travel
         try:
             frame = from_reference_presses(keyboard, kl, hit["left"].tip, kr, hit["right"].tip, top)
         except KeyFrameError:
-            if success:     # 'A' and 'L' themselves lie at the wrong spacing: the layout is wrong
+            if after:       # 'A' and 'L' themselves lie at the wrong spacing: the layout is wrong
                 raise
-            reason = (f"pressed {kl.name!r} and {kr.name!r}, whose spacing does not fit the layout either")
-    elif idle:
-        reason = f"the policy did not press with the {' and '.join(idle)} arm"
+            reason = f"pressed {kl.name!r} and {kr.name!r}, whose spacing does not fit the layout either"
+        else:
+            for r in list(presses.values()) + made:     # a wrong key says where its finger was, too
+                if r.event is not None and r is not final[r.arm]:
+                    frame.add(keyboard.keys[r.event.key_index], r.tip)
+    elif not hit:
+        idle = [arm for arm in ARMS if arm not in pressed]
+        reason = (f"the policy did not press with the {' and '.join(idle)} arm" if idle
+                  else "no reference press registered a key")
     else:
         reason = "a reference press registered no key" if len(hit) < 2 else "both arms pressed the same key"
     if not success and not reason:
-        reason = f"pressed {presses['left'].event.name!r} and {presses['right'].event.name!r}"
-    return Calibration(success, presses, frame, detection, events, driver.time() - start, reason)
+        first = {arm: presses[arm].event.name if presses[arm].event else None for arm in ARMS}
+        reason = f"pressed {first['left']!r} and {first['right']!r} first"
+    return Calibration(success, presses, frame, detection, events, driver.time() - start, reason, after, made,
+                       cam_cal, driver.table_z)

@@ -59,7 +59,10 @@ RobotOpt = Annotated[str, typer.Option("--robot", help="sim (PyBullet, default) 
 BridgeOpt = Annotated[str, typer.Option("--rosbridge", help="thormang3: rosbridge HOST:PORT.")]
 KeyDevOpt = Annotated[Optional[str], typer.Option("--key-device", help="thormang3: the keyboard's /dev/input/eventN.")]
 DetectorOpt = Annotated[Optional[str], typer.Option("--detector", help="Keyboard detector for calibration: opencv (outline + layout), learned (models/detector.pt) or hybrid; default the policy's own (hybrid for the agents, opencv for scripted).")]
-RandomizeOpt = Annotated[bool, typer.Option("--randomize", help="Simulator: randomise light, colours, camera mounting, noise and blur.")]
+RandomizeOpt = Annotated[bool, typer.Option("--randomize", help="Simulator: randomise light, colours (light keyboards too), the camera's mounting, the table's height, joint zero offsets, noise and blur.")]
+CameraCalOpt = Annotated[bool, typer.Option("--camera-calibration/--no-camera-calibration", help="Measure the camera's mounting with the hands' markers, or reuse this setup's valid calibration (default); off: trust the drawing.")]
+ClosedLoopOpt = Annotated[bool, typer.Option("--closed-loop/--no-closed-loop", help="Aim the reference presses by the fingertip the camera sees (default).")]
+RetriesOpt = Annotated[int, typer.Option("--retries", help="Keystroke-feedback presses per arm after a wrong or empty reference press (0: the paper's single attempt).")]
 
 
 def _open_driver(robot: str, kb: Keyboard, seed: int, yaw: float, gui: bool, rosbridge: str, key_device: str | None,
@@ -186,18 +189,46 @@ def _session(robot, kb, seed, yaw_range, gui, rosbridge, key_device, record, vie
             rec.close()
 
 
-def _try_calibrate(driver, kb, policy, detector):
+def _try_calibrate(driver, kb, policy, detector, camera=True, closed_loop=True, retries=2):
     """(calibration, None) or (None, why it failed). A keyboard that is not the layout it was said to
     be is a configuration error (exit 2), not a failed calibration."""
     from .calibrate import calibrate
+    from .camera_calibration import CameraCalibrationError
     from .kinematics import IKError
     from .perception.keyboard_detector import DetectionError, LayoutMismatch
     try:
-        return calibrate(driver, kb, policy, detector), None
+        return calibrate(driver, kb, policy, detector, camera=camera, closed_loop=closed_loop, retries=retries), None
     except LayoutMismatch as e:
         raise InputError(str(e)) from None
+    except CameraCalibrationError as e:
+        return None, f"camera calibration failed: {e}"
     except (DetectionError, IKError) as e:
         return None, f"calibration failed: {e}"
+
+
+def _switches(option: str, values: list[str] | None) -> list[bool]:
+    """A repeatable on/off option's values, in order, once each (default: on)."""
+    out = []
+    for value in values or ["on"]:
+        if value not in ("on", "off"):
+            raise InputError(f"{option} takes on or off, not '{value}'")
+        out.append(value == "on")
+    return list(dict.fromkeys(out))
+
+
+def _check_retries(retries: int) -> None:
+    if not 0 <= retries <= 5:
+        raise InputError(f"--retries must be between 0 and 5, not {retries}")
+
+
+def _camera_payload(cal, driver, truth) -> dict | None:
+    """The camera calibration used (None when the drawing was trusted), with its error against the
+    simulator's truth where there is one."""
+    if cal is None:
+        return None
+    from .scoring import camera_error
+    err = camera_error(driver, truth) if truth is not None else {"mm": None, "deg": None}
+    return {**cal.quality(), "error_mm": err["mm"], "error_deg": err["deg"]}
 
 
 @app.command("calibrate")
@@ -205,29 +236,35 @@ def calibrate_cmd(keyboard: KeyboardOpt = None, keyboard_file: KeyboardFileOpt =
                   seed: SeedOpt = 0, yaw_range: YawOpt = 5.0, as_json: JsonOpt = False, gui: GuiOpt = False,
                   record: RecordOpt = None, view: ViewOpt = "overview", robot: RobotOpt = "sim",
                   rosbridge: BridgeOpt = "localhost:9090", key_device: KeyDevOpt = None,
-                  detector: DetectorOpt = None, randomize: RandomizeOpt = False) -> None:
-    """Find the keyboard, press 'A' (left arm) and 'L' (right arm), fit the key frame."""
+                  detector: DetectorOpt = None, randomize: RandomizeOpt = False,
+                  camera_calibration: CameraCalOpt = True, closed_loop: ClosedLoopOpt = True,
+                  retries: RetriesOpt = 2) -> None:
+    """Measure the camera and the table, find the keyboard, press 'A' (left arm) and 'L' (right arm), fit the key frame."""
     from .policies import get_policy
     from .scoring import frame_error, press_errors_mm
     kb = _keyboard(keyboard, keyboard_file)
     pol = get_policy(policy)
     _check_yaw(yaw_range)
+    _check_retries(retries)
     detector = detector or pol.detector
     _check_detector(detector)
     with _session(robot, kb, seed, yaw_range, gui, rosbridge, key_device, record, view,
                   randomize=randomize) as (driver, truth):
-        cal, stopped = _try_calibrate(driver, kb, pol, detector)
+        cal, stopped = _try_calibrate(driver, kb, pol, detector, camera_calibration, closed_loop, retries)
+        camera = _camera_payload(cal.camera, driver, truth) if cal is not None else None
     if cal is None:
-        _emit(as_json, {"success": False, "pressed": {"left": None, "right": None},
+        _emit(as_json, {"success": False, "success_after_retries": False, "pressed": {"left": None, "right": None},
                         "error_mm": {"left": None, "right": None}, "frame_error": {"mm": None, "deg": None},
                         "policy": pol.name, "detector": detector, "keyboard": kb.name, "seed": seed,
                         "stopped": stopped})
         raise JobFailed(stopped)
     scored = truth is not None
-    payload = {"success": cal.success, "pressed": cal.pressed,
+    payload = {"success": cal.success, "success_after_retries": cal.success_after_retries,
+               "retries": len(cal.retries), "pressed": cal.pressed,
                "error_mm": press_errors_mm(cal, truth, kb) if scored else {"left": None, "right": None},
                "frame_error": frame_error(cal, truth, kb) if scored else {"mm": None, "deg": None},
-               "policy": pol.name, "detector": detector, "keyboard": kb.name, "seed": seed,
+               "policy": pol.name, "detector": detector, "closed_loop": closed_loop, "camera": camera,
+               "table_z_m": round(cal.table_z, 5), "keyboard": kb.name, "seed": seed,
                "sim_seconds": round(cal.sim_seconds, 3)}
     _emit(as_json, payload)
     if not as_json:
@@ -239,8 +276,14 @@ def calibrate_cmd(keyboard: KeyboardOpt = None, keyboard_file: KeyboardFileOpt =
             t.add_row(arm, want, str(cal.pressed[arm]), "-" if e is None else f"{e:.2f}")
         out.print(t)
         fe = payload["frame_error"]
+        if camera is not None:
+            truth_note = f"; {camera['error_mm']} mm / {camera['error_deg']} deg from the truth" if scored else ""
+            out.print(f"camera: {camera['offset_mm']:.1f} mm / {camera['rotation_deg']:.2f} deg from its drawing, "
+                      f"{camera['points']} sightings, {camera['rms_px']:.2f} px RMS{truth_note}")
+        after = f" ({len(cal.retries)} retries: {'success' if cal.success_after_retries else 'still wrong'})" \
+            if cal.retries else ""
         out.print(f"key frame error: {fe['mm']} mm, {fe['deg']} deg; "
-                  f"{'[green]success[/]' if cal.success else '[red]failed[/] (' + cal.reason + ')'}")
+                  f"{'[green]success[/]' if cal.success else '[red]failed[/] (' + cal.reason + ')'}{after}")
     if not cal.success:
         raise JobFailed("")
 
@@ -252,7 +295,9 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
              record: RecordOpt = None, view: ViewOpt = "overview", robot: RobotOpt = "sim",
              rosbridge: BridgeOpt = "localhost:9090", key_device: KeyDevOpt = None,
              escapes: Annotated[bool, typer.Option("--escapes", help="Read \\n, \\t and \\\\ in TEXT as newline, tab, backslash.")] = False,
-             detector: DetectorOpt = None, randomize: RandomizeOpt = False) -> None:
+             detector: DetectorOpt = None, randomize: RandomizeOpt = False,
+             camera_calibration: CameraCalOpt = True, closed_loop: ClosedLoopOpt = True,
+             retries: RetriesOpt = 2) -> None:
     """Calibrate, then type TEXT, checking every keystroke; reports what the computer received."""
     from .drivers.base import DriverError
     from .editor import Editor
@@ -269,6 +314,7 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
     plan_strokes(kb, text)              # characters the keyboard cannot type: error before moving
     pol = get_policy(policy)
     _check_yaw(yaw_range)
+    _check_retries(retries)
     detector = detector or pol.detector
     _check_detector(detector)
     editor = Editor(kb)
@@ -276,7 +322,7 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
     start_wall = time.perf_counter()
     with _session(robot, kb, seed, yaw_range, gui, rosbridge, key_device, record, view,
                   caption=lambda: editor.text, randomize=randomize) as (driver, truth):
-        cal, stopped = _try_calibrate(driver, kb, pol, detector)
+        cal, stopped = _try_calibrate(driver, kb, pol, detector, camera_calibration, closed_loop, retries)
         if cal is not None:
             editor.feed(cal.events)
             if cal.frame is None:
@@ -293,16 +339,19 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
                     stopped = "interrupted"
                 except (TypingAborted, IKError, DriverError) as e:
                     stopped = str(e)
+    # Calibration as it went: the paper's first-press success, and the presses keystroke feedback added.
+    reference = {"policy": pol.name, "reference_success": bool(cal is not None and cal.success),
+                 "retries": len(cal.retries) if cal is not None else 0}
     if report is None:      # stopped early: report what the computer received so far
         payload = {"text": text, "typed": editor.text, "exact": False, "keystrokes": editor.keystrokes,
                    "wrong_keystrokes": writer.wrong if writer else 0,
                    "corrections": writer.corrections if writer else 0, "sim_seconds": None,
-                   "wpm": None, "keyboard": kb.name, "seed": seed, "stopped": stopped}
+                   "wpm": None, "keyboard": kb.name, "seed": seed, **reference, "stopped": stopped}
     else:
         payload = {"text": text, "typed": report.typed, "exact": report.exact, "keystrokes": report.keystrokes,
                    "wrong_keystrokes": report.wrong_keystrokes, "corrections": report.corrections,
                    "sim_seconds": round(report.sim_seconds, 3), "wpm": round(report.wpm, 1),
-                   "keyboard": kb.name, "seed": seed}
+                   "keyboard": kb.name, "seed": seed, **reference}
     _emit(as_json, payload)
     if not as_json:
         out.print(f"typed: {payload['typed']!r}")
@@ -326,6 +375,8 @@ def bench_cmd(keyboard: Annotated[Optional[list[str]], typer.Option("--keyboard"
               jobs: Annotated[int, typer.Option("--jobs", help="Processes running trials in parallel.")] = 1,
               detector: Annotated[Optional[list[str]], typer.Option("--detector", help="Keyboard detector (repeatable; default each policy's own: hybrid for the agents, opencv for scripted).")] = None,
               randomize: RandomizeOpt = False,
+              camera_calibration: Annotated[Optional[list[str]], typer.Option("--camera-calibration", help="on (default) or off: self-calibrate the camera in every trial, or trust its drawing (repeatable: a row for each).")] = None,
+              closed_loop: Annotated[Optional[list[str]], typer.Option("--closed-loop", help="on (default) or off: aim the reference presses by the fingertip the camera sees (repeatable).")] = None,
               chart: Annotated[Optional[Path], typer.Option("--chart", help="Write a bar chart of success per keyboard and policy (FILE.png, like the paper's Fig. 8).")] = None) -> None:
     """Calibration success rate and press error per keyboard and policy (trial i uses seed + i)."""
     from .bench import PAPER, bench_chart, bench_row, comparison_table, rows_table
@@ -342,6 +393,8 @@ def bench_cmd(keyboard: Annotated[Optional[list[str]], typer.Option("--keyboard"
     if chart is not None and chart.suffix.lower() != ".png":
         raise InputError(f"--chart must name a .png file, not {chart}")
     policies = [get_policy(p).name for p in (policy or [*LEARNED, *SCRIPTED])]
+    cameras = _switches("--camera-calibration", camera_calibration)
+    loops = _switches("--closed-loop", closed_loop)
     detectors = detector or [None]
     for name in detectors:
         if name is not None:
@@ -349,6 +402,7 @@ def bench_cmd(keyboard: Annotated[Optional[list[str]], typer.Option("--keyboard"
     rows = []
     start = time.perf_counter()
     import contextlib
+    import itertools
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
@@ -356,14 +410,14 @@ def bench_cmd(keyboard: Annotated[Optional[list[str]], typer.Option("--keyboard"
             # Spawned, not forked: a fork of a process whose torch thread pool is running can hang.
             ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn")) if jobs > 1
             else contextlib.nullcontext()) as pool:
-        task = progress.add_task("bench", total=len(kbs) * len(policies) * len(detectors) * trials)
+        task = progress.add_task("bench", total=len(kbs) * len(policies) * len(detectors) * len(cameras)
+                                 * len(loops) * trials)
         for label, kb in kbs:
-            for pol in policies:
-                for det in detectors:
-                    det = det or get_policy(pol).detector
-                    progress.update(task, description=f"{label} / {pol} / {det}")
-                    rows.append(bench_row(kb, label, pol, trials, seed, yaw_range, on_trial=lambda: progress.advance(task),
-                                          pool=pool, detector=det, randomize=randomize))
+            for pol, det, cam, loop in itertools.product(policies, detectors, cameras, loops):
+                det = det or get_policy(pol).detector
+                progress.update(task, description=f"{label} / {pol} / {det}")
+                rows.append(bench_row(kb, label, pol, trials, seed, yaw_range, on_trial=lambda: progress.advance(task),
+                                      pool=pool, detector=det, randomize=randomize, camera=cam, closed_loop=loop))
     total = time.perf_counter() - start
     payload = {"rows": [r.as_dict() for r in rows], "seed": seed, "trials": trials, "yaw_range_deg": yaw_range,
                "randomize": randomize, "jobs": jobs, "seconds": round(total, 2), "paper": PAPER}
@@ -537,6 +591,43 @@ def _train_agent(algo, episodes, resume, config, out_file, seed, as_json) -> Non
         out.print(f"wrote {out_file} ({payload['seconds']} s); best held-out success {b.get('success_rate', 0):.1%} "
                   f"at episode {b.get('episode')}, episodes to 96%: {result.episodes_to_goal or 'not reached'}; "
                   f"log {payload['log']}; plots {', '.join(payload['plots'])}")
+
+
+@app.command("camera")
+def camera_cmd(keyboard: KeyboardOpt = None, keyboard_file: KeyboardFileOpt = None, seed: SeedOpt = 0,
+               yaw_range: YawOpt = 5.0, as_json: JsonOpt = False, gui: GuiOpt = False, record: RecordOpt = None,
+               view: ViewOpt = "overview", robot: RobotOpt = "sim", rosbridge: BridgeOpt = "localhost:9090",
+               key_device: KeyDevOpt = None, randomize: RandomizeOpt = False) -> None:
+    """Measure the head camera's mounting with the hands' markers and keep it in this setup's calibration file
+    (calibrate and type reuse it while it is valid)."""
+    from .camera_calibration import CameraCalibrationError, apply, self_calibrate, setup_path
+    kb = _keyboard(keyboard, keyboard_file)
+    _check_yaw(yaw_range)
+    with _session(robot, kb, seed, yaw_range, gui, rosbridge, key_device, record, view,
+                  randomize=randomize) as (driver, truth):
+        try:
+            cal = self_calibrate(driver)
+        except CameraCalibrationError as e:
+            _emit(as_json, {"setup": driver.setup_id, "file": None, "seed": seed, "stopped": str(e)})
+            raise JobFailed(f"camera calibration failed: {e}") from None
+        path = setup_path(driver.setup_id)
+        cal.save(path)
+        apply(driver, cal)
+        camera = _camera_payload(cal, driver, truth)
+    payload = {"setup": driver.setup_id, "file": str(path), **camera, "seed": seed}
+    _emit(as_json, payload)
+    if not as_json:
+        t = Table(title=f"camera self-calibration, setup {driver.setup_id}")
+        for col in ("measured", "value"):
+            t.add_column(col)
+        t.add_row("offset from the drawing", f"{camera['offset_mm']:.2f} mm, {camera['rotation_deg']:.3f} deg")
+        t.add_row("reprojection (RMS / max)", f"{camera['rms_px']:.2f} / {camera['max_px']:.2f} px")
+        t.add_row("sightings used / found / poses", f"{camera['points']} / {camera['sightings']} / {camera['poses']}")
+        t.add_row("time", f"{camera['sim_seconds']:.1f} s")
+        if camera["error_mm"] is not None:
+            t.add_row("error against the simulator's truth", f"{camera['error_mm']:.2f} mm, {camera['error_deg']:.3f} deg")
+        out.print(t)
+        out.print(f"kept in {path}")
 
 
 @app.command("keyboards")

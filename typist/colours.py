@@ -7,6 +7,7 @@ SPARE_COLOURS = ("tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan")
 
 
 def colours_for(names) -> dict[str, str]:
-    """The named policies keep their colours; any other takes the next spare one, in order."""
+    """The named policies keep their colours; any other (a variant such as 'scripted -camera') takes
+    the next spare one, in order."""
     spare = iter(SPARE_COLOURS * 4)
     return {n: POLICY_COLOURS.get(n) or next(spare) for n in names}

@@ -5,7 +5,9 @@ whose other elements are rows (lists of legend strings and property objects that
 The geometry follows KLE itself: ``x``/``y`` move the cursor, ``w``/``h`` size the next key, ``x2``/``y2``/
 ``w2``/``h2`` give it a second rectangle (ISO Enter), ``r`` rotates keys (degrees, clockwise on screen) about
 (``rx``, ``ry``); setting ``rx`` or ``ry`` moves the cursor to (rx, ry), and rotation persists until changed.
-Other properties (``a``, ``f``, ``c``, ``t``, ...) only style the drawing and are ignored.
+``c`` is the keycap colour (``#rgb`` or ``#rrggbb``; it applies to the keys that follow until changed, as in
+KLE) and the metadata's ``backcolor`` the case's: the simulator paints them. Other properties (``a``, ``f``,
+``t``, ...) only style KLE's drawing and are ignored.
 
 Metadata keys read by typist (all optional; unknown keys such as KLE's ``author`` are ignored):
 
@@ -82,6 +84,8 @@ class Key:
     shifted: str | None
     secondary: tuple[Point, Point] | None = None
     """(centre, size) of KLE's second rectangle (ISO Enter, stepped keys), rotated like the key."""
+    color: tuple[float, float, float, float] | None = None
+    """The keycap's colour (RGBA, 0-1) from KLE's ``c``; None where the file gives none."""
 
     def rects(self) -> list[tuple[Point, Point]]:
         """The key's rectangles as (centre, size), all turned by ``angle_deg`` about their own centres."""
@@ -102,6 +106,8 @@ class Keyboard:
     keycap_mm: float
     height_mm: float
     source: str
+    case_color: tuple[float, float, float, float] | None = None
+    """The case's colour (RGBA, 0-1) from the metadata's ``backcolor``; None where the file gives none."""
 
     @property
     def field_bounds(self) -> tuple[float, float, float, float]:
@@ -234,6 +240,9 @@ def _build(data: Any, source: str, default_name: str) -> Keyboard:
         raise KeyboardError(f"{source}: hysteresis_mm ({hysteresis}) must be less than actuation_mm "
                             f"({actuation})")
 
+    case_color = None
+    if "backcolor" in meta:
+        case_color = _colour(meta["backcolor"], f"{source}: metadata 'backcolor'")
     keys = _layout(rows, pitch, source)
     xmin, ymin, xmax, ymax = _bounds(keys)
     field = (xmax - xmin, ymax - ymin)
@@ -245,7 +254,21 @@ def _build(data: Any, source: str, default_name: str) -> Keyboard:
                                 f"({offset[0]:g}, {offset[1]:g}) mm")
     shift = (offset[0] - (xmin + xmax) / 2, offset[1] - (ymin + ymax) / 2)
     return Keyboard(name, tuple(_finish(keys, shift, pitch[0])), pitch, case, travel, actuation, hysteresis,
-                    keycap, height, source)
+                    keycap, height, source, case_color)
+
+
+def _colour(value: Any, where: str) -> tuple[float, float, float, float]:
+    """KLE's CSS-style colour '#rgb' or '#rrggbb' -> RGBA in 0-1."""
+    text = value.strip().lstrip("#") if isinstance(value, str) else ""
+    if len(text) == 3:
+        text = "".join(ch * 2 for ch in text)
+    try:
+        if len(text) != 6:
+            raise ValueError
+        rgb = [int(text[i:i + 2], 16) / 255 for i in (0, 2, 4)]
+    except ValueError:
+        raise KeyboardError(f"{where} must be a colour like '#cccccc', not {value!r}") from None
+    return (*rgb, 1.0)
 
 
 class _Meta:
@@ -279,6 +302,7 @@ def _layout(rows: list, pitch: Point, source: str) -> list[Key]:
     """Run KLE's cursor over the rows; keys get geometry in mm (y up, not yet centred) and no chars."""
     px, py = pitch
     x = y = r = rx = ry = 0.0
+    colour = None
     w, h, x2, y2, w2, h2 = _KEY_RESET
     keys: list[Key] = []
     for row_no, row in enumerate(rows, 1):
@@ -295,7 +319,7 @@ def _layout(rows: list, pitch: Point, source: str) -> list[Key]:
                 if (x2, y2, sw, sh) != (0, 0, w, h):
                     sc = _rotate(((x + x2 + sw / 2) * px, -(y + y2 + sh / 2) * py), origin, angle)
                     secondary = (sc, (sw * px, sh * py))
-                keys.append(Key(len(keys), item, "", center, (w * px, h * py), angle, None, None, secondary))
+                keys.append(Key(len(keys), item, "", center, (w * px, h * py), angle, None, None, secondary, colour))
                 x += w
                 w, h, x2, y2, w2, h2 = _KEY_RESET
             elif isinstance(item, dict):
@@ -308,6 +332,8 @@ def _layout(rows: list, pitch: Point, source: str) -> list[Key]:
                 if pos and {"r", "rx", "ry"} & props.keys():
                     raise KeyboardError(f"{source}: row {row_no}: rotation (r, rx, ry) may only be set "
                                         "before the row's first key")
+                if "c" in item:
+                    colour = _colour(item["c"], f"{source}: row {row_no}, item {pos + 1}: 'c'")
                 r = props.get("r", r)
                 if "rx" in props or "ry" in props:
                     rx, ry = props.get("rx", rx), props.get("ry", ry)

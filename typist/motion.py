@@ -30,6 +30,7 @@ class PressResult:
     tip: np.ndarray | None      # base-frame fingertip position at that moment
     extension: float            # press actuator extension at actuation (m)
     other_events: list[KeyEvent]   # anything else the keyboard reported meanwhile
+    stall_tip: np.ndarray | None = None   # where the tip stopped when the finger stalled on something
 
     @property
     def events(self) -> list[KeyEvent]:
@@ -83,7 +84,7 @@ def press_once(driver: Driver, arm: str, actuation_m: float, hold: bool = False,
     Returns once the finger is clear of the key tops again (`actuation_m`: the keys' actuation travel)."""
     driver.press(arm, force_fraction)
     start = driver.time()
-    event, tip, ext, others = None, None, 0.0, []
+    event, tip, ext, others, stall_tip = None, None, 0.0, [], None
     stroke = driver.model.press_stroke
     history = deque()   # (time, extension), oldest first: a stalled finger stops extending
     while driver.time() - start < PRESS_TIMEOUT_S:
@@ -103,13 +104,24 @@ def press_once(driver: Driver, arm: str, actuation_m: float, hold: bool = False,
             break
         then, before = history[0]
         if now - then >= STALL_WINDOW_S and now - start > STALL_WINDOW_S * 2 and extension - before < STALL_TRAVEL_M:
+            stall_tip = driver.tip_positions(pressing=True)[arm]
             break
     if not hold:
         driver.release(arm)
         # At actuation the tip was `actuation_m` below the key tops; it is clear CLEAR_M above them.
         clear_at = max(ext - actuation_m - CLEAR_M, 0.0) if event is not None else 0.0
         others += wait_retracted(driver, arm, clear_at)
-    return PressResult(arm, event, tip, ext, others)
+    return PressResult(arm, event, tip, ext, others, stall_tip)
+
+
+def touch(driver: Driver, arm: str) -> np.ndarray | None:
+    """Extend the arm's finger until it stalls on something (contact sensing: the force-limited actuator
+    stops extending) and retract; returns where the fingertip stopped (base frame), or None when the
+    stroke ran out with nothing touched (or a key registered: that was no surface)."""
+    result = press_once(driver, arm, 0.0)
+    if result.event is not None or result.stall_tip is None:
+        return None
+    return result.stall_tip
 
 
 def wait_retracted(driver: Driver, arm: str, clear_at: float = 0.0) -> list[KeyEvent]:
@@ -122,6 +134,12 @@ def wait_retracted(driver: Driver, arm: str, clear_at: float = 0.0) -> list[KeyE
         if driver.time() - start > PRESS_TIMEOUT_S:
             raise DriverError(f"the {arm} finger did not retract")
     return events
+
+
+def go_home(driver: Driver) -> None:
+    """Both arms to the home pose (hands beside the keyboard, out of the camera's way)."""
+    driver.move_joints(driver.ik.home().q)
+    driver.wait_motion()
 
 
 def other(arm: str) -> str:

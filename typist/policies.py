@@ -1,15 +1,15 @@
 """Reference-key policies: how the robot gets its fingertips onto 'A' and 'L' during calibration.
 
-Every policy takes the driver, the layout and the camera's keyboard estimate and returns each arm's
-press (motion.PressResult), or no entry for an arm that never pressed.
+Every policy takes the driver, the layout, the camera's keyboard estimate and each arm's start point
+(over its reference key, as calibration estimated it) and returns each arm's press (motion.PressResult),
+or no entry for an arm that never pressed.
 
-- `scripted`: no learning; presses once where the camera says the keys are (the detection + layout).
+- `scripted`: no learning; presses once at the start points.
 - `hddpg`, `ddpg`, `dql` (and any other trained agent in models/): the paper's closed loop. Each arm
-  starts 10 mm above the detector's estimate of its key (the start rule it was trained with, on the
-  `hybrid` detector's keyboard by default);
-  then, for at most the trained number of steps, one head-camera frame -> the policy's state
-  (learning.observation, exactly as in training) -> a move of at most 2 mm per arm and, when the
-  policy says so, a physical press with that arm. What the policy sees is the camera alone.
+  starts 10 mm above its start point; then, for at most the trained number of steps, one head-camera
+  frame -> the policy's state (learning.observation, exactly as in training) -> a move of at most 2 mm
+  per arm and, when the policy says so, a physical press with that arm. An arm that has not pressed
+  by the last step presses where it is. What the policy sees is the camera alone.
 """
 from __future__ import annotations
 
@@ -39,12 +39,13 @@ class ReferencePolicy(Protocol):
     name: str
     detector: str           # the keyboard detector it expects by default
 
-    def press_reference_keys(self, driver: Driver, keyboard: Keyboard,
-                             detection: KeyboardDetection) -> dict[str, PressResult]:
-        """Press 'A' with the left arm and 'L' with the right; an arm that never pressed has no entry."""
+    def press_reference_keys(self, driver: Driver, keyboard: Keyboard, detection: KeyboardDetection,
+                             tips: dict[str, np.ndarray]) -> dict[str, PressResult]:
+        """Press 'A' with the left arm and 'L' with the right, starting with the fingertips at `tips`
+        (hover points); an arm that never pressed has no entry."""
 
 
-def _start_tips(keyboard: Keyboard, detection: KeyboardDetection) -> dict[str, np.ndarray]:
+def start_tips(keyboard: Keyboard, detection: KeyboardDetection) -> dict[str, np.ndarray]:
     """Base-frame points HOVER_M above where the detection puts 'A' (left) and 'L' (right)."""
     key_a, key_l = reference_keys(keyboard)
     pts = detection.to_base(np.array([key_a.center, key_l.center]), keyboard.height_mm)
@@ -58,8 +59,8 @@ class ScriptedPolicy:
     name: str = "scripted"
     detector: str = "opencv"
 
-    def press_reference_keys(self, driver, keyboard, detection):
-        move_tips_and_wait(driver, _start_tips(keyboard, detection))
+    def press_reference_keys(self, driver, keyboard, detection, tips):
+        move_tips_and_wait(driver, tips)
         act = keyboard.actuation_mm / 1000
         return {arm: press_once(driver, arm, act) for arm in ARMS}
 
@@ -114,9 +115,9 @@ class LearnedPolicy:
             self._perception = _perception(self.observation)
         return observe(driver, self.observation, *self._perception)
 
-    def press_reference_keys(self, driver, keyboard, detection):
+    def press_reference_keys(self, driver, keyboard, detection, tips):
         from .learning.actions import STEP_MM, base_move, presses
-        tips = _start_tips(keyboard, detection)
+        tips = dict(tips)
         move_tips_and_wait(driver, tips)
         act_m = keyboard.actuation_mm / 1000
         pressed: dict[str, PressResult] = {}
@@ -133,6 +134,9 @@ class LearnedPolicy:
                     pressed[arm] = press_once(driver, arm, act_m, force_fraction=float(a[3 * i + 2]))
             if len(pressed) == len(ARMS):
                 break
+        for arm in ARMS:            # out of steps: press where it is
+            if arm not in pressed:
+                pressed[arm] = press_once(driver, arm, act_m)
         return pressed
 
 

@@ -23,6 +23,14 @@ class ArmSpec:
 
 
 @dataclass(frozen=True)
+class MarkerSpec:
+    """A calibration ball on the back of a hand: its centre's frame, its radius and its colour."""
+    frame: str
+    radius: float
+    rgb: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
 class CameraSpec:
     frame: str
     width: int
@@ -30,6 +38,8 @@ class CameraSpec:
     hfov_deg: float
     near: float
     far: float
+    cx: float                   # principal point (px, pixel centres at integer coordinates)
+    cy: float
 
     @property
     def fx(self) -> float:
@@ -41,7 +51,7 @@ class CameraSpec:
         return math.degrees(2 * math.atan((self.height / 2) / self.fx))
 
     def intrinsics(self) -> np.ndarray:
-        return np.array([[self.fx, 0, self.width / 2], [0, self.fx, self.height / 2], [0, 0, 1.0]])
+        return np.array([[self.fx, 0, self.cx], [0, self.fx, self.cy], [0, 0, 1.0]])
 
 
 @dataclass(frozen=True)
@@ -55,6 +65,7 @@ class RobotModel:
     press_stroke: float
     press_speed: float
     press_force: float
+    tip_rgb: tuple[float, float, float]     # the fingertip's colour, for the camera
     velocity_limit: float
     acceleration_limit: float
     workspace_min: np.ndarray
@@ -63,6 +74,8 @@ class RobotModel:
     home_tips: dict[str, np.ndarray]
     head_pose: dict[str, float]
     table_z: float              # the table top in the base frame as measured at setup (the robot's belief)
+    markers: dict[str, MarkerSpec]
+    camera_calibration_tips: tuple[tuple[float, float, float], ...]   # left tip x, y, height over the table
 
     @property
     def arm_joints(self) -> tuple[str, ...]:
@@ -88,10 +101,12 @@ def load_robot(name: str = "thormang3") -> RobotModel:
         torso_joint=cfg["torso_joint"],
         head_joints=tuple(cfg["head_joints"]),
         camera=CameraSpec(cam["frame"], int(cam["width"]), int(cam["height"]), float(cam["hfov_deg"]),
-                          float(cam["near_m"]), float(cam["far_m"])),
+                          float(cam["near_m"]), float(cam["far_m"]),
+                          *map(float, cam.get("principal_point_px", (cam["width"] / 2, cam["height"] / 2)))),
         press_stroke=float(cfg["finger"]["press_stroke_m"]),
         press_speed=float(cfg["finger"]["press_speed_m_s"]),
         press_force=float(cfg["finger"]["press_force_n"]),
+        tip_rgb=tuple(float(v) for v in cfg["finger"]["tip_rgb"]),
         velocity_limit=float(cfg["limits"]["velocity_rad_s"]),
         acceleration_limit=float(cfg["limits"]["acceleration_rad_s2"]),
         workspace_min=np.array(cfg["limits"]["workspace_min"], float),
@@ -100,4 +115,7 @@ def load_robot(name: str = "thormang3") -> RobotModel:
         home_tips={k: np.array(v, float) for k, v in cfg["home_tips"].items()},
         head_pose=dict(cfg["head_pose"]),
         table_z=float(cfg["setup"]["table_z_m"]),
+        markers={arm: MarkerSpec(cfg["markers"][arm]["frame"], float(cfg["markers"]["radius_m"]),
+                                 tuple(float(v) for v in cfg["markers"][arm]["rgb"])) for arm in ARMS},
+        camera_calibration_tips=tuple(tuple(float(v) for v in row) for row in cfg["camera_calibration_tips"]),
     )

@@ -44,6 +44,14 @@ PRESS_STROKE = 0.025                  # how far the press actuator can extend th
 PRESS_SPEED = 0.25                    # m/s, a small linear actuator's no-load speed
 PRESS_FORCE = 2.0                     # N, the finger force cap (keys never pass their stop)
 
+# Calibration markers: a bright ball on the back of each hand, where the head camera sees it whenever
+# the finger points down. The robot shows them to its camera at known poses (forward kinematics) to
+# measure how the camera is really mounted (typist.camera_calibration); on the real robot they are
+# two painted balls of this size and colour (a colour unlike the table, the keys and the orange tip).
+MARKER_RADIUS = 0.010
+MARKER_CENTRE = (0.010 - MARKER_RADIUS, 0.045, 0.0)   # in *_arm_wr_p_link: resting on the hand's top face
+MARKER_COLOUR = {"l": (0.95, 0.1, 0.8, 1), "r": (0.1, 0.6, 1.0, 1)}    # magenta left, sky blue right
+
 WHITE = (0.85, 0.85, 0.82, 1)
 GREY = (0.35, 0.35, 0.38, 1)
 ORANGE = (0.95, 0.45, 0.1, 1)
@@ -91,6 +99,11 @@ def box(center, size, color, collide=False):
     return out
 
 
+def sphere(center, radius, color):
+    geom = f'<origin xyz="{fmt(center)}"/><geometry><sphere radius="{radius}"/></geometry>'
+    return f'<visual>{geom}<material name="c{color}"><color rgba="{fmt(color)}"/></material></visual>'
+
+
 def link(name, mass, body=""):
     return f'<link name="{name}">{inertial(mass)}{body}</link>'
 
@@ -120,14 +133,20 @@ def arm(side):
         body = ""
         if jname == "el_y":     # forearm: what could touch the keyboard, so it collides
             body = capsule((0, 0, 0), nxt, 0.035, WHITE, collide=True)
-        elif jname == "wr_p":   # palm / hand
+        elif jname == "wr_p":   # palm / hand, and its calibration marker
             body = box((0.06, sign * 0.045, 0.0), (0.10, 0.07, 0.05), GREY, collide=True)
+            body += sphere(mirror(MARKER_CENTRE) if side == "r" else MARKER_CENTRE, MARKER_RADIUS,
+                           MARKER_COLOUR[side])
         elif jname in ("sh_p2",):
             body = capsule((0, 0, 0), nxt, 0.04, WHITE)
         elif jname in ("sh_r", "wr_y"):
             body = box((0, 0, 0), (0.06, 0.06, 0.06), GREY)
         out.append(joint(f"{side}_arm_{jname}", "revolute", parent, child, xyz, axis, lo, hi, motor))
         out.append(link(child, mass, body))
+        if jname == "wr_p":     # a frame at the marker's centre, for forward kinematics
+            centre = mirror(MARKER_CENTRE) if side == "r" else MARKER_CENTRE
+            out.append(joint(f"{side}_marker", "fixed", child, f"{side}_marker_link", centre))
+            out.append(link(f"{side}_marker_link", 1e-4))
         parent = child
     end = f"{side}_arm_end_link"
     off = END_OFFSET if side == "l" else mirror(END_OFFSET)
@@ -142,7 +161,7 @@ def arm(side):
     out.append(f'<link name="{press}">{inertial(0.01, (0.02, 0.01, 0.01))}'
                + capsule((0, 0, 0), (0.015, 0, 0), TIP_RADIUS, ORANGE)
                + f'<visual>{tip_geom}<material name="tip"><color rgba="{fmt(ORANGE)}"/></material></visual>'
-               f"<collision>{tip_geom}</collision></link>")
+               + f"<collision>{tip_geom}</collision></link>")
     # Tip frames: at rest (the IK target, fixed to the hand) and on the moving finger (the pressing point).
     out.append(joint(f"{side}_tip_rest", "fixed", end, f"{side}_tip_rest_link", (FINGER_LENGTH + TIP_RADIUS, 0, 0)))
     out.append(link(f"{side}_tip_rest_link", 1e-4))

@@ -25,12 +25,43 @@ finger:
   press_stroke_m: 0.025      # the press actuator's travel
   press_speed_m_s: 0.25
   press_force_n: 2.0         # force cap: keys (about 0.5 N actuation) never pass their stop
+  tip_rgb: [0.95, 0.45, 0.1] # the last 15 mm and the tip ball are orange (make_urdf.py): the camera finds them
+
+# Calibration markers: a ball on the back of each hand (make_urdf.py), shown to the head camera at known
+# poses to measure the camera's true mounting (typist.camera_calibration).
+markers:
+  radius_m: 0.010
+  left: {frame: l_marker_link, rgb: [0.95, 0.1, 0.8]}     # magenta
+  right: {frame: r_marker_link, rgb: [0.1, 0.6, 1.0]}     # sky blue
+
+# Where the hands show their markers to the head camera for its self-calibration: left fingertip
+# points (x, y in the base frame, height above the table as set up); the right arm takes the mirrored
+# point of the next entry, so the two arms spread differently. All put the balls inside the camera's
+# view; the lowest is 60 mm over the table, clear of any keyboard's keys (25 mm) even on a table 20 mm
+# higher than set up.
+camera_calibration_tips:
+  - [0.18, 0.07, 0.06]
+  - [0.26, 0.20, 0.06]
+  - [0.34, 0.13, 0.06]
+  - [0.40, 0.07, 0.06]
+  - [0.18, 0.18, 0.10]
+  - [0.26, 0.07, 0.10]
+  - [0.34, 0.18, 0.10]
+  - [0.30, 0.12, 0.08]
+  - [0.18, 0.13, 0.14]
+  - [0.26, 0.16, 0.14]
+  - [0.30, 0.07, 0.14]
+  - [0.22, 0.10, 0.12]
 
 camera:                      # Logitech C920 head camera, cam_link (optical: z forward, x right, y down)
   frame: cam_link
   width: 640
   height: 480
   hfov_deg: 80.0             # thormang3.gazebo: 1.3962634 rad
+  # Principal point (px, pixel centres at integer coordinates), as the camera's intrinsic calibration
+  # gives it. For the simulated camera it was measured: PyBullet's renderer draws every point
+  # 1.03 px higher than an ideal pinhole centred at (320, 240) (spread 0.09 px over 24 points).
+  principal_point_px: [320.0, 238.97]
   near_m: 0.05
   far_m: 3.0
 

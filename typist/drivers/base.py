@@ -106,6 +106,11 @@ class Driver(abc.ABC):
         for name in model.arm_joints:
             lo, hi = self.ik.robot.get_joint_limits(name)
             self._limits[name] = (float(lo), float(hi))
+        # What the robot believes about its setup until it measures it (camera_calibration): the camera
+        # mounted as designed, the table where it was set up.
+        self.camera_correction = np.eye(4)      # the camera's optical frame in the nominal one
+        self.table_z = model.table_z            # table top, base frame (m)
+        self.setup_id = "robot"                 # names this robot setup's calibration file
 
     # -- lifecycle ---------------------------------------------------------------------------
     def __enter__(self):
@@ -178,10 +183,20 @@ class Driver(abc.ABC):
         return tips
 
     def camera_pose(self) -> np.ndarray:
-        """4x4 pose of the camera's optical frame in the base frame, by FK of the head joints."""
+        """4x4 pose of the camera's optical frame in the base frame: FK of the head joints, and the
+        mounting as the camera's self-calibration measured it (`camera_correction`)."""
+        return self.nominal_camera_pose() @ self.camera_correction
+
+    def nominal_camera_pose(self) -> np.ndarray:
+        """The camera pose by FK alone, as if it were mounted exactly as designed."""
         q = self.joint_positions()
         self.ik._set_state(q)
         return np.array(self.ik.robot.get_T_world_frame(self.model.camera.frame))
+
+    def marker_positions(self) -> dict[str, np.ndarray]:
+        """Base-frame centres of the hands' calibration markers, by FK of the encoders."""
+        q = self.joint_positions()
+        return {arm: self.ik.frame_position(q, self.model.markers[arm].frame) for arm in ARMS}
 
     # -- safe commands -----------------------------------------------------------------------
     def check_tip(self, arm: str, tip: np.ndarray) -> None:

@@ -25,7 +25,7 @@ from ..keyboard import Keyboard, keyboard_to_base_xy, reference_keys
 from ..robot_model import ARMS, RobotModel, load_robot
 from ._pybullet import p
 from .base import Driver, DriverError, KeyEvent
-from .sim_appearance import PLAIN, Appearance, degrade, sample_appearance
+from .sim_appearance import KNOWN, PLAIN, Appearance, Unknowns, degrade, sample_appearance, sample_unknowns
 
 PHYSICS_DT = 1 / 240
 SPRING_FORCE_N = 0.55          # a typical switch's force near actuation (MX-style 0.45-0.6 N)
@@ -79,10 +79,12 @@ def sample_pose(keyboard: Keyboard, seed: int, config: SceneConfig = SceneConfig
 
 
 class SimWorld:
-    """A PyBullet world: the robot, a table and one keyboard at a given pose."""
+    """A PyBullet world: the robot, a table and one keyboard at a given pose. `unknowns` are the
+    scene's physical facts the robot is not told (the table's true height, joint zero offsets)."""
 
     def __init__(self, keyboard: Keyboard, pose: ScenePose, model: RobotModel | None = None,
-                 config: SceneConfig = SceneConfig(), gui: bool = False, appearance: Appearance = PLAIN):
+                 config: SceneConfig = SceneConfig(), gui: bool = False, appearance: Appearance = PLAIN,
+                 unknowns: Unknowns = KNOWN):
         self.model = model or load_robot()
         self.keyboard = keyboard
         self.config = config
@@ -91,11 +93,17 @@ class SimWorld:
         self.client = p.connect(p.GUI if gui else p.DIRECT)
         self.gui = gui
         self._wall0 = None
-        self._truth = _Truth(pose, keyboard, config)
+        self.unknowns = unknowns
+        self._truth = _Truth(pose, keyboard, self.table_z)
         self.steps = 0
         self._build()
         self._rest_state = None
         self.apply_appearance(appearance)
+
+    @property
+    def table_z(self) -> float:
+        """The table top's true height in the base frame."""
+        return self.config.table_z + self.unknowns.table_dz_m
 
     # Physics ------------------------------------------------------------------------------------
     def _build(self) -> None:
@@ -108,14 +116,18 @@ class SimWorld:
         self.robot = p.loadURDF(str(self.model.urdf), [0, 0, z0], useFixedBase=True,
                                 flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=c)
         self.joint_index = {}
+        self.link_index = {}        # a link's index is that of the joint leading to it
         for i in range(p.getNumJoints(self.robot, physicsClientId=c)):
             info = p.getJointInfo(self.robot, i, physicsClientId=c)
             self.joint_index[info[1].decode()] = i
+            self.link_index[info[12].decode()] = i
             p.setJointMotorControl2(self.robot, i, p.VELOCITY_CONTROL, force=0, physicsClientId=c)
         cfg, truth = self.config, self._truth
-        table_top = z0 + cfg.table_z
+        table_top = z0 + self.table_z
         half = [0.39, 0.6, 0.02]
-        self.table = self._box([cfg.table_front_x + half[0], 0, table_top - half[2]], half, TABLE_COLOR)
+        self._table_xy = (cfg.table_front_x + half[0], 0.0)
+        self._table_half_z = half[2]
+        self.table = self._box([*self._table_xy, table_top - half[2]], half, TABLE_COLOR)
         kb = self.keyboard
         height = kb.height_mm / 1000
         # The case top stays below the keycaps even at full travel, so only the stop limits a key.
@@ -133,14 +145,23 @@ class SimWorld:
         self.key_down = [False] * len(kb.keys)
         self.key_changed = [-1.0] * len(kb.keys)
         self.events: list[KeyEvent] = []
+        self._event_tips: dict[KeyEvent, dict[str, np.ndarray]] = {}
 
-    def set_pose(self, pose: ScenePose) -> None:
+    def set_pose(self, pose: ScenePose, unknowns: Unknowns | None = None) -> None:
         """Move the keyboard to a new pose with every body at rest, as just built (much faster than
-        building a new scene, and as repeatable: the physics state is restored, not just moved)."""
+        building a new scene, and as repeatable: the physics state is restored, not just moved);
+        `unknowns` (if given) also move the table to its new true height."""
         c, kb = self.client, self.keyboard
         if self._rest_state is not None:
             p.restoreState(self._rest_state, physicsClientId=c)
-        self._truth = _Truth(pose, kb, self.config)
+        if unknowns is not None:
+            dz = unknowns.table_dz_m - self.unknowns.table_dz_m
+            self.unknowns = unknowns
+            self._case_z += dz
+            self._key_z += dz
+        p.resetBasePositionAndOrientation(self.table, [*self._table_xy, self.base_z + self.table_z - self._table_half_z],
+                                          [0, 0, 0, 1], physicsClientId=c)
+        self._truth = _Truth(pose, kb, self.table_z)
         case_xy = keyboard_to_base(pose, np.zeros(2))[0]
         p.resetBasePositionAndOrientation(self.case, [case_xy[0], case_xy[1], self._case_z],
                                           p.getQuaternionFromEuler([0, 0, pose.yaw]), physicsClientId=c)
@@ -151,10 +172,11 @@ class SimWorld:
             p.resetJointState(body, 0, 0.0, 0.0, physicsClientId=c)
         for i in range(len(kb.keys)):
             if self.key_down[i]:
-                p.changeVisualShape(self.key_bodies[i], 0, rgbaColor=self._key_rgba, physicsClientId=c)
+                p.changeVisualShape(self.key_bodies[i], 0, rgbaColor=self._key_rgba[i], physicsClientId=c)
         self.key_down = [False] * len(kb.keys)
         self.key_changed = [-1.0] * len(kb.keys)
         self.events = []
+        self._event_tips = {}
 
     def mark_rest_state(self) -> None:
         """Remember the physics state now (the robot as its driver set it up, keys at rest) for set_pose."""
@@ -165,11 +187,15 @@ class SimWorld:
         c = self.client
         self.appearance = appearance
         self._noise = np.random.default_rng(appearance.seed)
-        self._key_rgba = appearance.key_rgba or KEY_COLOR
+        # A keyboard file's own colours (KLE's `c` per key, `backcolor` for the case) are the physical
+        # keyboard's: they are kept; the rest comes from the scene's look.
+        kb = self.keyboard
+        self._key_rgba = [key.color or appearance.key_rgba or KEY_COLOR for key in kb.keys]
         p.changeVisualShape(self.table, -1, rgbaColor=appearance.table_rgba or TABLE_COLOR, physicsClientId=c)
-        p.changeVisualShape(self.case, -1, rgbaColor=appearance.case_rgba or CASE_COLOR, physicsClientId=c)
+        p.changeVisualShape(self.case, -1, rgbaColor=kb.case_color or appearance.case_rgba or CASE_COLOR,
+                            physicsClientId=c)
         for i, body in enumerate(self.key_bodies):
-            p.changeVisualShape(body, 0, rgbaColor=PRESSED_COLOR if self.key_down[i] else self._key_rgba,
+            p.changeVisualShape(body, 0, rgbaColor=PRESSED_COLOR if self.key_down[i] else self._key_rgba[i],
                                 physicsClientId=c)
 
     def _box(self, pos, half, color, yaw=0.0):
@@ -240,12 +266,33 @@ class SimWorld:
         self.key_down[i] = down
         self.key_changed[i] = self.time
         key = self.keyboard.keys[i]
-        self.events.append(KeyEvent(key.index, key.name, down, self.time))
-        p.changeVisualShape(self.key_bodies[i], 0, rgbaColor=PRESSED_COLOR if down else self._key_rgba,
+        event = KeyEvent(key.index, key.name, down, self.time)
+        self.events.append(event)
+        if down:        # where the fingertips truly were, for scoring the press
+            self._event_tips[event] = self.true_tips()
+        p.changeVisualShape(self.key_bodies[i], 0, rgbaColor=PRESSED_COLOR if down else self._key_rgba[i],
                             physicsClientId=self.client)
 
     def key_travel(self, i: int) -> float:
         return -p.getJointState(self.key_bodies[i], 0, physicsClientId=self.client)[0]
+
+    # The robot's true state, from the physics (not from its encoders) ---------------------------
+    def link_pose(self, link: str) -> np.ndarray:
+        """4x4 pose of a robot link's frame in the base frame, as the physics has it."""
+        state = p.getLinkState(self.robot, self.link_index[link], computeForwardKinematics=True,
+                               physicsClientId=self.client)
+        out = np.eye(4)
+        out[:3, :3] = np.array(p.getMatrixFromQuaternion(state[5])).reshape(3, 3)
+        out[:3, 3] = np.array(state[4]) - [0.0, 0.0, self.base_z]
+        return out
+
+    def true_tips(self) -> dict[str, np.ndarray]:
+        """Both pressing points (the tips of the press actuators), base frame."""
+        return {arm: self.link_pose(self.model.arms[arm].press_tip_frame)[:3, 3] for arm in ARMS}
+
+    def true_camera_pose(self) -> np.ndarray:
+        """The camera's true optical frame: the head's true pose and the camera's true mounting."""
+        return self.link_pose(self.model.camera.frame) @ self.appearance.camera_error
 
     # Rendering ----------------------------------------------------------------------------------
     def render(self, eye, target, up, width, height, vfov_deg, near=0.05, far=3.0, segmentation=False,
@@ -268,13 +315,13 @@ class SimWorld:
             return rgb, np.asarray(out[4], np.int64).reshape(height, width)
         return rgb
 
-    def render_camera(self, camera_pose: np.ndarray, size: tuple[int, int], hfov_deg: float, near: float,
-                      far: float, segmentation: bool = False, region=None):
-        """What a camera at `camera_pose` (nominal optical frame in the base frame, 4x4) sees: the
-        appearance's mounting error applied, the full horizontal field of view at `size` (W, H), blur
-        and noise added to the RGB image. `region` ((u0, v0, u1, v1) in pixels of a full frame of
-        `size`) renders only that part of the view, at its own pixel size."""
-        pose = camera_pose @ self.appearance.camera_error
+    def render_camera(self, size: tuple[int, int], hfov_deg: float, near: float, far: float,
+                      segmentation: bool = False, region=None):
+        """What the head camera sees from where it truly is (the head's physical pose, the camera's true
+        mounting): the full horizontal field of view at `size` (W, H), blur and noise added to the RGB
+        image. `region` ((u0, v0, u1, v1) in pixels of a full frame of `size`) renders only that part of
+        the view, at its own pixel size."""
+        pose = self.true_camera_pose()
         eye = pose[:3, 3] + [0, 0, self.base_z]
         forward, down = pose[:3, 2], pose[:3, 1]
         width, height = size
@@ -306,10 +353,11 @@ class SimWorld:
 class _Truth:
     """The scene's ground truth, kept apart so that only SimGroundTruth hands it out."""
 
-    def __init__(self, pose: ScenePose, keyboard: Keyboard, config: SceneConfig):
+    def __init__(self, pose: ScenePose, keyboard: Keyboard, table_z: float):
         self.pose = pose
+        self.table_z = table_z
         self.key_centres = keyboard_to_base(pose, np.array([k.center for k in keyboard.keys]))
-        self.key_top_z = config.table_z + keyboard.height_mm / 1000
+        self.key_top_z = table_z + keyboard.height_mm / 1000
 
 
 class SimGroundTruth:
@@ -332,10 +380,22 @@ class SimGroundTruth:
         """Distance in the keyboard plane from a fingertip to the key's true centre."""
         return float(np.linalg.norm(np.asarray(tip)[:2] - self.key_centre(key_index)[:2]) * 1000)
 
+    def tip_at(self, event: KeyEvent, arm: str) -> np.ndarray:
+        """Where `arm`'s pressing point truly was when the key-down `event` happened (base frame)."""
+        return self._world._event_tips[event][arm]
+
+    @property
+    def table_z(self) -> float:
+        return self._world._truth.table_z
+
+    @property
+    def unknowns(self) -> Unknowns:
+        return self._world.unknowns
+
     # Labels for learning (perception.dataset) --------------------------------------------------
-    def camera_pose(self, nominal: np.ndarray) -> np.ndarray:
-        """The camera's true optical frame (base frame, 4x4) given the robot's nominal one."""
-        return nominal @ self._world.appearance.camera_error
+    def camera_pose(self) -> np.ndarray:
+        """The camera's true optical frame (base frame, 4x4)."""
+        return self._world.true_camera_pose()
 
     def case_corners(self) -> np.ndarray:
         """8x3 base-frame corners of the keyboard's outer box: the case on the table up to the key tops."""
@@ -344,15 +404,14 @@ class SimGroundTruth:
         half = np.array(kb.case_size) / 2
         xy = keyboard_to_base(t.pose, np.array([[-half[0], -half[1]], [half[0], -half[1]],
                                                 [half[0], half[1]], [-half[0], half[1]]]))
-        bottom = np.column_stack([xy, np.full(4, w.config.table_z)])
+        bottom = np.column_stack([xy, np.full(4, t.table_z)])
         top = np.column_stack([xy, np.full(4, t.key_top_z)])
         return np.vstack([bottom, top])
 
     def segmentation(self, driver: "SimDriver", size: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
         """The head camera's frame and its per-pixel (body, link) mask, both at `size`."""
         cam = driver.model.camera
-        return self._world.render_camera(driver.camera_pose(), size, cam.hfov_deg, cam.near, cam.far,
-                                         segmentation=True)
+        return self._world.render_camera(size, cam.hfov_deg, cam.near, cam.far, segmentation=True)
 
     @property
     def robot_body(self) -> int:
@@ -380,7 +439,7 @@ class SimDriver(Driver):
                          if p.getJointInfo(w.robot, i, physicsClientId=c)[2] != p.JOINT_FIXED}
         home = self.ik.home().q
         for name, value in {**home, **self.model.head_pose}.items():
-            p.resetJointState(w.robot, w.joint_index[name], value, physicsClientId=c)
+            p.resetJointState(w.robot, w.joint_index[name], value + self._offset(name), physicsClientId=c)
         self.release("left")
         self.release("right")
         self._q_cmd = {n: home[n] for n in self.model.arm_joints}
@@ -397,10 +456,14 @@ class SimDriver(Driver):
     def time(self) -> float:
         return self._world.time
 
+    def _offset(self, joint: str) -> float:
+        """The joint's true zero offset: the physical angle is the encoder's reading plus this."""
+        return self._world.unknowns.offset(joint)
+
     def joint_positions(self) -> dict[str, float]:
         w = self._world
         states = p.getJointStates(w.robot, list(self._all_idx.values()), physicsClientId=w.client)
-        return {n: s[0] for n, s in zip(self._all_idx, states)}
+        return {n: s[0] - self._offset(n) for n, s in zip(self._all_idx, states)}
 
     def press_extension(self, arm: str) -> float:
         w = self._world
@@ -413,13 +476,12 @@ class SimDriver(Driver):
     def camera_frame(self, size: tuple[int, int] | None = None) -> np.ndarray:
         cam = self.model.camera
         size = size or (cam.width, cam.height)
-        return self._world.render_camera(self.camera_pose(), size, cam.hfov_deg, cam.near, cam.far)
+        return self._world.render_camera(size, cam.hfov_deg, cam.near, cam.far)
 
     def camera_region(self, region: tuple[int, int, int, int], size: tuple[int, int]) -> np.ndarray:
         # Only the region is rendered (an off-axis view): the same pixels as cropping a full frame.
         cam = self.model.camera
-        crop = self._world.render_camera(self.camera_pose(), (cam.width, cam.height), cam.hfov_deg, cam.near,
-                                         cam.far, region=region)
+        crop = self._world.render_camera((cam.width, cam.height), cam.hfov_deg, cam.near, cam.far, region=region)
         u0, v0, u1, v1 = map(int, region)       # what lies outside the camera's frame it cannot see
         crop[:max(0, -v0)] = 0
         crop[max(0, cam.height - v0):] = 0
@@ -432,10 +494,9 @@ class SimDriver(Driver):
         RL training use it to skip the time of slow, uneventful arm motions; presses stay physical."""
         self.check_joint_target(q)
         self._trajectories = []
-        w = self._world
         for name, value in q.items():
             self._q_cmd[name], self._qd_cmd[name] = value, 0.0
-            p.resetJointState(w.robot, self._arm_idx[name], value, 0.0, physicsClientId=w.client)
+        self._hold_arms()       # every servoed joint where it is commanded, the head included
 
     def _hw_set_joints(self, q: dict[str, float]) -> None:
         for name, value in q.items():
@@ -447,11 +508,14 @@ class SimDriver(Driver):
         were commanded (with the commanded velocity, so contacts see a moving arm), the head joints
         at the head pose."""
         w = self._world
+        offsets = dict(w.unknowns.joint_offsets)
         for name, idx in self._arm_idx.items():
-            p.resetJointState(w.robot, idx, self._q_cmd[name], self._qd_cmd[name], physicsClientId=w.client)
+            p.resetJointState(w.robot, idx, self._q_cmd[name] + offsets.get(name, 0.0), self._qd_cmd[name],
+                              physicsClientId=w.client)
             self._qd_cmd[name] = 0.0
         for name, idx in self._head_idx.items():
-            p.resetJointState(w.robot, idx, self.model.head_pose[name], 0.0, physicsClientId=w.client)
+            p.resetJointState(w.robot, idx, self.model.head_pose[name] + offsets.get(name, 0.0), 0.0,
+                              physicsClientId=w.client)
 
     def _hw_press(self, arm: str, extension: float, force: float) -> None:
         w = self._world
@@ -466,12 +530,29 @@ class SimDriver(Driver):
             self._hold_arms()     # no sag: the servos hold the commanded pose between ticks
 
 
+def driver_joints(model: RobotModel) -> list[str]:
+    """The servoed revolute joints, whose zero offsets a randomised scene draws: torso, arms, head."""
+    return list(model.arm_joints) + list(model.head_joints)
+
+
+def scene_unknowns(seed: int, model: RobotModel) -> Unknowns:
+    """The randomised scene's unknowns for `seed`: the table height and every servoed joint's offset."""
+    return sample_unknowns(np.random.default_rng([seed, 2]), driver_joints(model))
+
+
 def open_sim(keyboard: Keyboard, seed: int, yaw_range_deg: float = 5.0, gui: bool = False,
              randomize: bool = False) -> tuple[SimDriver, SimGroundTruth]:
     """A fresh simulated scene for one run: the driver (for the robot's side) and the ground truth
     (for scoring only; never hand it to calibration or typing). `randomize` draws the scene's look
-    (light, colours, camera mounting, noise) from the seed as well (sim_appearance)."""
+    (light, colours, camera mounting, noise) and its unknowns (table height, joint zero offsets) from
+    the seed as well (sim_appearance)."""
     config = SceneConfig(yaw_range_deg=yaw_range_deg)
+    model = load_robot()
     appearance = sample_appearance(np.random.default_rng([seed, 1])) if randomize else PLAIN
-    world = SimWorld(keyboard, sample_pose(keyboard, seed, config), config=config, gui=gui, appearance=appearance)
-    return SimDriver(world), SimGroundTruth(world)
+    unknowns = scene_unknowns(seed, model) if randomize else KNOWN
+    world = SimWorld(keyboard, sample_pose(keyboard, seed, config), model=model, config=config, gui=gui,
+                     appearance=appearance, unknowns=unknowns)
+    driver = SimDriver(world)
+    # A scene's camera and joints are its seed's (the keyboard and its pose do not change them).
+    driver.setup_id = f"sim-seed{seed}" + ("-randomized" if randomize else "")
+    return driver, SimGroundTruth(world)

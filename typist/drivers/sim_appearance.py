@@ -1,19 +1,25 @@
-"""How the simulated scene looks: lighting, colours, the camera's true mounting, sensor noise and blur.
+"""How the simulated scene looks, and what about it the robot cannot know.
 
-Domain randomisation draws a new `Appearance` per scene so that what is learned from simulated frames
-(the detector, the CAE, the policies) does not hinge on one exact look. The camera mounting error is
-part of the simulator's truth: the robot still computes its camera pose from the nominal head
-kinematics, exactly as a real robot with a slightly mis-mounted camera would.
+Domain randomisation draws a new `Appearance` per scene (lighting, colours, the camera's true mounting,
+sensor noise and blur) so that what is learned from simulated frames (the detector, the CAE, the
+policies) does not hinge on one exact look, and new `Unknowns` (the table's true height, the joints'
+zero offsets). Both are the simulator's truth: the robot computes its camera pose and fingertips from
+the nominal kinematics and its encoders, exactly as a real robot with a slightly mis-mounted camera,
+an unmeasured table and imperfectly zeroed joints would, and has to measure what matters
+(typist.camera_calibration).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import cv2
 import numpy as np
 
 CAMERA_JITTER_M = 0.01       # +- per axis, the issue's "about 1 cm"
 CAMERA_JITTER_DEG = 1.0      # +- per axis, "about 1 degree"
+LIGHT_KEYBOARD_FRACTION = 0.25   # of randomised scenes: a light keyboard on a dark table
+TABLE_JITTER_M = 0.02        # +- of the table's true height about the height the robot was set up for
+JOINT_OFFSET_DEG = 0.2       # +- per joint: zero offsets that the encoders do not show
 
 
 @dataclass(frozen=True)
@@ -56,12 +62,13 @@ def _grey_ish(rng: np.random.Generator, lo: float, hi: float, tint: float) -> tu
 
 
 def sample_appearance(rng: np.random.Generator) -> Appearance:
-    """A randomised look. Keyboards stay darker than tables (most are; the OpenCV detector relies on
-    it), but their shade, the table's colour, and the light vary widely."""
+    """A randomised look: most keyboards darker than their table, a quarter of them light on a dark
+    table; their shades, the table's colour and the light vary widely. (The light keyboards are drawn
+    last, so a dark scene's look is what it was before they were added.)"""
     direction = rng.normal(size=3)
     direction[2] = abs(direction[2]) + 0.8          # light from above
     warmth = rng.uniform(-0.1, 0.1)
-    return Appearance(
+    look = Appearance(
         light_direction=tuple(map(float, direction / np.linalg.norm(direction))),
         light_color=(float(1 + warmth), 1.0, float(1 - warmth)),
         ambient=float(rng.uniform(0.4, 0.8)),
@@ -76,6 +83,31 @@ def sample_appearance(rng: np.random.Generator) -> Appearance:
         blur_sigma_px=float(rng.uniform(0.0, 2.0)),
         seed=int(rng.integers(2**31)),
     )
+    if rng.uniform() < LIGHT_KEYBOARD_FRACTION:
+        look = replace(look, table_rgba=_grey_ish(rng, 0.08, 0.3, 0.06), case_rgba=_grey_ish(rng, 0.65, 0.95, 0.04),
+                       key_rgba=_grey_ish(rng, 0.7, 0.97, 0.04))
+    return look
+
+
+@dataclass(frozen=True)
+class Unknowns:
+    """The scene's physical facts that the robot was not told: where the table top really is against
+    the height the robot was set up for, and each joint's zero offset (true angle = encoder + offset)."""
+    table_dz_m: float = 0.0
+    joint_offsets: tuple[tuple[str, float], ...] = ()      # (joint name, rad)
+
+    def offset(self, joint: str) -> float:
+        return dict(self.joint_offsets).get(joint, 0.0)
+
+
+KNOWN = Unknowns()
+
+
+def sample_unknowns(rng: np.random.Generator, joints: list[str]) -> Unknowns:
+    """A randomised table height and a zero offset for every one of `joints`."""
+    dz = float(rng.uniform(-TABLE_JITTER_M, TABLE_JITTER_M))
+    offsets = np.radians(rng.uniform(-JOINT_OFFSET_DEG, JOINT_OFFSET_DEG, len(joints)))
+    return Unknowns(dz, tuple((name, float(v)) for name, v in zip(joints, offsets)))
 
 
 def degrade(frame: np.ndarray, appearance: Appearance, rng: np.random.Generator, full_width: int = 640

@@ -160,7 +160,8 @@ class ReferenceKeysEnv(gym.Env):
             self._keys += [ev.name for ev in result.events if ev.down]
             if result.event is not None:
                 self._pressed[arm] = result.event.name
-                err = float(np.linalg.norm(result.tip[:2] - self._ref[arm][:2]))
+                # Where the fingertip truly was (the reward is the simulator's to give).
+                err = float(np.linalg.norm(self._truth.tip_at(result.event, arm)[:2] - self._ref[arm][:2]))
                 self._error_mm[arm] = err * 1000
                 dist_cm[arm] = err / UNIT_M
         reward = eq8(dist_cm["left"], dist_cm["right"])

@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..drivers.sim import SceneConfig, SimDriver, SimGroundTruth, SimWorld, sample_pose
-from ..drivers.sim_appearance import PLAIN, sample_appearance
+from ..drivers.sim import SceneConfig, SimDriver, SimGroundTruth, SimWorld, driver_joints, sample_pose
+from ..drivers.sim_appearance import KNOWN, PLAIN, sample_appearance, sample_unknowns
 from ..keyboard import Keyboard, reference_keys
 from ..kinematics import IKError
 from ..robot_model import ARMS
@@ -53,9 +53,9 @@ class FrameSet:
             return cls(**{k: data[k] for k in cls.__dataclass_fields__})
 
 
-def keyboard_box(truth: SimGroundTruth, camera_pose: np.ndarray, k: np.ndarray, size=FRAME_SIZE) -> np.ndarray:
-    """The keyboard's outer box projected into the frame, as fractions (x1, y1, x2, y2), clipped."""
-    uv = project(truth.case_corners(), truth.camera_pose(camera_pose), k)
+def keyboard_box(truth: SimGroundTruth, k: np.ndarray, size=FRAME_SIZE) -> np.ndarray:
+    """The keyboard's outer box projected through the true camera, as fractions (x1, y1, x2, y2), clipped."""
+    uv = project(truth.case_corners(), truth.camera_pose(), k)
     box = np.array([uv[:, 0].min(), uv[:, 1].min(), uv[:, 0].max(), uv[:, 1].max()])
     return np.clip(box / np.array([size[0], size[1], size[0], size[1]]), 0.0, 1.0)
 
@@ -107,7 +107,7 @@ def generate(keyboards: dict[str, Keyboard], n_frames: int, seed: int, randomize
                 world = SimWorld(kb, pose, config=config)
                 worlds[label] = (world, SimDriver(world), SimGroundTruth(world))
             world, driver, truth = worlds[label]
-            world.set_pose(pose)
+            world.set_pose(pose, sample_unknowns(rng, driver_joints(world.model)) if randomize else KNOWN)
             world.apply_appearance(sample_appearance(rng) if randomize else PLAIN)
             home = homes.setdefault(label, driver.ik.home().q)
             k = intrinsics(driver.model.camera)
@@ -124,7 +124,7 @@ def generate(keyboards: dict[str, Keyboard], n_frames: int, seed: int, randomize
                 cam = driver.camera_pose()
                 boxes = np.zeros((3, 4), np.float32)
                 present = np.zeros(3, bool)
-                boxes[0], present[0] = keyboard_box(truth, cam, k), True
+                boxes[0], present[0] = keyboard_box(truth, k), True
                 hands = hand_boxes(truth, seg)
                 for i, arm in enumerate(ARMS, start=1):
                     box = hands[arm]
@@ -132,7 +132,7 @@ def generate(keyboards: dict[str, Keyboard], n_frames: int, seed: int, randomize
                         boxes[i], present[i] = box, True
                 ref = np.array([truth.key_centre(key_a.index), truth.key_centre(key_l.index)])
                 rows.append((frame, boxes, present, label, (pose.x, pose.y, pose.yaw), ref,
-                             project(ref, truth.camera_pose(cam), k), scene, cam, at_home))
+                             project(ref, truth.camera_pose(), k), scene, cam, at_home))
                 if progress:
                     progress(len(rows))
             scene += 1

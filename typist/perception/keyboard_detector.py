@@ -1,13 +1,19 @@
-"""The non-learned keyboard detector: OpenCV on one head-camera frame, no ground truth.
+"""The non-learned keyboard detector: one head-camera frame, the layout's case and the robot's own
+measurements (camera pose, table height), no ground truth.
 
-A keyboard is the large dark blob on the lighter table. Its outline gives four image corners, and since
-the case size is known from the layout, `cv2.solvePnP` turns them into the keyboard's pose in the camera
-frame; the camera's pose (forward kinematics of the head) takes it to the robot's base frame. That is
-"Eq. 7 or better": the paper places the start points at fixed fractions of the detector's box, we
-place them through the layout itself.
+A keyboard is the large blob on the table whose colour is not the table's. The table's colour is the
+median over the part of the table where a keyboard can lie (the arms' reach, seen through the
+camera); every pixel's distance from it (CIE Lab) separates dark keyboards on light tables and light
+ones on dark tables alike, with a threshold found in each frame (Otsu), so light and colours do not
+matter. The keyboard's pose is then the one whose silhouette fits that blob best: the layout's case
+(its footprint on the measured table, up to just below the key tops) projected through the camera,
+three unknowns (x, y, yaw) found by a pattern search that minimises the pixels where the silhouette
+and the blob disagree. Fitting the whole silhouette, rather than four corners, keeps working when
+an edge is blurred, noisy or partly hidden; what it cannot explain tells a wrong layout (its case
+has another shape) from a keyboard that is merely partly out of view.
 
 The outline the camera sees is the case's top at the back and its bottom edge at the front (the front
-face is visible from the robot's side); the corners are modelled that way.
+face is visible from the robot's side); the silhouette is modelled that way.
 """
 from __future__ import annotations
 
@@ -18,14 +24,16 @@ import cv2
 import numpy as np
 
 from ..keyboard import Keyboard, keyboard_to_base_xy
+from .frames import pixel_to_plane, project
 
-DARK_THRESHOLD = 70          # grey level: keyboard plastic is darker than this, the table is lighter
-MIN_AREA_FRACTION = 0.01     # of the image; smaller blobs are not a keyboard
 CASE_TOP_BELOW_KEYS_MM = 10.0   # the case top sits about a keycap and a key travel below the key tops
-
-
-REGION_MARGIN = 0.08         # of the learned box's size, added around it before thresholding
-MAX_OUTLINE_FIT_PX = 1.2     # RMS corner error of the pose fit; the right layout fits to < 0.4 px here
+KEYBOARD_AREA_M = ((0.06, 0.65), (-0.45, 0.45))   # base-frame x and y of the table a keyboard can lie on
+MIN_AREA_FRACTION = 0.01     # of the image; smaller blobs are not a keyboard
+MIN_CONTRAST = 12.0          # Lab units: a keyboard differs from its table by more than this
+REGION_MARGIN = 0.15         # of the learned box's size, added around it (hybrid)
+WINDOW_MARGIN_PX = 24        # around the blob, where the silhouette is compared
+MAX_MISMATCH = 0.10          # of the silhouette's area: the right layout fits to about 2-4%
+MAX_OUT_OF_VIEW = 0.03       # of the silhouette's area allowed outside the frame
 
 
 class DetectionError(RuntimeError):
@@ -44,7 +52,8 @@ class KeyboardDetection:
     y: float
     z: float                            # table plane height, base frame (m)
     yaw: float                          # rad, 0 when the keyboard squarely faces the robot
-    size_ratio: float                   # apparent / layout case width: a wrong layout shows here
+    size_ratio: float                   # blob / silhouette area: a wrong layout shows here
+    mismatch: float = 0.0               # pixels the silhouette does not explain, as a fraction of it
 
     def to_base(self, xy_mm: np.ndarray, height_mm: float) -> np.ndarray:
         """Keyboard-frame points (mm) at `height_mm` above the table -> base-frame xyz (m)."""
@@ -59,124 +68,149 @@ def eq7_start_points(box: tuple[int, int, int, int]) -> tuple[tuple[float, float
     return (x1 + x2 / 12, y1 + y2 / 2), (x1 + x2 / 2, y1 + y2 / 2)
 
 
-def _dark_mask(frame: np.ndarray, region: tuple[int, int, int, int] | None) -> np.ndarray:
-    """Pixels darker than the table: a fixed grey level over the whole frame, or, inside a region the
-    learned detector found (x1, y1, x2, y2 px), Otsu's threshold between the keyboard and what is
-    around it (randomised light and table colours defeat any fixed level)."""
-    grey = cv2.cvtColor(frame, cv2.COLOR_RGB2GRAY)
-    if region is None:
-        return (grey < DARK_THRESHOLD).astype(np.uint8) * 255
-    h, w = grey.shape
-    x1, y1, x2, y2 = region
-    mx, my = (x2 - x1) * REGION_MARGIN, (y2 - y1) * REGION_MARGIN
-    x1, y1 = max(int(x1 - mx), 0), max(int(y1 - my), 0)
-    x2, y2 = min(int(x2 + mx), w), min(int(y2 + my), h)
-    mask = np.zeros_like(grey)
-    level, _ = cv2.threshold(cv2.GaussianBlur(grey[y1:y2, x1:x2], (5, 5), 0), 0, 255,
-                             cv2.THRESH_BINARY + cv2.THRESH_OTSU)
-    mask[y1:y2, x1:x2] = (grey[y1:y2, x1:x2] <= level).astype(np.uint8) * 255
-    return mask
+class _CaseModel:
+    """The layout's case on the table as the camera sees it."""
+
+    def __init__(self, keyboard: Keyboard, k: np.ndarray, camera_pose: np.ndarray, table_z: float):
+        self.half = np.array(keyboard.case_size, float) / 2
+        self.k, self.pose, self.table_z = k, camera_pose, table_z
+        self.top = table_z + (keyboard.height_mm - CASE_TOP_BELOW_KEYS_MM) / 1000
+
+    def corners(self, p: np.ndarray) -> np.ndarray:
+        """8x3 base-frame corners (bottom then top) of the case at (x, y, yaw)."""
+        hx, hy = self.half
+        xy = keyboard_to_base_xy([(-hx, hy), (hx, hy), (hx, -hy), (-hx, -hy)], p[0], p[1], p[2])
+        return np.vstack([np.column_stack([xy, np.full(4, self.table_z)]), np.column_stack([xy, np.full(4, self.top)])])
+
+    def silhouette(self, p: np.ndarray) -> np.ndarray:
+        """The image polygon (hull of the projected corners, px)."""
+        uv = project(self.corners(p), self.pose, self.k)
+        return cv2.convexHull(uv.astype(np.float32)).reshape(-1, 2)
+
+    def outline(self, p: np.ndarray) -> np.ndarray:
+        """Back-left, back-right (case top), front-right, front-left (case bottom) in the image."""
+        c = self.corners(p)
+        return project(np.array([c[4], c[5], c[2], c[3]]), self.pose, self.k)
 
 
-def _outline(frame: np.ndarray, region: tuple[int, int, int, int] | None = None) -> np.ndarray:
-    mask = _dark_mask(frame, region)
+def _raster(poly: np.ndarray, shape: tuple[int, int], origin: np.ndarray) -> np.ndarray:
+    """A polygon (px) drawn anti-aliased into a float image of `shape` whose (0, 0) is `origin`."""
+    shift = 4
+    pts = np.round((poly - origin) * (1 << shift)).astype(np.int32)
+    img = np.zeros(shape, np.uint8)
+    cv2.fillPoly(img, [pts], 255, lineType=cv2.LINE_AA, shift=shift)
+    return img.astype(np.float32) / 255.0
+
+
+def _area_mask(shape: tuple[int, int], k: np.ndarray, camera_pose: np.ndarray, table_z: float) -> np.ndarray:
+    """The pixels showing the part of the table a keyboard can lie on."""
+    (x0, x1), (y0, y1) = KEYBOARD_AREA_M
+    border = [(x, y0) for x in np.linspace(x0, x1, 12)] + [(x1, y) for y in np.linspace(y0, y1, 12)] + \
+             [(x, y1) for x in np.linspace(x1, x0, 12)] + [(x0, y) for y in np.linspace(y1, y0, 12)]
+    pts = np.array([[x, y, table_z] for x, y in border])
+    cam = (np.linalg.inv(camera_pose)[:3] @ np.column_stack([pts, np.ones(len(pts))]).T).T
+    pts = pts[cam[:, 2] > 0.05]          # only what lies in front of the camera
+    mask = np.zeros(shape, np.uint8)
+    if len(pts) >= 3:
+        uv = np.clip(project(pts, camera_pose, k), -4 * shape[1], 4 * shape[1])
+        cv2.fillPoly(mask, [cv2.convexHull(uv.astype(np.int32))], 1)
+    return mask.astype(bool)
+
+
+def contrast_map(frame: np.ndarray, area: np.ndarray) -> np.ndarray:
+    """Each pixel's colour distance (CIE Lab) from the table's colour, the median over `area`."""
+    lab = cv2.cvtColor(cv2.GaussianBlur(frame, (0, 0), 1.0), cv2.COLOR_RGB2LAB).astype(np.float32)
+    table = np.median(lab[area], axis=0)
+    return np.linalg.norm(lab - table, axis=2)
+
+
+def _blob(frame: np.ndarray, area: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """The biggest region unlike the table inside `area`: its mask, the contrast map and the threshold."""
+    if area.sum() < MIN_AREA_FRACTION * area.size:
+        raise DetectionError("no keyboard in view (the camera does not see the table)")
+    dist = contrast_map(frame, area)
+    scaled = np.clip(dist * 2, 0, 255).astype(np.uint8)
+    level, _ = cv2.threshold(scaled[area].reshape(-1, 1), 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
+    level = max(level / 2, MIN_CONTRAST)
+    mask = ((dist > level) & area).astype(np.uint8)
     mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8))
-    contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
-    if not contours:
-        raise DetectionError("no keyboard in view (nothing dark on the table)")
-    blob = max(contours, key=cv2.contourArea)
-    if cv2.contourArea(blob) < MIN_AREA_FRACTION * frame.shape[0] * frame.shape[1]:
-        raise DetectionError("no keyboard in view (the darkest blob is too small)")
-    x, y, w, h = cv2.boundingRect(blob)
-    if x <= 1 or y <= 1 or x + w >= frame.shape[1] - 1 or y + h >= frame.shape[0] - 1:
+    mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
+    count, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    if count < 2:
+        raise DetectionError("no keyboard in view (nothing on the table differs from it)")
+    best = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+    if stats[best, cv2.CC_STAT_AREA] < MIN_AREA_FRACTION * area.size:
+        raise DetectionError("no keyboard in view (the largest thing on the table is too small)")
+    return labels == best, dist, level
+
+
+def _pattern_search(cost, p0: np.ndarray, steps: np.ndarray, min_steps: np.ndarray) -> tuple[np.ndarray, float]:
+    """Minimise `cost` from `p0` by compass search: try +-step on each axis, halve the steps when none helps."""
+    p, best = p0.copy(), cost(p0)
+    steps = steps.copy()
+    while (steps > min_steps).any():
+        improved = False
+        for i in range(len(p)):
+            for sign in (1, -1):
+                q = p.copy()
+                q[i] += sign * steps[i]
+                c = cost(q)
+                if c < best:
+                    p, best, improved = q, c, True
+                    break
+        if not improved:
+            steps = steps / 2
+    return p, best
+
+
+def detect_keyboard(frame: np.ndarray, keyboard: Keyboard, intrinsics: np.ndarray, camera_pose: np.ndarray,
+                    table_z: float, region: tuple[float, float, float, float] | None = None) -> KeyboardDetection:
+    """The keyboard's pose in the base frame from one RGB frame, the camera's intrinsics and pose (the
+    robot's, calibrated) and the table's height; `region` (a px box, e.g. from the learned detector)
+    limits where the keyboard is looked for."""
+    h, w = frame.shape[:2]
+    area = _area_mask((h, w), intrinsics, camera_pose, table_z)
+    if region is not None:
+        x1, y1, x2, y2 = region
+        mx, my = (x2 - x1) * REGION_MARGIN, (y2 - y1) * REGION_MARGIN
+        box = np.zeros_like(area)
+        box[max(int(y1 - my), 0):min(int(y2 + my), h), max(int(x1 - mx), 0):min(int(x2 + mx), w)] = True
+        area &= box
+    blob, dist, level = _blob(frame, area)
+    ys, xs = np.nonzero(blob)
+    x0, y0 = max(xs.min() - WINDOW_MARGIN_PX, 0), max(ys.min() - WINDOW_MARGIN_PX, 0)
+    x1, y1 = min(xs.max() + WINDOW_MARGIN_PX + 1, w), min(ys.max() + WINDOW_MARGIN_PX + 1, h)
+    origin = np.array([x0, y0], float)
+    # Soft blob: the contrast ramps from the table's (0) to the keyboard's (1) over the threshold, so an
+    # edge's blurred pixels say where between two pixels it lies.
+    inner = np.median(dist[blob])
+    window = dist[y0:y1, x0:x1]
+    target = np.clip((window - level / 2) / max(inner - level / 2, 1e-6), 0.0, 1.0)
+    target[~(blob[y0:y1, x0:x1] | (window <= level))] = 0.0      # other things unlike the table: not the keyboard
+    core = cv2.erode(blob[y0:y1, x0:x1].astype(np.uint8), np.ones((3, 3), np.uint8), iterations=2).astype(bool)
+    target[core] = 1.0                  # keys and case alike, whatever their own contrast
+    model = _CaseModel(keyboard, intrinsics, camera_pose, table_z)
+
+    def cost(p):
+        return float(np.abs(_raster(model.silhouette(p), target.shape, origin) - target).sum())
+
+    centre = pixel_to_plane([[xs.mean(), ys.mean()]], camera_pose, intrinsics, model.top)[0]
+    start = min((np.array([centre[0], centre[1], math.radians(a)]) for a in range(-15, 16, 5)), key=cost)
+    p, best = _pattern_search(cost, start, np.array([0.01, 0.01, math.radians(2.0)]),
+                              np.array([2e-4, 2e-4, math.radians(0.02)]))
+    sil = model.silhouette(p)
+    sil_area = float(cv2.contourArea(sil.astype(np.float32)))
+    inside = float(cv2.contourArea(cv2.intersectConvexConvex(
+        sil.astype(np.float32), np.array([[0, 0], [w, 0], [w, h], [0, h]], np.float32))[1])) \
+        if sil_area > 0 else 0.0
+    mismatch = best / max(sil_area, 1.0)
+    if inside < (1 - MAX_OUT_OF_VIEW) * sil_area:
         raise DetectionError("the keyboard is partly out of the camera's view")
-    return blob.reshape(-1, 2).astype(np.float64)
-
-
-def _corners(points: np.ndarray) -> np.ndarray:
-    """Four corners of a roughly quadrilateral outline: a 4-gon from the convex hull, each side then
-    refined by a line fit to the outline points near it, and the sides intersected."""
-    hull = cv2.convexHull(points.astype(np.float32))
-    peri = cv2.arcLength(hull, True)
-    quad = None
-    for eps in np.linspace(0.005, 0.1, 40):
-        approx = cv2.approxPolyDP(hull, eps * peri, True)
-        if len(approx) == 4:
-            quad = approx.reshape(4, 2).astype(np.float64)
-            break
-    if quad is None:
-        raise DetectionError("the keyboard's outline is not a quadrilateral (is it occluded?)")
-    lines = []
-    for i in range(4):
-        a, b = quad[i], quad[(i + 1) % 4]
-        ab = b - a
-        length = np.linalg.norm(ab)
-        t = ((points - a) @ ab) / (length * length)
-        rel = points - a
-        dist = np.abs(ab[0] * rel[:, 1] - ab[1] * rel[:, 0]) / length
-        near = points[(t > 0.1) & (t < 0.9) & (dist < 4.0)]
-        if len(near) < 10:
-            near = np.array([a, b])
-        vx, vy, x0, y0 = cv2.fitLine(near.astype(np.float32), cv2.DIST_HUBER, 0, 0.01, 0.01).ravel()
-        lines.append((np.array([x0, y0]), np.array([vx, vy])))
-    out = []
-    for i in range(4):
-        (p1, d1), (p2, d2) = lines[i - 1], lines[i]
-        s = np.linalg.solve(np.column_stack([d1, -d2]), p2 - p1)
-        out.append(p1 + s[0] * d1)
-    return np.array(out)
-
-
-def _order(corners: np.ndarray) -> np.ndarray:
-    """Back-left, back-right, front-right, front-left in the image. Going round the quadrilateral, the
-    two long sides are the back and the front (a keyboard is wider than deep, even foreshortened);
-    the back is the one higher up. (Sorting the corners by height alone fails once the keyboard
-    looks turned by more than its own aspect allows: both corners of one end can be the highest.)"""
-    centre = corners.mean(axis=0)
-    quad = corners[np.argsort(np.arctan2(corners[:, 1] - centre[1], corners[:, 0] - centre[0]))]
-    sides = [(quad[i], quad[(i + 1) % 4]) for i in range(4)]
-    length = [float(np.linalg.norm(b - a)) for a, b in sides]
-    first = 0 if length[0] + length[2] >= length[1] + length[3] else 1
-    one, two = sides[first], sides[first + 2]
-    back, front = (one, two) if one[0][1] + one[1][1] < two[0][1] + two[1][1] else (two, one)
-    back = sorted(back, key=lambda c: c[0])
-    front = sorted(front, key=lambda c: c[0])
-    return np.array([back[0], back[1], front[1], front[0]])
-
-
-def detect_keyboard(frame: np.ndarray, keyboard: Keyboard, intrinsics: np.ndarray,
-                    camera_pose: np.ndarray, region: tuple[int, int, int, int] | None = None) -> KeyboardDetection:
-    """The keyboard's pose in the base frame from one RGB frame, the camera's intrinsics and its
-    pose in the base frame (FK of the head); `region` (px box, e.g. from the learned detector)
-    restricts the search and adapts the threshold to it."""
-    points = _outline(frame, region)
-    x, y, w, h = cv2.boundingRect(points.astype(np.int32))
-    corners = _order(_corners(points))
-    width, depth = keyboard.case_size[0] / 1000, keyboard.case_size[1] / 1000
-    top = (keyboard.height_mm - CASE_TOP_BELOW_KEYS_MM) / 1000
-    # Keyboard frame: origin at the case centre on the table, x right, y back, z up.
-    model = np.array([[-width / 2, depth / 2, top], [width / 2, depth / 2, top],
-                      [width / 2, -depth / 2, 0.0], [-width / 2, -depth / 2, 0.0]])
-    ok, rvec, tvec = cv2.solvePnP(model, corners, intrinsics, None, flags=cv2.SOLVEPNP_ITERATIVE)
-    if not ok:
-        raise DetectionError("could not fit the keyboard's pose to its outline")
-    reprojected = cv2.projectPoints(model, rvec, tvec, intrinsics, None)[0].reshape(4, 2)
-    fit_px = float(np.sqrt(np.mean(np.sum((reprojected - corners) ** 2, axis=1))))
-    if fit_px > MAX_OUTLINE_FIT_PX:
-        # A wrong case size or proportion cannot be fitted to the outline: a wrong layout, not a pose.
+    if mismatch > MAX_MISMATCH:
+        # A case of another size or proportion cannot be fitted to the blob: a wrong layout, not a pose.
         raise LayoutMismatch(f"the keyboard in view does not have the shape of '{keyboard.name}' "
-                             f"({keyboard.case_size[0]:g} x {keyboard.case_size[1]:g} mm; outline fit off by "
-                             f"{fit_px:.1f} px): wrong keyboard layout?")
-    rot, _ = cv2.Rodrigues(rvec)
-    cam_T_kb = np.eye(4)
-    cam_T_kb[:3, :3], cam_T_kb[:3, 3] = rot, tvec.ravel()
-    base_T_kb = camera_pose @ cam_T_kb
-    x_axis = base_T_kb[:3, 0]           # the keyboard's right, which is the robot's -y at yaw 0
-    yaw = math.atan2(x_axis[0], -x_axis[1])
-    origin = base_T_kb[:3, 3]
-    # Apparent width of the back edge against the layout's, as a sanity check of the layout.
-    back_px = np.linalg.norm(corners[1] - corners[0])
-    model_px = cv2.projectPoints(model[:2], rvec, tvec, intrinsics, None)[0].reshape(2, 2)
-    ratio = float(back_px / max(np.linalg.norm(model_px[1] - model_px[0]), 1e-6))
-    return KeyboardDetection((x, y, w, h), corners, float(origin[0]), float(origin[1]), float(origin[2]),
-                             float(yaw), ratio)
+                             f"({keyboard.case_size[0]:g} x {keyboard.case_size[1]:g} mm; {mismatch:.0%} of its "
+                             f"outline unexplained): wrong keyboard layout?")
+    bx, by, bw, bh = cv2.boundingRect(np.round(sil).astype(np.int32))
+    return KeyboardDetection((bx, by, bw, bh), model.outline(p), float(p[0]), float(p[1]), float(table_z),
+                             float(p[2]), float(blob.sum() / max(sil_area, 1.0)), float(mismatch))

@@ -1,0 +1,60 @@
+"""Calibration's own measurements: the table by touch, and keystroke feedback after a wrong key."""
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+
+from typist.calibrate import calibrate, measure_table
+from typist.drivers.sim_appearance import Unknowns
+from typist.editor import Editor
+from typist.keyboard import builtin_keyboard
+from typist.motion import move_tips_and_wait, press_once
+from typist.robot_model import ARMS
+from typist.scoring import frame_error
+from typist.typewriter import type_text
+
+
+@pytest.mark.parametrize("dz", [0.017, -0.019])
+def test_the_table_is_found_by_touch(sim, dz):
+    kb = builtin_keyboard("D")
+    driver, truth = sim(kb, seed=1)
+    driver._world.set_pose(truth.pose, Unknowns(dz))
+    assert abs(truth.table_z - driver.model.table_z - dz) < 1e-9
+    assert abs(measure_table(driver) - truth.table_z) < 0.001
+
+
+@dataclass(frozen=True)
+class OneKeyRight:
+    """Presses one key pitch to the right of its start points: a first press that hits 'S' and ';'."""
+    name: str = "one-key-right"
+    detector: str = "opencv"
+
+    def press_reference_keys(self, driver, keyboard, detection, tips):
+        right = detection.to_base(np.array([[keyboard.pitch[0], 0.0], [0.0, 0.0]]), 0.0)
+        shift = np.array([*(right[0, :2] - right[1, :2]), 0.0])
+        move_tips_and_wait(driver, {arm: tips[arm] + shift for arm in ARMS})
+        return {arm: press_once(driver, arm, keyboard.actuation_mm / 1000) for arm in ARMS}
+
+
+def test_a_wrong_reference_key_is_recovered_by_feedback(sim):
+    kb = builtin_keyboard("A")
+    driver, truth = sim(kb, seed=6, randomize=True)
+    cal = calibrate(driver, kb, OneKeyRight(), save_camera=False)
+    assert not cal.success and cal.pressed == {"left": "s", "right": ";"}     # the paper's metric: failed
+    assert cal.success_after_retries and len(cal.retries) == 2
+    assert [r.event.name for r in cal.retries] == ["a", "l"]
+    assert {"s", ";"} <= {ev.name for ev in cal.events if ev.down}         # the typist erases them later
+    # The frame is in the arms' own coordinates (their joints are a little off, as randomised): against
+    # the truth it is a few mm off, but it types exactly.
+    assert frame_error(cal, truth, kb)["mm"] < 8.0
+    editor = Editor(kb)
+    editor.feed(cal.events)
+    assert type_text(driver, kb, cal.frame, "flask", editor).typed == "flask"
+
+
+def test_without_retries_the_wrong_key_stays(sim):
+    kb = builtin_keyboard("A")
+    driver, _ = sim(kb, seed=6, randomize=True)
+    cal = calibrate(driver, kb, OneKeyRight(), retries=0, save_camera=False)
+    assert not cal.success and not cal.success_after_retries and not cal.retries
+    assert cal.frame is not None        # two other keys still fix a key frame
