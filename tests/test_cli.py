@@ -46,6 +46,8 @@ def no_robot(monkeypatch):
     (["train", "--algo", "dql", "--config", "/no/such.yaml"], "cannot read config"),
     (["train", "--algo", "ddpg", "--resume", "--out", "/no/such/ddpg.pt"], "no checkpoint"),
     (["bench", "--chart", "fig.svg"], "--chart must name a .png file"),
+    (["bench", "--closed-loop", "maybe"], "--closed-loop takes on or off"),
+    (["type", "hi", "--retries", "9"], "--retries must be between 0 and 5"),
 ])
 def test_bad_input_is_one_line_and_exit_2(capsys, tmp_path, no_robot, args, message):
     bad = tmp_path / "bad.json"
@@ -67,6 +69,7 @@ def test_type_json_contract(capsys):
     assert set(payload) >= {"text", "typed", "exact", "keystrokes", "wrong_keystrokes", "corrections",
                             "sim_seconds", "wpm", "keyboard", "seed"}
     assert payload["typed"] == "Hi!" and payload["exact"] is True and payload["seed"] == 4
+    assert payload["policy"] == "scripted" and payload["reference_success"] is True and payload["retries"] == 0
     assert out.count("\n") == 1
 
 
@@ -78,6 +81,21 @@ def test_calibrate_json_contract(capsys):
     assert payload["pressed"] == {"left": "a", "right": "l"}
     assert set(payload["error_mm"]) == {"left", "right"} and set(payload["frame_error"]) == {"mm", "deg"}
     assert payload["policy"] == "scripted" and payload["seed"] == 1
+    assert payload["success_after_retries"] is True and payload["retries"] == 0 and payload["closed_loop"] is True
+    cam = payload["camera"]
+    assert cam["points"] >= 12 and cam["rms_px"] < 1.5 and cam["error_mm"] < 2.0   # a camera as drawn: found so
+    assert abs(payload["table_z_m"] + 0.16) < 0.001
+
+
+def test_camera_command_measures_and_keeps_the_calibration(capsys, tmp_path, monkeypatch):
+    monkeypatch.setenv("TYPIST_HOME", str(tmp_path))
+    code, out, err = run(capsys, "camera", "--randomize", "--seed", "3", "--json")
+    assert code == 0, err
+    payload = json.loads(out)
+    assert payload["setup"] == "sim-seed3-randomized" and payload["file"].startswith(str(tmp_path))
+    assert payload["offset_mm"] > 3 and payload["error_mm"] < 2.5 and payload["error_deg"] < 0.5
+    code, out, err = run(capsys, "calibrate", "--randomize", "--seed", "3", "--policy", "scripted", "--json")
+    assert code == 0 and json.loads(out)["camera"]["offset_mm"] == payload["offset_mm"]    # reused
 
 
 def test_bench_json_contract(capsys):
@@ -90,6 +108,8 @@ def test_bench_json_contract(capsys):
     assert 0 <= row["success_rate"] <= 1 and row["mean_error_mm"] >= 0
     assert row["seeds"] == [7, 8] and payload["seed"] == 7
     assert row["detector"] == "opencv" and payload["paper"]["simulation_average"]["hddpg"] == 0.9614
+    assert row["camera_calibration"] is True and row["closed_loop"] is True
+    assert row["camera_error_mm"] < 2.0 and row["success_after_retries"] >= row["success_rate"]
 
 
 def test_bench_compares_policies_with_the_paper_and_draws_fig_8(capsys, tmp_path):

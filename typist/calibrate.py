@@ -4,7 +4,8 @@ right, fit the key frame.
 Uses only what the robot senses: head-camera frames, joint encoders (FK), the finger's contact sensing
 and the keyboard's own keystroke report. In order:
 1. the camera's mounting, from the hands' markers (camera_calibration; reused while valid);
-2. the table's height, by touching it beside the keyboard (the robot was only told it roughly);
+2. the table's height, by touching it beside the keyboard (the robot was only told it roughly;
+   a driver that cannot sense contact keeps the height it was set up with);
 3. the keyboard's pose from one frame (perception.keyboard_detector, or the learned detector);
 4. the reference presses by the policy, from start points over the estimated keys, corrected in
    closed loop first (closed_loop: the fingertip and its key in one image);
@@ -151,7 +152,8 @@ def calibrate(driver: Driver, keyboard: Keyboard, policy: ReferencePolicy, detec
     go_home(driver)
     driver.keystrokes()                     # forget anything before calibration
     cam_cal = ensure_calibrated(driver, save=save_camera)[0] if camera else None
-    driver.table_z = measure_table(driver)
+    if driver.senses_contact:
+        driver.table_z = measure_table(driver)
     detection = locate_keyboard(driver, keyboard, detector or policy.detector)
     tips = start_tips(keyboard, detection)
     if closed_loop:

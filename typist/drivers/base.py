@@ -112,6 +112,11 @@ class Driver(abc.ABC):
         self.table_z = model.table_z            # table top, base frame (m)
         self.setup_id = "robot"                 # names this robot setup's calibration file
 
+    # Whether a finger stopped by a surface shows it (the press stalls): then the table can be found by
+    # touch. The simulated finger's force-limited actuator does; the stock THORMANG3 arm has no sensing
+    # for it, so the real driver keeps the table height it was set up with.
+    senses_contact: bool = False
+
     # -- lifecycle ---------------------------------------------------------------------------
     def __enter__(self):
         return self

@@ -425,6 +425,7 @@ class SimDriver(Driver):
     """The driver interface over a SimWorld: only what a real robot could sense."""
 
     control_dt = PHYSICS_DT
+    senses_contact = True
 
     def __init__(self, world: SimWorld):
         super().__init__(world.model)

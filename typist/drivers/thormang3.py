@@ -148,6 +148,7 @@ class Thormang3Driver(Driver):
                  sleep: Callable[[float], None] = _time.sleep, clock: Callable[[], float] = _time.monotonic,
                  state_timeout: float = 3.0):
         super().__init__(model or load_robot())
+        self.setup_id = "thormang3"         # its camera calibration file survives restarts
         self.bus, self.keyboard, self.key_input = bus, keyboard, key_input
         self._sleep, self._clock = sleep, clock
         self._t0 = clock()
