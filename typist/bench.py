@@ -15,6 +15,7 @@ from .camera_calibration import CameraCalibrationError
 from .colours import colours_for
 from .drivers import sim
 from .keyboard import Keyboard
+from .keyframe import KeyFrameError
 from .kinematics import IKError
 from .perception.keyboard_detector import DetectionError
 from .policies import get_policy
@@ -177,8 +178,8 @@ def run_trial(keyboard: Keyboard, policy_name: str, seed: int, yaw_range_deg: fl
         if camera:
             err = camera_error(driver, truth)
             out["camera"] = (err["mm"], err["deg"])
-    except (DetectionError, IKError, CameraCalibrationError) as e:
-        out["failure"] = type(e).__name__
+    except (DetectionError, IKError, CameraCalibrationError, KeyFrameError) as e:
+        out["failure"] = type(e).__name__       # a failed trial, counted; the row goes on
     finally:
         out["sim_seconds"] = driver.time()
         driver.close()

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .camera_calibration import CameraCalibration, ensure_calibrated
+from .closed_loop import correct_start
 from .drivers.base import Driver, KeyEvent
 from .keyboard import Key, Keyboard, reference_keys
 from .keyframe import KeyFrame, KeyFrameError, from_reference_presses
@@ -157,8 +158,7 @@ def calibrate(driver: Driver, keyboard: Keyboard, policy: ReferencePolicy, detec
     detection = locate_keyboard(driver, keyboard, detector or policy.detector)
     tips = start_tips(keyboard, detection)
     if closed_loop:
-        from .closed_loop import correct_start
-        tips = correct_start(driver, keyboard, detection, tips)
+        tips = correct_start(driver, tips)
     pressed = policy.press_reference_keys(driver, keyboard, detection, tips)
     presses = {arm: pressed.get(arm) or PressResult(arm, None, None, 0.0, []) for arm in ARMS}
     extra_downs = [ev for r in presses.values() for ev in r.other_events if ev.down]

@@ -18,11 +18,9 @@ import cv2
 import numpy as np
 
 from .drivers.base import Driver
-from .keyboard import Keyboard
 from .kinematics import IKError
 from .motion import move_tips_and_wait
 from .perception.frames import pixel_to_plane
-from .perception.keyboard_detector import KeyboardDetection
 from .perception.markers import colour_mask, hue_of
 from .perception.self_model import SelfModel
 from .robot_model import ARMS, RobotModel
@@ -40,6 +38,18 @@ def _self_model(model: RobotModel) -> SelfModel:
     if model.urdf not in _SELF_MODELS:
         _SELF_MODELS[model.urdf] = SelfModel(model)
     return _SELF_MODELS[model.urdf]
+
+
+def _biggest_blob(mask: np.ndarray, region: np.ndarray) -> np.ndarray | None:
+    """(N, 2) pixels (u, v) of the largest blob of `mask` touching `region`: sensor noise on dark keys
+    of a similar hue makes small specks nearby, which would drag a centroid over all of them."""
+    count, labels, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
+    touching = np.unique(labels[region & (labels > 0)])
+    if len(touching) == 0:
+        return None
+    best = touching[np.argmax(stats[touching, cv2.CC_STAT_AREA])]
+    ys, xs = np.nonzero(labels == best)
+    return np.column_stack([xs, ys]).astype(float)
 
 
 def fingertip_offsets(driver: Driver) -> dict[str, np.ndarray]:
@@ -60,16 +70,16 @@ def fingertip_offsets(driver: Driver) -> dict[str, np.ndarray]:
         want = expected[links[arm]]
         if len(want) < MIN_PIXELS:
             continue
-        # The fingertip's pixels: orange, and near where the model shows it.
+        # The fingertip's pixels: the biggest orange blob near where the model shows it.
         near = np.zeros(seen_mask.shape, np.uint8)
         pts = np.round(want).astype(int)
         ok = (pts[:, 0] >= 0) & (pts[:, 0] < near.shape[1]) & (pts[:, 1] >= 0) & (pts[:, 1] < near.shape[0])
         near[pts[ok, 1], pts[ok, 0]] = 1
         near = cv2.dilate(near, np.ones((2 * SEARCH_PX + 1, 2 * SEARCH_PX + 1), np.uint8)).astype(bool)
-        ys, xs = np.nonzero(seen_mask & near)
-        if not MIN_PIXELS <= len(xs) <= 3 * len(want):
+        seen = _biggest_blob(seen_mask, near)
+        if seen is None or not MIN_PIXELS <= len(seen) <= 3 * len(want):
             continue
-        shift = np.array([xs.mean(), ys.mean()]) - want.mean(axis=0)
+        shift = seen.mean(axis=0) - want.mean(axis=0)
         centre = want.mean(axis=0)
         z = float(tips[arm][2])
         ends = pixel_to_plane(np.array([centre, centre + shift]), pose, k, z)
@@ -77,8 +87,7 @@ def fingertip_offsets(driver: Driver) -> dict[str, np.ndarray]:
     return out
 
 
-def correct_start(driver: Driver, keyboard: Keyboard, detection: KeyboardDetection,
-                  tips: dict[str, np.ndarray], iterations: int = ITERATIONS) -> dict[str, np.ndarray]:
+def correct_start(driver: Driver, tips: dict[str, np.ndarray], iterations: int = ITERATIONS) -> dict[str, np.ndarray]:
     """Hover at `tips` (over the keys as estimated), then servo: each fingertip goes where the camera
     would see it over its estimate (the estimate minus the offset it is seen at), `iterations` times,
     so that a later sighting refines an earlier one; returns the hover points (the arms are there)."""

@@ -7,7 +7,8 @@ keystroke refines it by least squares (2-D Kabsch, no scale: the layout gives th
 
 A press registers anywhere on the keycap, so each pair is known only to within about half a key. The
 scale check uses exactly that: if the measured distance between the two reference presses disagrees
-with the layout's by more than a key pitch, the layout (or its pitch) is wrong for this keyboard.
+with the layout's by more than the two keys' half-widths together (plus the arms' few millimetres of
+forward-kinematics error), the layout (or its pitch) is wrong for this keyboard.
 
 Pressing where the frame predicts a key's centre and getting that key confirms the frame only to within
 the key; a wrong key says much more: the press point lay inside *that* key. So the refit keeps the
@@ -26,6 +27,7 @@ from .keyboard import Key, Keyboard, keyboard_to_base_xy
 
 FOOTPRINT_MARGIN_MM = 1.5     # a press this close to a key's edge counts as outside it
 PRIOR_WEIGHT = 0.02            # pull towards the reference fit, per mm of offset
+ARM_ERROR_MM = 4.0             # how far forward kinematics may put a press point (joint zero offsets)
 
 
 class KeyFrameError(ValueError):
@@ -126,8 +128,9 @@ def from_reference_presses(keyboard: Keyboard, key_a: Key, tip_a: np.ndarray, ke
     """The key frame from the two reference presses, after checking their spacing against the layout."""
     measured = float(np.linalg.norm(np.asarray(tip_l)[:2] - np.asarray(tip_a)[:2]) * 1000)
     expected = float(np.linalg.norm(np.subtract(key_l.center, key_a.center)))
-    pitch = max(keyboard.pitch)
-    if abs(measured - expected) > pitch:
+    # A press registers anywhere on its keycap, and the arms' forward kinematics is a few mm off too.
+    tolerance = (key_a.size[0] + key_l.size[0]) / 2 + ARM_ERROR_MM
+    if abs(measured - expected) > tolerance:
         raise KeyFrameError(
             f"'{key_a.name.upper()}' and '{key_l.name.upper()}' were pressed {measured:.0f} mm apart, but the layout "
             f"'{keyboard.name}' puts them {expected:.0f} mm apart: wrong layout or key pitch for this keyboard")
