@@ -5,7 +5,8 @@
 Three success rates for one trained policy and keyboard, `episodes` scenes each:
   env        the training environment's episodes (kinematic jumps between presses), seeds 7000 + i;
   physical   `calibrate` in the simulator, the arms driven through their controllers (the product's
-             path, as on the real robot), scene seeds 1000 + i;
+             path, as on the real robot, without its camera self-calibration, closed-loop start or
+             retries, so that only the policy acts), scene seeds 1000 + i;
   kinematic  the same calibrations with each move replaced by a kinematic jump (as in training).
 """
 from __future__ import annotations
@@ -31,7 +32,8 @@ def calibrations(kb, pol, n: int, randomize: bool) -> float:
     ok = []
     for s in range(n):
         driver, _ = sim.open_sim(kb, 1000 + s, 5.0, randomize=randomize)
-        ok.append(calibrate(driver, kb, pol).success)
+        # The policy on its own, as in training: the camera as drawn, no closed-loop start, one attempt.
+        ok.append(calibrate(driver, kb, pol, camera=False, closed_loop=False, retries=0).success)
         driver.close()
     return float(np.mean(ok))
 

@@ -26,7 +26,7 @@ def test_a_known_offset_is_measured_and_corrected(sim):
     before = {arm: np.linalg.norm(world.true_tips()[arm][:2] - keys[arm][:2]) for arm in ARMS}
     low = {arm: abs(world.true_tips()[arm][2] - driver.tip_positions(pressing=True)[arm][2]) for arm in ARMS}
     assert min(before.values()) > 0.0025, before            # truly a few mm off
-    correct_start(driver, kb, None, hover)
+    correct_start(driver, hover)
     for arm in ARMS:
         after = np.linalg.norm(world.true_tips()[arm][:2] - keys[arm][:2])
         assert after < min(before[arm] / 2, 0.6 * low[arm] + 0.0008), (arm, before[arm], after, low[arm])

@@ -77,3 +77,23 @@ def test_a_light_keyboard_on_a_dark_table_is_found(sim, tmp_path):
     a, l = reference_keys(kb)
     for key, pt in zip((a, l), det.to_base(np.array([a.center, l.center]), kb.height_mm)):
         assert np.linalg.norm(pt[:2] - truth.key_centre(key.index)[:2]) < 0.003
+
+
+def test_keyboard_layout_editors_default_colours_on_the_default_table(sim, tmp_path):
+    """KLE's own defaults (a #eeeeee case, #cccccc keys) on the plain scene's beige table: the keys are
+    hardly unlike the table, only the case's rim stands out, and what it encloses is the keyboard."""
+    import json
+
+    from typist.keyboard import load_keyboard
+    layout = json.loads((Path(__file__).resolve().parents[1] / "typist" / "keyboards" / "A.json").read_text())
+    layout[0]["backcolor"] = "#eeeeee"
+    layout[1].insert(0, {"c": "#cccccc"})
+    path = tmp_path / "kle_defaults.json"
+    path.write_text(json.dumps(layout))
+    kb = load_keyboard(path)
+    driver, truth = sim(kb, seed=0)
+    det = detect_keyboard(driver.camera_frame(), kb, driver.model.camera.intrinsics(), driver.camera_pose(),
+                          driver.table_z)
+    a, l = reference_keys(kb)
+    for key, pt in zip((a, l), det.to_base(np.array([a.center, l.center]), kb.height_mm)):
+        assert np.linalg.norm(pt[:2] - truth.key_centre(key.index)[:2]) < 0.003

@@ -131,7 +131,8 @@ def _blob(frame: np.ndarray, area: np.ndarray) -> tuple[np.ndarray, np.ndarray, 
     dist = contrast_map(frame, area)
     scaled = np.clip(dist * 2, 0, 255).astype(np.uint8)
     level, _ = cv2.threshold(scaled[area].reshape(-1, 1), 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
-    level = max(level / 2, MIN_CONTRAST)
+    # Half of Otsu's split: the table's own noise stays below it, keys that are nearly the table's colour do not.
+    level = max(level / 4, MIN_CONTRAST)
     mask = ((dist > level) & area).astype(np.uint8)
     mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8))
     mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
@@ -141,7 +142,12 @@ def _blob(frame: np.ndarray, area: np.ndarray) -> tuple[np.ndarray, np.ndarray, 
     best = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
     if stats[best, cv2.CC_STAT_AREA] < MIN_AREA_FRACTION * area.size:
         raise DetectionError("no keyboard in view (the largest thing on the table is too small)")
-    return labels == best, dist, level
+    # A keyboard is solid: what its outline encloses is keyboard, even keys nearly the table's colour
+    # (light keys on a light table leave only the case's rim above the threshold).
+    contours, _ = cv2.findContours((labels == best).astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    solid = np.zeros_like(mask)
+    cv2.drawContours(solid, contours, -1, 1, thickness=cv2.FILLED)
+    return solid.astype(bool), dist, level
 
 
 def _pattern_search(cost, p0: np.ndarray, steps: np.ndarray, min_steps: np.ndarray) -> tuple[np.ndarray, float]:

@@ -1,0 +1,84 @@
+"""Camera self-calibration against the simulator's truth, on randomised scenes.
+
+For each seed: a fresh randomised scene (the camera mounted up to +-1 cm / +-1 deg off, joint zero
+offsets, light, noise, blur), `self_calibrate` exactly as `typist camera` runs it, then the camera the
+robot now uses against the true one: the optical centre's distance (mm), the rotation between them
+(deg), and what matters for pressing, how far apart the two cameras put points on the key-top plane
+over the keyboard area (mm), before and after. Prints one row per seed and a summary; --out writes JSON.
+
+    python benchmarks/camera_calibration.py --seeds 60 --jobs 2 --out camera.json
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+
+def plane_error_mm(driver, truth) -> float:
+    from typist.perception.frames import pixel_to_plane, project
+    k = driver.model.camera.intrinsics()
+    xs, ys = np.meshgrid(np.linspace(0.22, 0.40, 5), np.linspace(-0.22, 0.22, 7))
+    pts = np.column_stack([xs.ravel(), ys.ravel(), np.full(xs.size, truth.table_z + 0.025)])
+    back = pixel_to_plane(project(pts, truth.camera_pose(), k), driver.camera_pose(), k, pts[0, 2])
+    return float(np.mean(np.linalg.norm(back - pts, axis=1)) * 1000)
+
+
+def one(seed: int, keyboard: str) -> dict:
+    from typist.camera_calibration import CameraCalibrationError, apply, self_calibrate
+    from typist.drivers.sim import open_sim
+    from typist.keyboard import builtin_keyboard
+    from typist.scoring import camera_error
+    driver, truth = open_sim(builtin_keyboard(keyboard), seed, randomize=True)
+    try:
+        before = {**camera_error(driver, truth), "plane_mm": round(plane_error_mm(driver, truth), 3)}
+        start = time.perf_counter()
+        try:
+            cal = self_calibrate(driver)
+        except CameraCalibrationError as e:
+            return {"seed": seed, "failed": str(e), "before": before}
+        wall = time.perf_counter() - start
+        apply(driver, cal)
+        after = {**camera_error(driver, truth), "plane_mm": round(plane_error_mm(driver, truth), 3)}
+        return {"seed": seed, "before": before, "after": after, **cal.quality(), "wall_seconds": round(wall, 2)}
+    finally:
+        driver.close()
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=60, help="seeds 0..N-1")
+    ap.add_argument("--keyboard", default="A", help="the keyboard in the scene (it does not enter the fit)")
+    ap.add_argument("--jobs", type=int, default=1)
+    ap.add_argument("--out", type=Path)
+    args = ap.parse_args()
+    with ProcessPoolExecutor(args.jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
+        rows = list(pool.map(one, range(args.seeds), [args.keyboard] * args.seeds))
+    for r in rows:
+        if "failed" in r:
+            print(f"seed {r['seed']:3d}: FAILED {r['failed']}")
+            continue
+        b, a = r["before"], r["after"]
+        print(f"seed {r['seed']:3d}: before {b['mm']:6.2f} mm {b['deg']:5.2f} deg, plane {b['plane_mm']:5.1f} mm | "
+              f"after {a['mm']:5.2f} mm {a['deg']:5.3f} deg, plane {a['plane_mm']:4.2f} mm | "
+              f"{r['points']}/{r['sightings']} sightings, {r['rms_px']:.2f} px RMS, {r['sim_seconds']:.1f} s sim")
+    ok = [r for r in rows if "failed" not in r]
+
+    def stat(key, part):
+        values = np.array([r[part][key] for r in ok])
+        return f"mean {values.mean():.3f}, worst {values.max():.3f}"
+    print(f"{len(ok)}/{len(rows)} calibrated. Camera after: {stat('mm', 'after')} mm; {stat('deg', 'after')} deg; "
+          f"key-plane {stat('plane_mm', 'after')} mm (before: {stat('mm', 'before')} mm; {stat('deg', 'before')} deg; "
+          f"key-plane {stat('plane_mm', 'before')} mm). Simulated time {ok[0]['sim_seconds'] if ok else 0:.2f} s each, "
+          f"wall {np.mean([r['wall_seconds'] for r in ok]):.2f} s each.")
+    if args.out:
+        args.out.write_text(json.dumps({"keyboard": args.keyboard, "rows": rows}, indent=1))
+
+
+if __name__ == "__main__":
+    main()
