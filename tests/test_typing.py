@@ -75,3 +75,25 @@ def test_a_wrong_key_is_erased_and_retyped_with_the_refined_frame(sim):
     report = type_text(driver, kb, f, text, editor)
     assert report.typed == text
     assert report.wrong_keystrokes >= 1 and report.corrections >= 1
+
+
+def test_a_character_that_always_comes_out_wrong_ends_the_run(sim, monkeypatch):
+    """Wrong, Backspace, wrong, Backspace, ...: the tries are counted per character across it all, so
+    the run stops with what the computer received instead of going on for ever."""
+    from typist.drivers.base import KeyEvent
+    from typist.typewriter import MAX_TRIES_PER_CHAR, Typewriter, TypingAborted
+    kb = builtin_keyboard("E")
+    driver, cal, editor = calibrated(sim, kb, seed=2)
+    wrong, back = kb.find("q"), kb.find("backspace")
+    strokes = []
+
+    def stroke(self, s, strokes_, position):
+        key = back if s.key.index == back.index else (wrong if s.char == "x" else s.key)
+        strokes.append(key.name)
+        t = len(strokes) * 0.1
+        self._take([KeyEvent(key.index, key.name, True, t), KeyEvent(key.index, key.name, False, t + 0.05)])
+    monkeypatch.setattr(Typewriter, "_stroke", stroke)
+    with pytest.raises(TypingAborted, match="tries at character 3") as err:
+        Typewriter(driver, kb, cal.frame, editor).type_text("abxd")
+    assert err.value.typed in ("ab", "abq")
+    assert strokes.count("q") == MAX_TRIES_PER_CHAR

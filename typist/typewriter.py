@@ -239,12 +239,17 @@ class Typewriter:
         strokes = plan_strokes(self.keyboard, text)   # raises before anything moves
         self.tips = self.driver.tip_positions()
         start = self.driver.time()
-        tries = 0
         last_len = -1
         # What calibration typed ('a', 'l') is erased first, even where the text starts the same way,
         # so every character of the text is typed in the measured time; those Backspaces are not
         # corrections of typing mistakes, and keystrokes count from here.
         cleaning = bool(self.editor.text)
+        cleaning_budget = len(self.editor.text) + MAX_TRIES_PER_CHAR
+        # Strokes made while the text is right up to character i: a try at it and, when it comes out
+        # wrong, the Backspaces after it. Counted per character for the whole text, so a character that
+        # keeps coming out wrong ends the run (a counter reset whenever the text's length changed
+        # never tripped: wrong, Backspace, wrong, ... went on for ever).
+        strokes_at: dict[int, int] = {}
         keystrokes_before = self.editor.keystrokes
         while cleaning or self.editor.text != text:
             typed = self.editor.text
@@ -252,13 +257,16 @@ class Typewriter:
                 cleaning = False
                 continue
             if len(typed) != last_len:
-                last_len, tries = len(typed), 0
+                last_len = len(typed)
                 if progress:
                     progress(typed)
-            tries += 1
-            if tries > MAX_TRIES_PER_CHAR:
+            right = _common_prefix(typed, text) if not cleaning else -1
+            strokes_at[right] = strokes_at.get(right, 0) + 1
+            if cleaning and strokes_at[right] > cleaning_budget or \
+                    not cleaning and strokes_at[right] > 2 * MAX_TRIES_PER_CHAR:
                 self._finish()
-                raise TypingAborted(f"gave up after {MAX_TRIES_PER_CHAR} tries at character {len(typed) + 1}", typed)
+                where = "erasing what calibration typed" if cleaning else f"character {right + 1}"
+                raise TypingAborted(f"gave up after {MAX_TRIES_PER_CHAR} tries at {where}", self.editor.text)
             if not cleaning and text.startswith(typed):
                 pos = len(typed)
                 self._stroke(strokes[pos], strokes, pos)
@@ -277,6 +285,15 @@ class Typewriter:
         self.driver.wait_motion()
         self.driver.advance(0.05)
         self._take(self.driver.keystrokes())
+
+
+def _common_prefix(a: str, b: str) -> int:
+    n = 0
+    for x, y in zip(a, b):
+        if x != y:
+            break
+        n += 1
+    return n
 
 
 def type_text(driver: Driver, keyboard: Keyboard, frame: KeyFrame, text: str, editor: Editor | None = None,
