@@ -77,7 +77,7 @@ def fingertip_offsets(driver: Driver) -> dict[str, np.ndarray]:
         near[pts[ok, 1], pts[ok, 0]] = 1
         near = cv2.dilate(near, np.ones((2 * SEARCH_PX + 1, 2 * SEARCH_PX + 1), np.uint8)).astype(bool)
         seen = _biggest_blob(seen_mask, near)
-        if seen is None or not MIN_PIXELS <= len(seen) <= 3 * len(want):
+        if seen is None or not max(MIN_PIXELS, 0.4 * len(want)) <= len(seen) <= 3 * len(want):
             continue
         shift = seen.mean(axis=0) - want.mean(axis=0)
         centre = want.mean(axis=0)
