@@ -464,7 +464,8 @@ class SimDriver(Driver):
     def joint_positions(self) -> dict[str, float]:
         w = self._world
         states = p.getJointStates(w.robot, list(self._all_idx.values()), physicsClientId=w.client)
-        return {n: s[0] - self._offset(n) for n, s in zip(self._all_idx, states)}
+        offsets = w.unknowns.offsets
+        return {n: s[0] - offsets.get(n, 0.0) for n, s in zip(self._all_idx, states)}
 
     def press_extension(self, arm: str) -> float:
         w = self._world
@@ -509,7 +510,7 @@ class SimDriver(Driver):
         were commanded (with the commanded velocity, so contacts see a moving arm), the head joints
         at the head pose."""
         w = self._world
-        offsets = dict(w.unknowns.joint_offsets)
+        offsets = w.unknowns.offsets
         for name, idx in self._arm_idx.items():
             p.resetJointState(w.robot, idx, self._q_cmd[name] + offsets.get(name, 0.0), self._qd_cmd[name],
                               physicsClientId=w.client)

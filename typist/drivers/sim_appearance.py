@@ -11,6 +11,7 @@ an unmeasured table and imperfectly zeroed joints would, and has to measure what
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from functools import cached_property
 
 import cv2
 import numpy as np
@@ -96,8 +97,12 @@ class Unknowns:
     table_dz_m: float = 0.0
     joint_offsets: tuple[tuple[str, float], ...] = ()      # (joint name, rad)
 
+    @cached_property
+    def offsets(self) -> dict[str, float]:
+        return dict(self.joint_offsets)
+
     def offset(self, joint: str) -> float:
-        return dict(self.joint_offsets).get(joint, 0.0)
+        return self.offsets.get(joint, 0.0)
 
 
 KNOWN = Unknowns()
