@@ -1,5 +1,6 @@
-"""The real-robot driver's own logic, on a simulated bus: what it publishes, how it reads the robot
-back, and a press that stops at the keystroke. (No robot or rosbridge here.)"""
+"""The real-robot driver's own logic on a test double of the bus (no ROS here; tests/test_ros_e2e.py runs
+it over real ROS 1 against the framework emulator): the framework's start-up, what it streams, how it
+reads the robot back and watches it, and a press that stops at the keystroke."""
 import base64
 
 import numpy as np
@@ -26,19 +27,36 @@ class FakeRobot:
         self.ik = DualArmIK(MODEL)
         self.q = dict(self.ik.home().q) | {"head_y": 0.0, "head_p": 1.12}
         self.key_top_z, self.key_down, self.pending = key_top_z, False, []
+        self.modules = {n: "none" for n in self.q}
+        self.calls = []
+        self.frozen = False         # a robot whose joints stop following
 
     # RosBus
-    def publish(self, topic, msg_type, msg):
+    def publish(self, topic, msg_type, msg, wait=False):
         self.published.append((topic, msg))
         if topic == "/robotis/set_joint_states":
-            self.q.update(zip(msg["name"], msg["position"]))
+            if not self.frozen:
+                self.q.update((n, v) for n, v in zip(msg["name"], msg["position"]) if self.modules.get(n) == "none")
             self._scan()
             self._send_state()
+        elif topic == "/robotis/base/ini_pose":
+            self.modules = {n: "base_module" for n in self.q}
+            self.subs["/robotis/movement_done"]({"data": "base_init"})
+        elif topic == "/robotis/head_control/set_joint_states":
+            self.q.update(zip(msg["name"], msg["position"]))
+            self.subs["/robotis/movement_done"]({"data": "head_control"})
 
     def subscribe(self, topic, msg_type, cb):
         self.subs[topic] = cb
         if topic == "/robotis/present_joint_states":
             self._send_state()
+
+    def call(self, service, srv_type, req):
+        self.calls.append((service, req))
+        if service == "/robotis/set_present_joint_ctrl_modules":
+            self.modules.update(zip(req["joint_name"], req["module_name"]))
+            return {"result": True}
+        return {"joint_name": req["joint_name"], "module_name": [self.modules[j] for j in req["joint_name"]]}
 
     def close(self):
         pass
@@ -70,16 +88,44 @@ class FakeRobot:
 
 @pytest.fixture
 def robot():
-    fake = FakeRobot(key_top_z=0.0)
+    fake = FakeRobot(key_top_z=-1.0)     # no key under the fingers until a test puts one there
     driver = Thormang3Driver(fake, builtin_keyboard("A"), fake, MODEL, sleep=fake.sleep, clock=fake.clock)
     return fake, driver
 
 
-def test_connect_reads_the_robot_and_selects_direct_control(robot):
+def test_connect_runs_the_frameworks_start_up_and_never_asks_for_direct_control(robot):
     fake, driver = robot
-    assert ("/robotis/set_control_mode", {"data": "DirectControlMode"}) in fake.published
+    topics = [t for t, _ in fake.published]
+    assert ("/robotis/set_control_mode", {"data": "MotionModuleMode"}) in fake.published
+    assert not any(m.get("data") == "DirectControlMode" for _, m in fake.published)
+    assert topics.index("/robotis/base/ini_pose") < topics.index("/robotis/head_control/set_joint_states")
+    assert fake.q["head_p"] == pytest.approx(MODEL.head_pose["head_p"])
+    assert all(fake.modules[n] == "none" for n in MODEL.arm_joints)
+    assert fake.modules["head_p"] == "head_control_module"
     q = driver.joint_positions()
     assert all(q[n] == pytest.approx(fake.q[n]) for n in MODEL.arm_joints)
+    driver.close()
+    assert all(fake.modules[n] == "base_module" for n in MODEL.arm_joints)     # handed back
+
+
+def test_a_joint_that_does_not_follow_stops_the_motion(robot):
+    from typist.drivers.base import DriverError
+    fake, driver = robot
+    fake.frozen = True
+    driver.move_joints({"l_arm_el_y": fake.q["l_arm_el_y"] - 0.5})
+    with pytest.raises(DriverError, match="l_arm_el_y .*motion stopped"):
+        driver.wait_motion()
+    with pytest.raises(DriverError, match="stopped after a fault"):
+        driver.advance(0.05)
+
+
+def test_stale_joint_states_stop_the_motion(robot):
+    from typist.drivers.base import DriverError
+    fake, driver = robot
+    fake._send_state = lambda: None        # the robot goes quiet
+    driver.move_joints({"l_arm_el_y": fake.q["l_arm_el_y"] - 0.2})
+    with pytest.raises(DriverError, match="joint states stopped"):
+        driver.wait_motion()
 
 
 def test_motion_streams_speed_limited_joint_states(robot):

@@ -153,7 +153,7 @@ def calibrate(driver: Driver, keyboard: Keyboard, policy: ReferencePolicy, detec
     go_home(driver)
     driver.keystrokes()                     # forget anything before calibration
     cam_cal = ensure_calibrated(driver, save=save_camera)[0] if camera else None
-    if driver.senses_contact:
+    if driver.senses_contact and driver.floor_z is None:     # a dry run touches nothing
         driver.table_z = measure_table(driver)
     detection = locate_keyboard(driver, keyboard, detector or policy.detector)
     tips = start_tips(keyboard, detection)

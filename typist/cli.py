@@ -10,6 +10,7 @@ import os
 import sys
 import time
 from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Optional
 
@@ -56,8 +57,11 @@ GuiOpt = Annotated[bool, typer.Option("--gui", help="Show the PyBullet window (n
 RecordOpt = Annotated[Optional[Path], typer.Option("--record", help="Write a video of the run (FILE.mp4).")]
 ViewOpt = Annotated[str, typer.Option("--view", help="Video view: overview or head (the robot's camera).")]
 RobotOpt = Annotated[str, typer.Option("--robot", help="sim (PyBullet, default) or thormang3 (the real robot).")]
-BridgeOpt = Annotated[str, typer.Option("--rosbridge", help="thormang3: rosbridge HOST:PORT.")]
+RosMasterOpt = Annotated[Optional[str], typer.Option("--ros-master", help="thormang3: the robot's ROS master URI (default $ROS_MASTER_URI).")]
 KeyDevOpt = Annotated[Optional[str], typer.Option("--key-device", help="thormang3: the keyboard's /dev/input/eventN.")]
+KeyTopicOpt = Annotated[Optional[str], typer.Option("--key-topic", help="thormang3: read keystrokes from this ROS topic instead (the framework emulator's: /typist/emulator/keyboard).")]
+SpeedOpt = Annotated[float, typer.Option("--speed-scale", help="Every motion slower by this factor (0 < F <= 1), for first runs on hardware.")]
+DryRunOpt = Annotated[Optional[float], typer.Option("--dry-run-mm", help="The fingertips never go lower than this many mm above the key tops: nothing is pressed.")]
 DetectorOpt = Annotated[Optional[str], typer.Option("--detector", help="Keyboard detector for calibration: opencv (outline + layout), learned (models/detector.pt) or hybrid; default the policy's own (hybrid for the agents, opencv for scripted).")]
 RandomizeOpt = Annotated[bool, typer.Option("--randomize", help="Simulator: randomise light, colours (light keyboards too), the camera's mounting, the table's height, joint zero offsets, noise and blur.")]
 CameraCalOpt = Annotated[bool, typer.Option("--camera-calibration/--no-camera-calibration", help="Measure the camera's mounting with the hands' markers, or reuse this setup's valid calibration (default); off: trust the drawing.")]
@@ -65,25 +69,55 @@ ClosedLoopOpt = Annotated[bool, typer.Option("--closed-loop/--no-closed-loop", h
 RetriesOpt = Annotated[int, typer.Option("--retries", help="Keystroke-feedback presses per arm after a wrong or empty reference press (0: the paper's single attempt).")]
 
 
-def _open_driver(robot: str, kb: Keyboard, seed: int, yaw: float, gui: bool, rosbridge: str, key_device: str | None,
-                 randomize: bool = False):
+@dataclass(frozen=True)
+class RobotLink:
+    """How to reach the robot (`--robot thormang3`) and how carefully to move it (any robot)."""
+    ros_master: str | None = None
+    key_device: str | None = None
+    key_topic: str | None = None
+    speed_scale: float = 1.0
+    dry_run_mm: float | None = None
+
+    def check(self, robot: str) -> None:
+        if robot not in ("sim", "thormang3"):
+            raise InputError(f"--robot must be sim or thormang3, not '{robot}'")
+        if not 0 < self.speed_scale <= 1:
+            raise InputError(f"--speed-scale must be in (0, 1], not {self.speed_scale:g}")
+        if self.dry_run_mm is not None and not 0 <= self.dry_run_mm <= 100:
+            raise InputError(f"--dry-run-mm must be between 0 and 100, not {self.dry_run_mm:g}")
+        if robot == "thormang3" and not (self.key_device or self.key_topic):
+            raise InputError("--robot thormang3 needs --key-device (the keyboard's /dev/input/eventN) or --key-topic")
+
+
+def _open_driver(robot: str, kb: Keyboard, seed: int, yaw: float, gui: bool, link: RobotLink, randomize: bool = False):
     """(driver, ground truth or None). The real robot has no ground truth: its errors are null."""
+    link.check(robot)
     if robot == "sim":
         from .drivers.sim import open_sim
-        return open_sim(kb, seed, yaw, gui, randomize)
-    if robot != "thormang3":
-        raise InputError(f"--robot must be sim or thormang3, not '{robot}'")
+        driver, truth = open_sim(kb, seed, yaw, gui, randomize)
+    else:
+        driver, truth = _open_thormang3(kb, link), None
+    driver.speed_scale = link.speed_scale
+    if link.dry_run_mm is not None:
+        driver.floor_z = driver.table_z + (kb.height_mm + link.dry_run_mm) / 1000
+    return driver, truth
+
+
+def _open_thormang3(kb: Keyboard, link: RobotLink):
+    """The real robot's driver (the framework's start-up runs as it connects). A robot that cannot be
+    reached is a configuration error, reported before anything moves."""
     from .drivers.base import DriverError
-    from .drivers.thormang3 import EvdevKeyInput, RoslibpyBus, Thormang3Driver
-    if not key_device:
-        raise InputError("--robot thormang3 needs --key-device (the keyboard's /dev/input/eventN)")
-    host, _, port = rosbridge.partition(":")
+    from .drivers.ros.messages import RosUnavailable
+    from .drivers.thormang3 import EvdevKeyInput, Thormang3Driver
     try:
-        keys = EvdevKeyInput(key_device, clock=time.monotonic)
-        driver = Thormang3Driver(RoslibpyBus(host, int(port or 9090)), kb, keys)
+        from .drivers.ros.bus import RospyBus, TopicKeyInput
+        bus = RospyBus(link.ros_master)
+        keys = (TopicKeyInput(bus, link.key_topic, clock=time.monotonic) if link.key_topic
+                else EvdevKeyInput(link.key_device, clock=time.monotonic))
+        driver = Thormang3Driver(bus, kb, keys)
         keys.clock = driver.time            # keystroke times on the driver's clock
-        return driver, None
-    except (DriverError, OSError, ValueError) as e:
+        return driver
+    except (DriverError, RosUnavailable, OSError, ValueError) as e:
         raise InputError(f"cannot reach the robot: {e}") from None
 
 
@@ -175,11 +209,11 @@ def _attach(recorder, driver, view: str, caption=None) -> None:
 
 
 @contextmanager
-def _session(robot, kb, seed, yaw_range, gui, rosbridge, key_device, record, view, caption=None, randomize=False):
+def _session(robot, kb, seed, yaw_range, gui, link, record, view, caption=None, randomize=False):
     """An opened driver (and ground truth, None on the real robot) with the video recorder attached;
     both are closed however the job ends."""
     rec = _recorder(record, view)
-    driver, truth = _open_driver(robot, kb, seed, yaw_range, gui, rosbridge, key_device, randomize)
+    driver, truth = _open_driver(robot, kb, seed, yaw_range, gui, link, randomize)
     try:
         _attach(rec, driver, view, caption)
         yield driver, truth
@@ -194,6 +228,7 @@ def _try_calibrate(driver, kb, policy, detector, camera=True, closed_loop=True, 
     be is a configuration error (exit 2), not a failed calibration."""
     from .calibrate import calibrate
     from .camera_calibration import CameraCalibrationError
+    from .drivers.base import DriverError
     from .kinematics import IKError
     from .perception.keyboard_detector import DetectionError, LayoutMismatch
     try:
@@ -202,7 +237,7 @@ def _try_calibrate(driver, kb, policy, detector, camera=True, closed_loop=True, 
         raise InputError(str(e)) from None
     except CameraCalibrationError as e:
         return None, f"camera calibration failed: {e}"
-    except (DetectionError, IKError) as e:
+    except (DetectionError, IKError, DriverError) as e:
         return None, f"calibration failed: {e}"
 
 
@@ -214,6 +249,12 @@ def _switches(option: str, values: list[str] | None) -> list[bool]:
             raise InputError(f"{option} takes on or off, not '{value}'")
         out.append(value == "on")
     return list(dict.fromkeys(out))
+
+
+def _link_stats(driver) -> dict:
+    """The real robot's link figures (joint-state rate, camera rate, latency, lag), for its JSON."""
+    stats = getattr(driver, "stats", None)
+    return {"link": stats.summary()} if stats is not None else {}
 
 
 def _check_retries(retries: int) -> None:
@@ -235,7 +276,8 @@ def _camera_payload(cal, driver, truth) -> dict | None:
 def calibrate_cmd(keyboard: KeyboardOpt = None, keyboard_file: KeyboardFileOpt = None, policy: PolicyOpt = "hddpg",
                   seed: SeedOpt = 0, yaw_range: YawOpt = 5.0, as_json: JsonOpt = False, gui: GuiOpt = False,
                   record: RecordOpt = None, view: ViewOpt = "overview", robot: RobotOpt = "sim",
-                  rosbridge: BridgeOpt = "localhost:9090", key_device: KeyDevOpt = None,
+                  ros_master: RosMasterOpt = None, key_device: KeyDevOpt = None,
+             key_topic: KeyTopicOpt = None, speed_scale: SpeedOpt = 1.0, dry_run_mm: DryRunOpt = None,
                   detector: DetectorOpt = None, randomize: RandomizeOpt = False,
                   camera_calibration: CameraCalOpt = True, closed_loop: ClosedLoopOpt = True,
                   retries: RetriesOpt = 2) -> None:
@@ -248,15 +290,17 @@ def calibrate_cmd(keyboard: KeyboardOpt = None, keyboard_file: KeyboardFileOpt =
     _check_retries(retries)
     detector = detector or pol.detector
     _check_detector(detector)
-    with _session(robot, kb, seed, yaw_range, gui, rosbridge, key_device, record, view,
+    with _session(robot, kb, seed, yaw_range, gui,
+                  RobotLink(ros_master, key_device, key_topic, speed_scale, dry_run_mm), record, view,
                   randomize=randomize) as (driver, truth):
         cal, stopped = _try_calibrate(driver, kb, pol, detector, camera_calibration, closed_loop, retries)
         camera = _camera_payload(cal.camera, driver, truth) if cal is not None else None
+        link = _link_stats(driver)
     if cal is None:
         _emit(as_json, {"success": False, "success_after_retries": False, "pressed": {"left": None, "right": None},
                         "error_mm": {"left": None, "right": None}, "frame_error": {"mm": None, "deg": None},
                         "policy": pol.name, "detector": detector, "keyboard": kb.name, "seed": seed,
-                        "stopped": stopped})
+                        **link, "stopped": stopped})
         raise JobFailed(stopped)
     scored = truth is not None
     payload = {"success": cal.success, "success_after_retries": cal.success_after_retries,
@@ -265,7 +309,7 @@ def calibrate_cmd(keyboard: KeyboardOpt = None, keyboard_file: KeyboardFileOpt =
                "frame_error": frame_error(cal, truth, kb) if scored else {"mm": None, "deg": None},
                "policy": pol.name, "detector": detector, "closed_loop": closed_loop, "camera": camera,
                "table_z_m": round(cal.table_z, 5), "keyboard": kb.name, "seed": seed,
-               "sim_seconds": round(cal.sim_seconds, 3)}
+               "sim_seconds": round(cal.sim_seconds, 3), **link}
     _emit(as_json, payload)
     if not as_json:
         t = Table(title=f"calibration on {kb.name}, seed {seed}, policy {pol.name}, detector {detector}")
@@ -293,7 +337,8 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
              keyboard: KeyboardOpt = None, keyboard_file: KeyboardFileOpt = None, policy: PolicyOpt = "scripted",
              seed: SeedOpt = 0, yaw_range: YawOpt = 5.0, as_json: JsonOpt = False, gui: GuiOpt = False,
              record: RecordOpt = None, view: ViewOpt = "overview", robot: RobotOpt = "sim",
-             rosbridge: BridgeOpt = "localhost:9090", key_device: KeyDevOpt = None,
+             ros_master: RosMasterOpt = None, key_device: KeyDevOpt = None,
+             key_topic: KeyTopicOpt = None, speed_scale: SpeedOpt = 1.0, dry_run_mm: DryRunOpt = None,
              escapes: Annotated[bool, typer.Option("--escapes", help="Read \\n, \\t and \\\\ in TEXT as newline, tab, backslash.")] = False,
              detector: DetectorOpt = None, randomize: RandomizeOpt = False,
              camera_calibration: CameraCalOpt = True, closed_loop: ClosedLoopOpt = True,
@@ -320,7 +365,8 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
     editor = Editor(kb)
     writer, report = None, None
     start_wall = time.perf_counter()
-    with _session(robot, kb, seed, yaw_range, gui, rosbridge, key_device, record, view,
+    with _session(robot, kb, seed, yaw_range, gui,
+                  RobotLink(ros_master, key_device, key_topic, speed_scale, dry_run_mm), record, view,
                   caption=lambda: editor.text, randomize=randomize) as (driver, truth):
         cal, stopped = _try_calibrate(driver, kb, pol, detector, camera_calibration, closed_loop, retries)
         if cal is not None:
@@ -339,6 +385,7 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
                     stopped = "interrupted"
                 except (TypingAborted, IKError, DriverError) as e:
                     stopped = str(e)
+        link = _link_stats(driver)
     # Calibration as it went: the paper's first-press success, and the presses keystroke feedback added.
     reference = {"policy": pol.name, "reference_success": bool(cal is not None and cal.success),
                  "retries": len(cal.retries) if cal is not None else 0}
@@ -346,12 +393,12 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
         payload = {"text": text, "typed": editor.text, "exact": False, "keystrokes": editor.keystrokes,
                    "wrong_keystrokes": writer.wrong if writer else 0,
                    "corrections": writer.corrections if writer else 0, "sim_seconds": None,
-                   "wpm": None, "keyboard": kb.name, "seed": seed, **reference, "stopped": stopped}
+                   "wpm": None, "keyboard": kb.name, "seed": seed, **reference, **link, "stopped": stopped}
     else:
         payload = {"text": text, "typed": report.typed, "exact": report.exact, "keystrokes": report.keystrokes,
                    "wrong_keystrokes": report.wrong_keystrokes, "corrections": report.corrections,
                    "sim_seconds": round(report.sim_seconds, 3), "wpm": round(report.wpm, 1),
-                   "keyboard": kb.name, "seed": seed, **reference}
+                   "keyboard": kb.name, "seed": seed, **reference, **link}
     _emit(as_json, payload)
     if not as_json:
         out.print(f"typed: {payload['typed']!r}")
@@ -596,14 +643,16 @@ def _train_agent(algo, episodes, resume, config, out_file, seed, as_json) -> Non
 @app.command("camera")
 def camera_cmd(keyboard: KeyboardOpt = None, keyboard_file: KeyboardFileOpt = None, seed: SeedOpt = 0,
                yaw_range: YawOpt = 5.0, as_json: JsonOpt = False, gui: GuiOpt = False, record: RecordOpt = None,
-               view: ViewOpt = "overview", robot: RobotOpt = "sim", rosbridge: BridgeOpt = "localhost:9090",
-               key_device: KeyDevOpt = None, randomize: RandomizeOpt = False) -> None:
+               view: ViewOpt = "overview", robot: RobotOpt = "sim", ros_master: RosMasterOpt = None,
+               key_device: KeyDevOpt = None, key_topic: KeyTopicOpt = None, speed_scale: SpeedOpt = 1.0,
+               dry_run_mm: DryRunOpt = None, randomize: RandomizeOpt = False) -> None:
     """Measure the head camera's mounting with the hands' markers and keep it in this setup's calibration file
     (calibrate and type reuse it while it is valid)."""
     from .camera_calibration import CameraCalibrationError, apply, self_calibrate, setup_path
     kb = _keyboard(keyboard, keyboard_file)
     _check_yaw(yaw_range)
-    with _session(robot, kb, seed, yaw_range, gui, rosbridge, key_device, record, view,
+    with _session(robot, kb, seed, yaw_range, gui,
+                  RobotLink(ros_master, key_device, key_topic, speed_scale, dry_run_mm), record, view,
                   randomize=randomize) as (driver, truth):
         try:
             cal = self_calibrate(driver)

@@ -111,6 +111,10 @@ class Driver(abc.ABC):
         self.camera_correction = np.eye(4)      # the camera's optical frame in the nominal one
         self.table_z = model.table_z            # table top, base frame (m)
         self.setup_id = "robot"                 # names this robot setup's calibration file
+        # For first runs on hardware: every motion slower by this factor (speeds and accelerations), and
+        # a floor the fingertips never go below (a dry run: set it above the key tops, nothing is pressed).
+        self.speed_scale = 1.0
+        self.floor_z: float | None = None
 
     # Whether a finger stopped by a surface shows it (the press stalls): then the table can be found by
     # touch. The simulated finger's force-limited actuator does; the stock THORMANG3 arm has no sensing
@@ -205,9 +209,12 @@ class Driver(abc.ABC):
 
     # -- safe commands -----------------------------------------------------------------------
     def check_tip(self, arm: str, tip: np.ndarray) -> None:
-        """Refuse a fingertip position outside the workspace box."""
+        """Refuse a fingertip position outside the workspace box, or below the dry-run floor."""
         if np.any(tip < self.model.workspace_min) or np.any(tip > self.model.workspace_max):
             raise SafetyError(f"the {arm} fingertip target {np.round(tip, 3).tolist()} m is outside the workspace box")
+        if self.floor_z is not None and tip[2] < self.floor_z - 1e-6:
+            raise SafetyError(f"the {arm} fingertip target is {(self.floor_z - tip[2]) * 1000:.0f} mm below the "
+                              "dry-run floor")
 
     def check_joint_target(self, q: dict[str, float], current: dict[str, float] | None = None) -> None:
         """Refuse joint targets outside the joint limits or putting a fingertip outside the workspace;
@@ -235,8 +242,8 @@ class Driver(abc.ABC):
             self.check_joint_target(q, current)
         names = set(waypoints[-1])
         start = {n: current[n] for n in names}
-        traj = JointPath([start] + list(waypoints), self.model.velocity_limit, self.model.acceleration_limit,
-                         self.time())
+        traj = JointPath([start] + list(waypoints), self.model.velocity_limit * self.speed_scale,
+                         self.model.acceleration_limit * self.speed_scale, self.time())
         self._trajectories = [t for t in self._trajectories if not set(t.names) & names] + [traj]
         return traj.duration
 
@@ -249,9 +256,13 @@ class Driver(abc.ABC):
         return any(joints is None or set(t.names) & joints for t in self._trajectories)
 
     def press(self, arm: str, force_fraction: float = 1.0) -> None:
-        """Extend the arm's press actuator with a force up to the cap (`force_fraction` of it)."""
+        """Extend the arm's press actuator with a force up to the cap (`force_fraction` of it), never
+        below the dry-run floor."""
         force = float(np.clip(force_fraction, 0.0, 1.0)) * self.model.press_force
-        self._hw_press(arm, self.model.press_stroke, force)
+        stroke = self.model.press_stroke
+        if self.floor_z is not None:
+            stroke = float(np.clip(self.tip_positions()[arm][2] - self.floor_z, 0.0, stroke))
+        self._hw_press(arm, stroke, force)
 
     def release(self, arm: str) -> None:
         self._hw_press(arm, 0.0, self.model.press_force)

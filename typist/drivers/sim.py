@@ -439,7 +439,8 @@ class SimDriver(Driver):
         self._all_idx = {n: i for n, i in w.joint_index.items()
                          if p.getJointInfo(w.robot, i, physicsClientId=c)[2] != p.JOINT_FIXED}
         home = self.ik.home().q
-        for name, value in {**home, **self.model.head_pose}.items():
+        self.head_q = dict(self.model.head_pose)    # where the head's servos hold it (typist never moves it)
+        for name, value in {**home, **self.head_q}.items():
             p.resetJointState(w.robot, w.joint_index[name], value + self._offset(name), physicsClientId=c)
         self.release("left")
         self.release("right")
@@ -516,7 +517,7 @@ class SimDriver(Driver):
                               physicsClientId=w.client)
             self._qd_cmd[name] = 0.0
         for name, idx in self._head_idx.items():
-            p.resetJointState(w.robot, idx, self.model.head_pose[name] + offsets.get(name, 0.0), 0.0,
+            p.resetJointState(w.robot, idx, self.head_q[name] + offsets.get(name, 0.0), 0.0,
                               physicsClientId=w.client)
 
     def _hw_press(self, arm: str, extension: float, force: float) -> None:

@@ -1,28 +1,38 @@
-"""The real THORMANG3, over its ROS 1 interface (robotis_framework) through a rosbridge websocket.
+"""The real THORMANG3, over its ROS 1 interface (ROBOTIS framework), as the framework really works.
 
-What it uses (shared/reference/thormang3/ROS_INTERFACE.md):
-- `/robotis/set_control_mode` <- "DirectControlMode", then `/robotis/set_joint_states` (JointState,
-  rad) streamed every control tick (the framework's cycle is 8 ms) with typist's own IK; the
-  manipulation module's 2-s minimum-jerk moves are far too slow for typing.
-- `/robotis/present_joint_states` -> the encoders.
-- `/robotis/sensor/camera/image_raw` (sensor_msgs/Image, the head C920) -> camera frames.
-- The keyboard's own report: key events from the computer the keyboard is plugged into
-  (`KeyInput`; `EvdevKeyInput` reads a Linux input device).
+Read against robotis_controller's source (shared/reference/thormang3/ROS_INTERFACE.md): goal positions
+on `/robotis/set_joint_states` reach the motors only in MotionModuleMode, and only for joints whose
+module is "none" (in DirectControlMode the control loop never writes them: nothing would move). So:
+1. connect and wait for `/robotis/present_joint_states` (the encoders, every 8 ms);
+2. MotionModuleMode; `/robotis/base/ini_pose` and wait for `/robotis/movement_done` "base_init" (the
+   framework's start-up: the base module takes every joint to its standing pose);
+3. the head to typist's look-down pose through the head-control module ("head_control" done);
+4. torso_y and the 14 arm joints to module "none" (service `/robotis/set_present_joint_ctrl_modules`,
+   checked with `/robotis/get_present_joint_ctrl_modules`);
+5. goal positions streamed every control cycle (8 ms) from typist's own IK; the present positions are
+   watched: joint states older than STALE_S, a joint left more than MAX_LAG_RAD behind its goal for
+   LAG_TIME_S, or a motion that has not arrived (SETTLE_TOL_RAD) SETTLE_TIME_S after its trajectory
+   ended stop the motion and raise a DriverError (a move is done when the robot is there, not when
+   its commands are);
+6. on close, streaming stops and the joints go back to the base module, so the robot's GUI and motion
+   modules work again.
 
-The stock robot has no press actuator and no wrist force sensor, so a press lowers the fingertip
-along -z by IK, at the press speed, up to the stroke, and stops the moment the keyboard reports the
-key; the force is bounded by the Dynamixels' current limits, not measured. Safety (joint limits,
-workspace, speed) is the base class's, as in the simulator.
+The head camera is `/robotis/sensor/camera/image_raw` (sensor_msgs/Image); keystrokes come from the
+keyboard's own report (`KeyInput`: `EvdevKeyInput` reads a Linux input device, `TopicKeyInput` the
+framework emulator's topic). The stock robot has no press actuator and no wrist force sensor, so a
+press lowers the fingertip along -z by IK, slowly (PRESS_SPEED_M_S), up to the stroke, and stops the
+moment the keyboard reports the key. Safety (joint limits, workspace, speed, a dry-run floor) is the base
+class's, as in the simulator. The transport is `drivers/ros/bus.py` (rospy on the robot's ROS network).
 
-This driver has been tested against a simulated bus (tests/test_thormang3_driver.py), not yet on the
-robot. Install its dependencies with `pip install -e '.[robot]'`.
+Tested end to end over real ROS 1 against `typist.emulator`, a framework emulator on the PyBullet
+THORMANG3 (tests/test_ros_e2e.py, .ci/ros-e2e); not yet on the robot itself.
 """
 from __future__ import annotations
 
 import base64
 import threading
 import time as _time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable, Protocol
 
 import numpy as np
@@ -31,53 +41,32 @@ from ..keyboard import Keyboard
 from ..robot_model import ARMS, RobotModel, load_robot
 from .base import Driver, DriverError, KeyEvent, fit_frame
 
-CONTROL_DT = 0.008
+CONTROL_DT = 0.008          # the framework's control cycle
+STALE_S = 0.25              # joint states older than this (31 cycles) stop the motion
+SETTLE_TOL_RAD = 0.003      # a motion has arrived when every joint is this close to its goal (~1 mm at a tip) ...
+SETTLE_TIME_S = 1.0         # ... within this long after its trajectory ends, or the motion is stopped
+MAX_LAG_RAD = 0.35          # a joint this far behind its goal while moving ...
+LAG_TIME_S = 0.5            # ... for this long is not following: the motion is stopped
+PRESS_SPEED_M_S = 0.05      # the arm's own descent for a press: slow, since it stops only when the keystroke
+                            # arrives (a few control cycles of lag), and it pushes on the key until then
+START_TIMEOUT_S = 10.0      # the base module's ini_pose takes 4 s; the head's move about 1-3 s
+FRESH_IMAGE_TIMEOUT_S = 1.0
+STREAMING_MODULE = "none"
+HOME_MODULE = "base_module"
 
 
 class RosBus(Protocol):
-    """The few rosbridge operations the driver needs."""
+    """The few ROS operations the driver needs, messages as dicts (drivers/ros/bus.py: RospyBus)."""
 
-    def publish(self, topic: str, msg_type: str, msg: dict) -> None: ...
+    def publish(self, topic: str, msg_type: str, msg: dict, wait: bool = False) -> None: ...
     def subscribe(self, topic: str, msg_type: str, callback: Callable[[dict], None]) -> None: ...
+    def call(self, service: str, srv_type: str, request: dict) -> dict: ...
     def close(self) -> None: ...
 
 
 class KeyInput(Protocol):
     def poll(self) -> list[tuple[str, bool, float]]:
         """(key name as typist names keys, down?, time on this driver's clock) since the last poll."""
-
-
-class RoslibpyBus:
-    """RosBus over rosbridge v2 with roslibpy."""
-
-    def __init__(self, host: str, port: int = 9090, timeout: float = 5.0):
-        try:
-            import roslibpy
-        except ImportError as e:
-            raise DriverError("the real-robot driver needs roslibpy: pip install -e '.[robot]'") from e
-        self._roslibpy = roslibpy
-        self.ros = roslibpy.Ros(host=host, port=port)
-        self.ros.run(timeout=timeout)
-        if not self.ros.is_connected:
-            raise DriverError(f"no rosbridge at ws://{host}:{port}")
-        self._topics = {}
-
-    def _topic(self, name, msg_type):
-        if name not in self._topics:
-            self._topics[name] = self._roslibpy.Topic(self.ros, name, msg_type)
-        return self._topics[name]
-
-    def publish(self, topic, msg_type, msg):
-        self._topic(topic, msg_type).publish(self._roslibpy.Message(msg))
-
-    def subscribe(self, topic, msg_type, callback):
-        self._topic(topic, msg_type).subscribe(callback)
-
-    def close(self):
-        for t in self._topics.values():
-            if t.is_advertised:
-                t.unadvertise()
-        self.ros.terminate()
 
 
 # Linux input key codes (linux/input-event-codes.h) of the keys typist types with, by typist's names.
@@ -116,7 +105,7 @@ class EvdevKeyInput:
 
 
 def decode_image(msg: dict) -> np.ndarray:
-    """sensor_msgs/Image (as rosbridge sends it, data base64) -> HxWx3 uint8 RGB."""
+    """sensor_msgs/Image (its data as bytes, or base64 text as JSON bridges send it) -> HxWx3 uint8 RGB."""
     h, w, enc = int(msg["height"]), int(msg["width"]), msg["encoding"]
     data = msg["data"]
     raw = np.frombuffer(base64.b64decode(data) if isinstance(data, str) else bytes(data), np.uint8)
@@ -139,14 +128,35 @@ class _Press:
     depth: float = 0.0         # current commanded descent (m)
 
 
+@dataclass
+class LinkStats:
+    """What the link to the robot did, for bring-up and for the run's report."""
+    joint_states: list[float] = field(default_factory=list)     # receipt times (s, driver clock)
+    images: list[float] = field(default_factory=list)
+    latencies: list[float] = field(default_factory=list)        # a command -> its echo on goal_joint_states (s)
+    lags: list[float] = field(default_factory=list)             # largest |present - commanded| per tick in motion
+
+    def summary(self) -> dict:
+        def rate(times):
+            span = times[-1] - times[0] if len(times) > 2 else 0.0
+            return round((len(times) - 1) / span, 1) if span > 0 else None
+
+        def stat(values, fn):
+            return round(float(fn(values)), 4) if values else None
+        return {"joint_state_hz": rate(self.joint_states), "camera_fps": rate(self.images),
+                "command_latency_ms": stat([v * 1000 for v in self.latencies], np.median),
+                "lag_rad_mean": stat(self.lags, np.mean), "lag_rad_max": stat(self.lags, np.max)}
+
+
 class Thormang3Driver(Driver):
-    """The driver interface on the real robot. Time is wall time; commands stream at 125 Hz."""
+    """The driver interface on the real robot (or its emulator). Time is wall time; commands stream
+    every 8 ms. Connecting runs the framework's start-up (see the module's text)."""
 
     control_dt = CONTROL_DT
 
     def __init__(self, bus: RosBus, keyboard: Keyboard, key_input: KeyInput, model: RobotModel | None = None,
                  sleep: Callable[[float], None] = _time.sleep, clock: Callable[[], float] = _time.monotonic,
-                 state_timeout: float = 3.0):
+                 state_timeout: float = 3.0, start_timeout: float = START_TIMEOUT_S):
         super().__init__(model or load_robot())
         self.setup_id = "thormang3"         # its camera calibration file survives restarts
         self.bus, self.keyboard, self.key_input = bus, keyboard, key_input
@@ -154,32 +164,111 @@ class Thormang3Driver(Driver):
         self._t0 = clock()
         self._lock = threading.Lock()
         self._present: dict[str, float] = {}
+        self._state_time = -1.0
         self._image: dict | None = None
+        self._image_time = -1.0
+        self._done: list[str] = []          # /robotis/movement_done, in order
         self._press = {arm: _Press() for arm in ARMS}
         self._names = {k.name: k for k in keyboard.keys}
+        self._streamed = list(self.model.arm_joints)
+        self._off_since: dict[str, float] = {}     # joints far behind their goals, since when
+        self._sent: tuple[float, np.ndarray] | None = None     # a command waiting for its echo, and when it left
+        self._halted = False
+        self.stats = LinkStats()
         bus.subscribe("/robotis/present_joint_states", "sensor_msgs/JointState", self._on_joints)
+        bus.subscribe("/robotis/goal_joint_states", "sensor_msgs/JointState", self._on_goals)
         bus.subscribe("/robotis/sensor/camera/image_raw", "sensor_msgs/Image", self._on_image)
-        deadline = clock() + state_timeout
-        while not self._present:
-            if clock() > deadline:
-                raise DriverError("no /robotis/present_joint_states from the robot")
-            sleep(0.01)
-        self._q_cmd = {n: self._present[n] for n in self.model.arm_joints}
-        bus.publish("/robotis/set_control_mode", "std_msgs/String", {"data": "DirectControlMode"})
+        bus.subscribe("/robotis/movement_done", "std_msgs/String", self._on_done)
+        self._wait(lambda: self._present, state_timeout, "no /robotis/present_joint_states from the robot")
+        self._start_up(start_timeout)
+
+    # -- start-up and shut-down ---------------------------------------------------------------------
+    def _wait(self, ready: Callable[[], object], timeout: float, failure: str) -> None:
+        deadline = self._clock() + timeout
+        while not ready():
+            if self._clock() > deadline:
+                raise DriverError(failure)
+            self._sleep(0.01)
+
+    def _wait_done(self, wanted: str, failed: str, timeout: float, what: str) -> None:
+        def seen():
+            with self._lock:
+                if failed in self._done:
+                    raise DriverError(f"the robot refused {what} ({failed})")
+                return wanted in self._done
+        self._wait(seen, timeout, f"the robot did not finish {what} in {timeout:g} s")
+
+    def _set_modules(self, joints: list[str], module: str) -> None:
+        """Hand `joints` to `module`, and check that the framework did."""
+        self.bus.call("/robotis/set_present_joint_ctrl_modules", "robotis_controller_msgs/SetJointModule",
+                      {"joint_name": joints, "module_name": [module] * len(joints)})
+        owners = self.bus.call("/robotis/get_present_joint_ctrl_modules", "robotis_controller_msgs/GetJointModule",
+                               {"joint_name": joints})
+        got = dict(zip(owners["joint_name"], owners["module_name"]))
+        wrong = [j for j in joints if got.get(j) != module]
+        if wrong:
+            raise DriverError(f"the robot did not hand {', '.join(wrong)} to {module!r} "
+                              f"(they belong to {', '.join(sorted({str(got.get(j)) for j in wrong}))})")
+
+    def _start_up(self, timeout: float) -> None:
+        bus = self.bus
+        bus.publish("/robotis/set_control_mode", "std_msgs/String", {"data": "MotionModuleMode"}, wait=True)
+        bus.publish("/robotis/base/ini_pose", "std_msgs/String", {"data": "ini_pose"}, wait=True)
+        self._wait_done("base_init", "base_init_failed", timeout, "its initial pose (/robotis/base/ini_pose)")
+        head = list(self.model.head_joints)
+        self._set_modules(head, "head_control_module")
+        bus.publish("/robotis/head_control/set_joint_states", "sensor_msgs/JointState",
+                    {"name": head, "position": [float(self.model.head_pose[j]) for j in head]}, wait=True)
+        self._wait_done("head_control", "head_control_failed", timeout, "aiming the head")
+        with self._lock:
+            self._q_cmd = {n: self._present[n] for n in self._streamed}
+        # The stream's publisher connects before the joints are handed over (a new one drops what it sends
+        # until the framework has subscribed).
+        self.bus.publish("/robotis/set_joint_states", "sensor_msgs/JointState",
+                         {"name": list(self._q_cmd), "position": list(self._q_cmd.values())}, wait=True)
+        self._set_modules(self._streamed, STREAMING_MODULE)
+
+    def close(self) -> None:
+        """Stop streaming and hand the joints back to the base module (best effort: the link may be down)."""
+        try:
+            self.bus.call("/robotis/set_present_joint_ctrl_modules", "robotis_controller_msgs/SetJointModule",
+                          {"joint_name": self._streamed, "module_name": [HOME_MODULE] * len(self._streamed)})
+        except DriverError:
+            pass
+        finally:
+            self.bus.close()
 
     # -- bus callbacks ------------------------------------------------------------------------------
     def _on_joints(self, msg: dict) -> None:
+        now = self._clock()
         with self._lock:
             self._present.update(zip(msg["name"], (float(v) for v in msg["position"])))
+            self._state_time = now
+        self.stats.joint_states.append(now)
+
+    def _on_goals(self, msg: dict) -> None:
+        sent = self._sent
+        if sent is None:
+            return
+        now = self._clock()
+        goals = dict(zip(msg["name"], msg["position"]))
+        if np.allclose([goals.get(n, np.nan) for n in self._streamed], sent[1], atol=1e-9):
+            self.stats.latencies.append(now - sent[0])
+            self._sent = None
+        elif now - sent[0] > 1.0:       # lost, or overtaken by a later command: measure another one
+            self._sent = None
 
     def _on_image(self, msg: dict) -> None:
+        now = self._clock()
         with self._lock:
-            self._image = msg
+            self._image, self._image_time = msg, now
+        self.stats.images.append(now)
+
+    def _on_done(self, msg: dict) -> None:
+        with self._lock:
+            self._done.append(msg["data"])
 
     # -- sensing ------------------------------------------------------------------------------------
-    def close(self) -> None:
-        self.bus.close()
-
     def time(self) -> float:
         return self._clock() - self._t0
 
@@ -203,10 +292,13 @@ class Thormang3Driver(Driver):
         return tips
 
     def camera_frame(self, size: tuple[int, int] | None = None) -> np.ndarray:
+        """An image the camera took after this call began (at 10 Hz an older one may show the arms
+        where they were a moment ago)."""
+        asked = self._clock()
+        self._wait(lambda: self._image_time > asked, FRESH_IMAGE_TIMEOUT_S,
+                   "no new image from /robotis/sensor/camera/image_raw")
         with self._lock:
             msg = self._image
-        if msg is None:
-            raise DriverError("no image from /robotis/sensor/camera/image_raw yet")
         return fit_frame(decode_image(msg), size)
 
     def keystrokes(self) -> list[KeyEvent]:
@@ -230,7 +322,7 @@ class Thormang3Driver(Driver):
         q = {}
         for arm in ARMS:
             pr = self._press[arm]
-            step = self.model.press_speed * self.control_dt
+            step = PRESS_SPEED_M_S * self.speed_scale * self.control_dt
             pr.depth = float(np.clip(pr.target, pr.depth - step, pr.depth + step))
         pressing = [a for a in ARMS if self._press[a].depth > 1e-6]
         if pressing:
@@ -242,13 +334,71 @@ class Thormang3Driver(Driver):
             q = {j: sol.q[j] for a in pressing for j in self.model.arms[a].joints}
         return q
 
+    def _halt(self, why: str) -> None:
+        """Stop where the robot is (its present positions become the goal), then raise."""
+        with self._lock:
+            here = {n: self._present.get(n, self._q_cmd[n]) for n in self._streamed}
+        self._trajectories = []
+        self._q_cmd.update(here)
+        for pr in self._press.values():
+            pr.target = pr.depth = 0.0
+        try:
+            self.bus.publish("/robotis/set_joint_states", "sensor_msgs/JointState",
+                             {"name": list(here), "position": [float(v) for v in here.values()]})
+        except DriverError:
+            pass
+        self._halted = True
+        raise DriverError(why)
+
+    def _errors(self, q: dict[str, float]) -> dict[str, float]:
+        with self._lock:
+            present = dict(self._present)
+        return {name: abs(present.get(name, goal) - goal) for name, goal in q.items()}
+
+    def _watch(self, q: dict[str, float], now: float) -> None:
+        """The robot's feedback every cycle: fresh joint states, and no joint left far behind its goal."""
+        with self._lock:
+            age = now - self._state_time
+        if age > STALE_S:
+            self._halt(f"the robot's joint states stopped ({age:.2f} s without /robotis/present_joint_states); "
+                       "motion stopped")
+        errors = self._errors(q)
+        for name, err in errors.items():
+            if err <= MAX_LAG_RAD:
+                self._off_since.pop(name, None)
+            elif now - self._off_since.setdefault(name, now) > LAG_TIME_S:
+                self._halt(f"joint {name} does not follow its goal ({err:.3f} rad behind for {LAG_TIME_S:g} s); "
+                           "motion stopped")
+        if self._trajectories or any(pr.depth > 0 for pr in self._press.values()):
+            self.stats.lags.append(max(errors.values()))
+
+    def wait_motion(self, joints: set[str] | None = None, timeout: float = 10.0) -> None:
+        """The trajectory's end, and then the robot's arrival: every joint within SETTLE_TOL_RAD of its
+        goal (the arm follows its commands a few cycles late), or the motion is stopped."""
+        super().wait_motion(joints, timeout)
+        deadline = self.time() + SETTLE_TIME_S
+        while True:
+            errors = self._errors({n: v for n, v in self._q_cmd.items() if joints is None or n in joints})
+            name = max(errors, key=errors.get)
+            if errors[name] <= SETTLE_TOL_RAD:
+                return
+            if self.time() > deadline:
+                self._halt(f"joint {name} did not reach its goal ({errors[name]:.3f} rad off "
+                           f"{SETTLE_TIME_S:g} s after its motion); motion stopped")
+            self.advance(self.control_dt)
+
     def _hw_advance(self, dt: float) -> None:
+        if self._halted:
+            raise DriverError("the robot was stopped after a fault; reconnect to go on")
         ticks = max(1, round(dt / self.control_dt))
         for _ in range(ticks):
             start = self._clock()
             q = {**self._q_cmd, **self._descend()}
             self.bus.publish("/robotis/set_joint_states", "sensor_msgs/JointState",
                              {"name": list(q), "position": [float(v) for v in q.values()]})
+            if self._sent is None:
+                self._sent = (start, np.array([q[n] for n in self._streamed]))
+            self._watch(q, start)
             rest = self.control_dt - (self._clock() - start)
             if rest > 0:
                 self._sleep(rest)

@@ -1,0 +1,236 @@
+"""The real-robot driver end to end over real ROS 1 (Debian's roscore and rospy), against the ROBOTIS
+framework emulator (typist.emulator: the framework's semantics over the PyBullet THORMANG3). Nothing
+stands between typist and the ROS graph: the emulator is the only stand-in, for the robot itself.
+
+Skipped where ROS 1 is not installed (the README's test command on a fresh machine); `.ci/ros-e2e`
+installs it and sets TYPIST_REQUIRE_ROS=1, under which a missing ROS fails instead of skipping."""
+import json
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import time
+
+import pytest
+
+REQUIRED = os.environ.get("TYPIST_REQUIRE_ROS") == "1"
+try:
+    import rosgraph
+    import rospy  # noqa: F401
+    HAVE_ROS = shutil.which("roscore") is not None
+except ImportError:
+    HAVE_ROS = False
+if not HAVE_ROS:
+    if REQUIRED:
+        raise RuntimeError("TYPIST_REQUIRE_ROS=1 but ROS 1 (rospy, roscore) is not installed")
+    pytest.skip("ROS 1 is not installed here (Debian: python3-rospy, rosmaster, ...; .ci/ros-e2e installs it)",
+                allow_module_level=True)
+
+PANGRAM = "The quick brown fox jumps over the lazy dog."
+KEY_TOPIC = "/typist/emulator/keyboard"
+FAULT_TOPIC = "/typist/emulator/fault"
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("localhost", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def master(tmp_path_factory):
+    """A real ROS master (roscore) on a free port, its logs in a temporary folder."""
+    home = tmp_path_factory.mktemp("ros_home")
+    port = free_port()
+    env = {**os.environ, "ROS_HOME": str(home), "ROS_LOG_DIR": str(home / "log")}
+    core = subprocess.Popen(["roscore", "-p", str(port)], env=env, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, start_new_session=True)
+    uri = f"http://localhost:{port}"
+    deadline = time.monotonic() + 30
+    while not rosgraph.is_master_online(uri):
+        if time.monotonic() > deadline or core.poll() is not None:
+            core.kill()
+            pytest.fail("roscore did not start")
+        time.sleep(0.2)
+    yield uri, env
+    core.terminate()
+    core.wait(10)
+
+
+class Emulator:
+    def __init__(self, uri, env, keyboard="E", seed=3):
+        self.proc = subprocess.Popen([sys.executable, "-m", "typist.emulator", "--keyboard", keyboard, "--seed",
+                                      str(seed), "--ros-master", uri], env=env, stdout=subprocess.PIPE,
+                                     stderr=subprocess.STDOUT, text=True, start_new_session=True)
+        line = self.proc.stdout.readline()
+        if "emulator running" not in line:
+            self.stop()
+            pytest.fail(f"the emulator did not start: {line}")
+
+    def stop(self):
+        if self.proc.poll() is None:
+            self.proc.kill()
+        self.proc.wait(10)
+
+
+@pytest.fixture
+def emulator(master):
+    started = []
+
+    def start(**kw):
+        started.append(Emulator(*master, **kw))
+        return started[-1]
+    yield start
+    for emu in started:
+        emu.stop()
+
+
+def typist_cli(uri, env, *args, timeout=600):
+    """`typist ARGS --robot thormang3 ... --json` in its own process, as a user runs it."""
+    cmd = [sys.executable, "-m", "typist.cli", *args, "--robot", "thormang3", "--ros-master", uri,
+           "--key-topic", KEY_TOPIC, "--json"]
+    return subprocess.Popen(cmd, env={**env, "TYPIST_HOME": env["ROS_HOME"]}, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+
+
+def finish(proc, timeout=600):
+    out, err = proc.communicate(timeout=timeout)
+    lines = [line for line in err.splitlines() if line.startswith("error:")]
+    return proc.returncode, (json.loads(out.strip().splitlines()[-1]) if out.strip() else None), lines
+
+
+def test_calibrate_then_type_the_pangram_exactly(master, emulator):
+    uri, env = master
+    emulator()
+    code, cal, errors = finish(typist_cli(uri, env, "calibrate", "--keyboard", "E", "--policy", "scripted"))
+    assert code == 0 and cal["success"], (cal, errors)
+    assert cal["camera"]["points"] >= 12 and cal["error_mm"] == {"left": None, "right": None}   # no truth there
+    code, run, errors = finish(typist_cli(uri, env, "type", PANGRAM, "--keyboard", "E"))
+    assert code == 0 and run["exact"], (run, errors)
+    link = run["link"]
+    print("link:", link, "wpm:", run["wpm"])
+    assert link["joint_state_hz"] > 60 and link["camera_fps"] > 5
+    assert link["command_latency_ms"] is not None and link["command_latency_ms"] < 100
+    assert link["lag_rad_max"] < 0.35
+
+
+def test_direct_control_mode_does_not_move_and_the_driver_never_asks_for_it(master, emulator):
+    """In DirectControlMode the framework stores and echoes goals but writes none: the arm stays."""
+    from typist.drivers.ros.bus import RospyBus
+    uri, _ = master
+    emulator()
+    bus = RospyBus(uri)
+    present, goals, modes = {}, {}, []
+    bus.subscribe("/robotis/present_joint_states", "sensor_msgs/JointState",
+                  lambda m: present.update(zip(m["name"], m["position"])))
+    bus.subscribe("/robotis/goal_joint_states", "sensor_msgs/JointState",
+                  lambda m: goals.update(zip(m["name"], m["position"])))
+    bus.subscribe("/robotis/set_control_mode", "std_msgs/String", lambda m: modes.append(m["data"]))
+    try:
+        bus.call("/robotis/set_present_joint_ctrl_modules", "robotis_controller_msgs/SetJointModule",
+                 {"joint_name": ["l_arm_el_y"], "module_name": ["none"]})
+        bus.publish("/robotis/set_control_mode", "std_msgs/String", {"data": "DirectControlMode"}, wait=True)
+        time.sleep(0.3)
+        before = present["l_arm_el_y"]
+        for _ in range(60):
+            bus.publish("/robotis/set_joint_states", "sensor_msgs/JointState",
+                        {"name": ["l_arm_el_y"], "position": [before - 0.3]})
+            time.sleep(0.008)
+        time.sleep(0.2)
+        assert goals["l_arm_el_y"] == pytest.approx(before - 0.3)      # stored and echoed ...
+        assert present["l_arm_el_y"] == pytest.approx(before, abs=1e-6)    # ... and nothing moved
+        bus.publish("/robotis/set_control_mode", "std_msgs/String", {"data": "MotionModuleMode"})
+        time.sleep(0.3)
+        assert present["l_arm_el_y"] == pytest.approx(before - 0.3, abs=1e-3)   # the same goal moves it now
+        # A whole calibration by typist's driver, listened to: it selects MotionModuleMode, never Direct.
+        modes.clear()
+        code, cal, errors = finish(typist_cli(uri, master[1], "calibrate", "--keyboard", "E", "--policy", "scripted",
+                                              "--no-camera-calibration"))
+        assert code == 0, errors
+        assert modes and set(modes) == {"MotionModuleMode"}
+    finally:
+        bus.close()
+
+
+def test_a_second_connection_in_the_same_process_works(master, emulator):
+    import time as t
+
+    from typist.drivers.ros.bus import RospyBus, TopicKeyInput
+    from typist.drivers.thormang3 import Thormang3Driver
+    from typist.keyboard import builtin_keyboard
+    uri, _ = master
+    emulator()
+    for _ in range(2):
+        bus = RospyBus(uri)
+        driver = Thormang3Driver(bus, builtin_keyboard("E"), TopicKeyInput(bus, KEY_TOPIC, t.monotonic))
+        home = driver.ik.home().q
+        driver.move_joints(home)
+        driver.wait_motion()
+        q = driver.joint_positions()
+        assert max(abs(q[n] - home[n]) for n in home) < 0.005
+        driver.close()
+
+
+def test_no_robot_is_one_line_and_exit_2(master):
+    _, env = master
+    code, payload, errors = finish(typist_cli(f"http://localhost:{free_port()}", env, "type", "hi", "--keyboard", "E"))
+    assert code == 2 and len(errors) == 1 and "no ROS master at" in errors[0]
+    assert payload == {"error": errors[0][len("error: "):]}
+
+
+def fault(uri, words: str) -> None:
+    from typist.drivers.ros.bus import RospyBus
+    bus = RospyBus(uri)
+    try:
+        bus.publish(FAULT_TOPIC, "std_msgs/String", {"data": words}, wait=True)
+    finally:
+        bus.close()
+
+
+def type_until(uri, env, text, when, action):
+    """Type `text`, do `action` once `when(seconds since start)` holds; returns the CLI's result and
+    the text the emulator's keyboard reports having typed (its key events through an editor)."""
+    from typist.drivers.base import KeyEvent
+    from typist.drivers.ros.bus import RospyBus
+    from typist.editor import Editor
+    from typist.keyboard import builtin_keyboard
+    kb = builtin_keyboard("E")
+    by_name = {k.name: k for k in kb.keys}
+    editor = Editor(kb)
+    bus = RospyBus(uri)
+    events = []
+    bus.subscribe(KEY_TOPIC, "std_msgs/String", lambda m: events.append(json.loads(m["data"])))
+    try:
+        proc = typist_cli(uri, env, "type", text, "--keyboard", "E", "--no-camera-calibration")
+        start = time.monotonic()
+        while proc.poll() is None and not when(time.monotonic() - start):
+            time.sleep(0.1)
+        action()
+        result = finish(proc)
+        time.sleep(0.5)
+    finally:
+        bus.close()
+    editor.feed([KeyEvent(by_name[e["name"]].index, e["name"], e["down"], i) for i, e in enumerate(events)])
+    return (*result, editor.text)
+
+
+@pytest.mark.parametrize("kind", ["killed", "stall", "stuck"])
+def test_faults_mid_text_are_one_line_with_the_transcript_kept(master, emulator, kind):
+    """The robot's ROS graph dies, its joint states stall, or a joint stops following its goal, while
+    typing: one line, exit 1, the arms stopped, and `typed` is exactly what the keyboard sent."""
+    uri, env = master
+    emu = emulator()
+    text = "abcdefghijklmnopqrstuvwxyz " * 4
+    actions = {"killed": emu.stop, "stall": lambda: fault(uri, "stall"), "stuck": lambda: fault(uri, "stuck l_arm_el_y")}
+    code, run, errors, received = type_until(uri, env, text, lambda s: s > 40, actions[kind])
+    assert code == 1 and len(errors) <= 1, errors
+    assert run is not None and not run["exact"] and "stopped" in run, run
+    print(kind, "->", run["stopped"], "| typed", repr(run["typed"]))
+    if kind != "killed":            # (a killed robot's last events may not have reached this listener)
+        assert run["typed"] == received
+    assert "motion stopped" in run["stopped"] or kind == "killed"
+    if kind == "stall":
+        assert "joint states stopped" in run["stopped"]
+    if kind == "stuck":
+        assert "l_arm_el_y" in run["stopped"]

@@ -1,0 +1,124 @@
+"""The real robot's ROS 1 graph through rospy, as plain dicts.
+
+The driver speaks to a small bus (publish, subscribe, call a service, close) with messages as dicts,
+so its own logic runs the same over real ROS and over a test double. `RospyBus` is the real one: a
+node on the robot's ROS network (ROS_MASTER_URI, or `--ros-master`), Debian's rospy underneath.
+rospy allows one node per process: every bus of a process shares it, and a closed bus unregisters its
+own publishers and subscribers, so a new one can connect again. Failures are DriverErrors, one line.
+"""
+from __future__ import annotations
+
+import importlib
+import json
+import os
+import threading
+import time
+from typing import Callable
+
+from ..base import DriverError
+from .messages import PACKAGE, require_rospy, robotis_msgs
+
+CONNECT_TIMEOUT_S = 5.0
+_node_lock = threading.Lock()
+_node_master: str | None = None
+
+
+def _message_class(type_name: str, service: bool = False):
+    package, name = type_name.split("/")
+    if package == PACKAGE:
+        msg, srv = robotis_msgs()
+        return getattr(srv if service else msg, name)
+    return getattr(importlib.import_module(f"{package}.{'srv' if service else 'msg'}"), name)
+
+
+def to_dict(msg) -> dict:
+    """A ROS message's fields, one level deep (nested messages stay objects)."""
+    return {slot: getattr(msg, slot) for slot in msg.__slots__}
+
+
+def _start_node(master: str) -> None:
+    """rospy's one node for this process, on `master` (checked to be up first)."""
+    global _node_master
+    rospy = require_rospy()
+    import rosgraph
+    with _node_lock:
+        if _node_master is not None:
+            if _node_master != master:
+                raise DriverError(f"this process is already on the ROS master {_node_master}, not {master}")
+            return
+        if not rosgraph.is_master_online(master):
+            raise DriverError(f"no ROS master at {master} (is the robot's roscore running? set --ros-master)")
+        os.environ["ROS_MASTER_URI"] = master
+        rospy.init_node("typist", anonymous=True, disable_signals=True)
+        _node_master = master
+
+
+class RospyBus:
+    """The bus over rospy. `master`: the ROS master's URI (default $ROS_MASTER_URI)."""
+
+    def __init__(self, master: str | None = None, timeout: float = CONNECT_TIMEOUT_S):
+        self.master = master or os.environ.get("ROS_MASTER_URI", "http://localhost:11311")
+        self.timeout = timeout
+        _start_node(self.master)
+        self._rospy = require_rospy()
+        self._pubs: dict[str, object] = {}
+        self._subs: list = []
+
+    def _publisher(self, topic: str, type_name: str):
+        if topic not in self._pubs:
+            self._pubs[topic] = self._rospy.Publisher(topic, _message_class(type_name), queue_size=10)
+        return self._pubs[topic]
+
+    def publish(self, topic: str, type_name: str, fields: dict, wait: bool = False) -> None:
+        """Publish; with `wait`, first wait (up to the timeout) for a subscriber, for one-shot commands
+        that a new publisher would otherwise send before anyone listens."""
+        pub = self._publisher(topic, type_name)
+        if wait:
+            deadline = time.monotonic() + self.timeout
+            while pub.get_num_connections() == 0:
+                if time.monotonic() > deadline:
+                    raise DriverError(f"nothing on the robot listens to {topic}")
+                time.sleep(0.01)
+        pub.publish(_message_class(type_name)(**fields))
+
+    def subscribe(self, topic: str, type_name: str, callback: Callable[[dict], None]) -> None:
+        self._subs.append(self._rospy.Subscriber(topic, _message_class(type_name), lambda m: callback(to_dict(m)),
+                                                 queue_size=5))
+
+    def call(self, service: str, type_name: str, fields: dict) -> dict:
+        cls = _message_class(type_name, service=True)
+        try:
+            self._rospy.wait_for_service(service, timeout=self.timeout)
+            return to_dict(self._rospy.ServiceProxy(service, cls)(**fields))
+        except self._rospy.ROSException:
+            raise DriverError(f"the robot's service {service} did not answer in {self.timeout:g} s") from None
+        except self._rospy.ServiceException as e:
+            raise DriverError(f"the robot's service {service} failed: {e}") from None
+
+    def close(self) -> None:
+        for sub in self._subs:
+            sub.unregister()
+        for pub in self._pubs.values():
+            pub.unregister()
+        self._subs, self._pubs = [], {}
+
+
+class TopicKeyInput:
+    """Key events from a topic (std_msgs/String, JSON {"name", "down"}): the framework emulator's
+    keyboard report (a real keyboard is read from its Linux input device: EvdevKeyInput)."""
+
+    def __init__(self, bus, topic: str, clock: Callable[[], float]):
+        self.clock = clock
+        self._lock = threading.Lock()
+        self._events: list[tuple[str, bool, float]] = []
+        bus.subscribe(topic, "std_msgs/String", self._on_event)
+
+    def _on_event(self, msg: dict) -> None:
+        event = json.loads(msg["data"])
+        with self._lock:
+            self._events.append((event["name"], bool(event["down"]), self.clock()))
+
+    def poll(self) -> list[tuple[str, bool, float]]:
+        with self._lock:
+            out, self._events = self._events, []
+        return out

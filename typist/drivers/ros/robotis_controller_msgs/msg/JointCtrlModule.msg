@@ -1,0 +1,2 @@
+string[] joint_name
+string[] module_name

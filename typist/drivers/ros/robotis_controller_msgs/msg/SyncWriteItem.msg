@@ -1,0 +1,3 @@
+string item_name
+string[] joint_name
+uint32[] value
