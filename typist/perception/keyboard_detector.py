@@ -30,7 +30,6 @@ CASE_TOP_BELOW_KEYS_MM = 10.0   # the case top sits about a keycap and a key tra
 KEYBOARD_AREA_M = ((0.06, 0.65), (-0.45, 0.45))   # base-frame x and y of the table a keyboard can lie on
 MIN_AREA_FRACTION = 0.01     # of the image; smaller blobs are not a keyboard
 MIN_CONTRAST = 12.0          # Lab units: a keyboard differs from its table by more than this
-REGION_MARGIN = 0.15         # of the learned box's size, added around it (hybrid)
 WINDOW_MARGIN_PX = 24        # around the blob, where the silhouette is compared
 MAX_MISMATCH = 0.10          # of the silhouette's area: the right layout fits to about 2-4%
 MAX_OUT_OF_VIEW = 0.03       # of the silhouette's area allowed outside the frame
@@ -124,8 +123,9 @@ def contrast_map(frame: np.ndarray, area: np.ndarray) -> np.ndarray:
     return np.linalg.norm(lab - table, axis=2)
 
 
-def _blob(frame: np.ndarray, area: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
-    """The biggest region unlike the table inside `area`: its mask, the contrast map and the threshold."""
+def _blob(frame: np.ndarray, area: np.ndarray, hint: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, float]:
+    """The keyboard's region: unlike the table, inside `area`, the biggest one (or, with `hint`, the one
+    that covers most of the hint's pixels); its mask, the contrast map and the threshold."""
     if area.sum() < MIN_AREA_FRACTION * area.size:
         raise DetectionError("no keyboard in view (the camera does not see the table)")
     dist = contrast_map(frame, area)
@@ -139,7 +139,11 @@ def _blob(frame: np.ndarray, area: np.ndarray) -> tuple[np.ndarray, np.ndarray, 
     count, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
     if count < 2:
         raise DetectionError("no keyboard in view (nothing on the table differs from it)")
-    best = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+    hinted = labels[hint & (labels > 0)] if hint is not None else np.zeros(0, int)
+    if len(hinted):
+        best = int(np.argmax(np.bincount(hinted, minlength=count)))
+    else:
+        best = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
     if stats[best, cv2.CC_STAT_AREA] < MIN_AREA_FRACTION * area.size:
         raise DetectionError("no keyboard in view (the largest thing on the table is too small)")
     # A keyboard is solid: what its outline encloses is keyboard, even keys nearly the table's colour
@@ -173,16 +177,15 @@ def detect_keyboard(frame: np.ndarray, keyboard: Keyboard, intrinsics: np.ndarra
                     table_z: float, region: tuple[float, float, float, float] | None = None) -> KeyboardDetection:
     """The keyboard's pose in the base frame from one RGB frame, the camera's intrinsics and pose (the
     robot's, calibrated) and the table's height; `region` (a px box, e.g. from the learned detector)
-    limits where the keyboard is looked for."""
+    says which of the things on the table is the keyboard."""
     h, w = frame.shape[:2]
     area = _area_mask((h, w), intrinsics, camera_pose, table_z)
-    if region is not None:
+    hint = None
+    if region is not None:      # a hint of which blob is the keyboard, not a crop: a box may cut its end off
         x1, y1, x2, y2 = region
-        mx, my = (x2 - x1) * REGION_MARGIN, (y2 - y1) * REGION_MARGIN
-        box = np.zeros_like(area)
-        box[max(int(y1 - my), 0):min(int(y2 + my), h), max(int(x1 - mx), 0):min(int(x2 + mx), w)] = True
-        area &= box
-    blob, dist, level = _blob(frame, area)
+        hint = np.zeros_like(area)
+        hint[max(int(y1), 0):min(int(y2), h), max(int(x1), 0):min(int(x2), w)] = True
+    blob, dist, level = _blob(frame, area, hint)
     ys, xs = np.nonzero(blob)
     x0, y0 = max(xs.min() - WINDOW_MARGIN_PX, 0), max(ys.min() - WINDOW_MARGIN_PX, 0)
     x1, y1 = min(xs.max() + WINDOW_MARGIN_PX + 1, w), min(ys.max() + WINDOW_MARGIN_PX + 1, h)
