@@ -128,6 +128,39 @@ def test_stale_joint_states_stop_the_motion(robot):
         driver.wait_motion()
 
 
+def test_a_stop_mid_press_lifts_the_finger_and_keeps_the_keystroke(robot):
+    """The joint states stop while the finger is on its key: the last goal sent is the arm's rest point
+    above the key (not the stale, pressed-down present), and the keystroke polled before stays in the
+    driver's log of what the keyboard sent."""
+    from typist.drivers.base import DriverError
+    fake, driver = robot
+    rest = driver.tip_positions()["left"]
+    fake.key_top_z = rest[2] - 0.010
+    driver.press("left")
+    while not driver.keystrokes():
+        driver.advance(driver.control_dt)
+    q_rest = {n: driver._q_cmd[n] for n in MODEL.arms["left"].joints}
+    fake._send_state = lambda: None         # the robot goes quiet with the key held down
+    with pytest.raises(DriverError, match="joint states stopped"):
+        driver.advance(0.5)
+    last = dict(zip(*[fake.published[-1][1][k] for k in ("name", "position")]))
+    assert all(last[n] == pytest.approx(q_rest[n]) for n in q_rest)
+    assert [(e.name, e.down) for e in driver.key_log] == [("g", True)]
+
+
+def test_a_held_press_is_not_a_joint_off_its_goal(robot):
+    """Shift held by the left arm while the right arm moves: arrival is judged against the goals sent
+    (the left arm's pressed-down pose), not against its rest point above the key."""
+    fake, driver = robot
+    rest = driver.tip_positions()["left"]
+    fake.key_top_z = rest[2] - 0.010
+    result = press_once(driver, "left", actuation_m=0.002, hold=True)
+    assert result.event is not None
+    driver.move_joints({"r_arm_el_y": fake.q["r_arm_el_y"] - 0.1})
+    driver.wait_motion()                    # no "did not reach its goal" for the holding arm
+    assert driver.press_extension("left") > 0.01
+
+
 def test_motion_streams_speed_limited_joint_states(robot):
     fake, driver = robot
     target = {"l_arm_el_y": fake.q["l_arm_el_y"] - 0.5}

@@ -191,5 +191,7 @@ def calibrate(driver: Driver, keyboard: Keyboard, policy: ReferencePolicy, detec
     if not success and not reason:
         first = {arm: presses[arm].event.name if presses[arm].event else None for arm in ARMS}
         reason = f"pressed {first['left']!r} and {first['right']!r} first"
+        if all(_is_reference(presses[arm], expected[arm]) for arm in ARMS):
+            reason += f", but {', '.join(repr(ev.name) for ev in extra_downs)} registered as well"
     return Calibration(success, presses, frame, detection, events, driver.time() - start, reason, after, made,
                        cam_cal, driver.table_z)

@@ -328,8 +328,8 @@ def calibrate_cmd(keyboard: KeyboardOpt = None, keyboard_file: KeyboardFileOpt =
             if cal.retries else ""
         out.print(f"key frame error: {fe['mm']} mm, {fe['deg']} deg; "
                   f"{'[green]success[/]' if cal.success else '[red]failed[/] (' + cal.reason + ')'}{after}")
-    if not cal.success:
-        raise JobFailed("")
+    if not cal.success_after_retries:       # exit 0: a key frame from 'A' and 'L' (the paper's stricter
+        raise JobFailed("")                 # success, first presses only and nothing else, is in the report)
 
 
 @app.command("type")
@@ -373,6 +373,7 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
             editor.feed(cal.events)
             if cal.frame is None:
                 stopped = f"calibration failed: {cal.reason}"
+        typing_from = len(driver.key_log)
         if stopped is None:
             writer = Typewriter(driver, kb, cal.frame, editor)
             with Progress(TextColumn("typing"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
@@ -385,6 +386,10 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
                     stopped = "interrupted"
                 except (TypingAborted, IKError, DriverError) as e:
                     stopped = str(e)
+            if report is None:      # what the computer got is the keyboard's whole report, including keys
+                driver.final_keystrokes()           # a press saw just before the fault stopped it
+                editor = Editor(kb)
+                editor.feed((cal.events if cal is not None else []) + driver.key_log[typing_from:])
         link = _link_stats(driver)
     # Calibration as it went: the paper's first-press success, and the presses keystroke feedback added.
     reference = {"policy": pol.name, "reference_success": bool(cal is not None and cal.success),

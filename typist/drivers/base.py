@@ -115,6 +115,7 @@ class Driver(abc.ABC):
         # a floor the fingertips never go below (a dry run: set it above the key tops, nothing is pressed).
         self.speed_scale = 1.0
         self.floor_z: float | None = None
+        self.key_log: list[KeyEvent] = []     # every keystroke event delivered: what the computer got
 
     # Whether a finger stopped by a surface shows it (the press stalls): then the table can be found by
     # touch. The simulated finger's force-limited actuator does; the stock THORMANG3 arm has no sensing
@@ -157,9 +158,20 @@ class Driver(abc.ABC):
         crop = frame[v0 + pad:v1 + pad, u0 + pad:u1 + pad]
         return cv2.resize(crop, tuple(size), interpolation=cv2.INTER_AREA)
 
-    @abc.abstractmethod
     def keystrokes(self) -> list[KeyEvent]:
-        """Keystroke events since the last call (the keyboard's own report), oldest first."""
+        """Keystroke events since the last call (the keyboard's own report), oldest first; each is
+        kept in `key_log` too, so a run stopped by a fault mid-press still knows what it typed."""
+        events = self._hw_keystrokes()
+        self.key_log.extend(events)
+        return events
+
+    def final_keystrokes(self) -> list[KeyEvent]:
+        """After a stop: the events still on their way (a real keyboard's report lags a little)."""
+        return self.keystrokes()
+
+    @abc.abstractmethod
+    def _hw_keystrokes(self) -> list[KeyEvent]:
+        """Keystroke events since the last call, from the keyboard."""
 
     @abc.abstractmethod
     def press_extension(self, arm: str) -> float:

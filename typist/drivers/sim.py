@@ -29,6 +29,10 @@ from .sim_appearance import KNOWN, PLAIN, Appearance, Unknowns, degrade, sample_
 
 PHYSICS_DT = 1 / 240
 SPRING_FORCE_N = 0.55          # a typical switch's force near actuation (MX-style 0.45-0.6 N)
+KEY_RETURN_M_S = 0.1           # a key comes back up at most this fast (its stem slides in a housing): an
+                               # undamped return servo kicked a key held mid-travel by a stiff finger
+                               # (the real arm's, in the emulator) 1.4 mm in one step, across its hysteresis
+                               # again and again (14 keystrokes from one held press; now 1)
 KEY_MASS_KG = 0.004
 KEY_GAP_M = 0.0015             # between neighbouring keycaps
 CAP_THICKNESS_M = 0.006
@@ -224,7 +228,7 @@ class SimWorld:
                          lateralFriction=0.8, contactStiffness=1000.0, contactDamping=20.0, physicsClientId=c)
         # The return spring: a force-limited servo to the rest position, about a switch's force.
         p.setJointMotorControl2(body, 0, p.POSITION_CONTROL, targetPosition=0.0, force=SPRING_FORCE_N,
-                                positionGain=0.5, velocityGain=1.0, physicsClientId=c)
+                                positionGain=0.5, velocityGain=1.0, maxVelocity=KEY_RETURN_M_S, physicsClientId=c)
         return body
 
     def step(self) -> None:
@@ -472,7 +476,7 @@ class SimDriver(Driver):
         w = self._world
         return p.getJointState(w.robot, self._press_idx[arm], physicsClientId=w.client)[0]
 
-    def keystrokes(self) -> list[KeyEvent]:
+    def _hw_keystrokes(self) -> list[KeyEvent]:
         events, self._world.events = self._world.events, []
         return events
 

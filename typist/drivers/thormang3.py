@@ -51,6 +51,7 @@ PRESS_SPEED_M_S = 0.05      # the arm's own descent for a press: slow, since it 
                             # arrives (a few control cycles of lag), and it pushes on the key until then
 START_TIMEOUT_S = 10.0      # the base module's ini_pose takes 4 s; the head's move about 1-3 s
 FRESH_IMAGE_TIMEOUT_S = 1.0
+KEY_GRACE_S = 0.3           # after a stop, keystrokes still in flight from the keyboard are waited for
 STREAMING_MODULE = "none"
 HOME_MODULE = "base_module"
 
@@ -173,6 +174,7 @@ class Thormang3Driver(Driver):
         self._streamed = list(self.model.arm_joints)
         self._off_since: dict[str, float] = {}     # joints far behind their goals, since when
         self._sent: tuple[float, np.ndarray] | None = None     # a command waiting for its echo, and when it left
+        self._q_sent: dict[str, float] = {}                     # the goals last streamed
         self._halted = False
         self.stats = LinkStats()
         bus.subscribe("/robotis/present_joint_states", "sensor_msgs/JointState", self._on_joints)
@@ -301,13 +303,17 @@ class Thormang3Driver(Driver):
             msg = self._image
         return fit_frame(decode_image(msg), size)
 
-    def keystrokes(self) -> list[KeyEvent]:
+    def _hw_keystrokes(self) -> list[KeyEvent]:
         events = []
         for name, down, t in self.key_input.poll():
             key = self._names.get(name)
             if key is not None:
                 events.append(KeyEvent(key.index, key.name, down, t))
         return events
+
+    def final_keystrokes(self) -> list[KeyEvent]:
+        _time.sleep(KEY_GRACE_S)
+        return self.keystrokes()
 
     # -- acting -------------------------------------------------------------------------------------
     def _hw_set_joints(self, q: dict[str, float]) -> None:
@@ -334,14 +340,19 @@ class Thormang3Driver(Driver):
             q = {j: sol.q[j] for a in pressing for j in self.model.arms[a].joints}
         return q
 
-    def _halt(self, why: str) -> None:
-        """Stop where the robot is (its present positions become the goal), then raise."""
+    def _halt(self, why: str, present_known: bool = True) -> None:
+        """Stop, then raise. The goal becomes where the robot is (its present positions) or, when its
+        joint states stopped and that is unknown, what it was last told; an arm that was pressing lifts
+        back to where its press began, so a stopped finger never rests on (and keeps typing) a key."""
         with self._lock:
-            here = {n: self._present.get(n, self._q_cmd[n]) for n in self._streamed}
+            present = dict(self._present) if present_known else {}
+        here = {n: present.get(n, self._q_cmd[n]) for n in self._streamed}
+        for arm, pr in self._press.items():
+            if pr.depth > 0:
+                here.update({j: self._q_cmd[j] for j in self.model.arms[arm].joints})
+            pr.target = pr.depth = 0.0
         self._trajectories = []
         self._q_cmd.update(here)
-        for pr in self._press.values():
-            pr.target = pr.depth = 0.0
         try:
             self.bus.publish("/robotis/set_joint_states", "sensor_msgs/JointState",
                              {"name": list(here), "position": [float(v) for v in here.values()]})
@@ -361,7 +372,7 @@ class Thormang3Driver(Driver):
             age = now - self._state_time
         if age > STALE_S:
             self._halt(f"the robot's joint states stopped ({age:.2f} s without /robotis/present_joint_states); "
-                       "motion stopped")
+                       "motion stopped", present_known=False)
         errors = self._errors(q)
         for name, err in errors.items():
             if err <= MAX_LAG_RAD:
@@ -378,7 +389,8 @@ class Thormang3Driver(Driver):
         super().wait_motion(joints, timeout)
         deadline = self.time() + SETTLE_TIME_S
         while True:
-            errors = self._errors({n: v for n, v in self._q_cmd.items() if joints is None or n in joints})
+            goals = self._q_sent or self._q_cmd       # what was sent: a held press's arm is below its rest point
+            errors = self._errors({n: v for n, v in goals.items() if joints is None or n in joints})
             name = max(errors, key=errors.get)
             if errors[name] <= SETTLE_TOL_RAD:
                 return
@@ -394,6 +406,7 @@ class Thormang3Driver(Driver):
         for _ in range(ticks):
             start = self._clock()
             q = {**self._q_cmd, **self._descend()}
+            self._q_sent = q
             self.bus.publish("/robotis/set_joint_states", "sensor_msgs/JointState",
                              {"name": list(q), "position": [float(v) for v in q.values()]})
             if self._sent is None:

@@ -278,7 +278,8 @@ class FrameworkEmulator:
 
 def publish_joint_states(master, names, shared, stalled, stopping) -> None:
     """The joint-state process: `/robotis/present_joint_states` and `/robotis/goal_joint_states` every
-    control cycle, from the shared arrays (present while not stalled)."""
+    control cycle, from the shared arrays (present while not stalled). It ends with the emulator, even
+    one that was killed: a dead robot must not go on reporting frozen encoders."""
     import rospy
     from sensor_msgs.msg import JointState
     if master:
@@ -287,8 +288,9 @@ def publish_joint_states(master, names, shared, stalled, stopping) -> None:
     pub_present = rospy.Publisher("/robotis/present_joint_states", JointState, queue_size=10)
     pub_goal = rospy.Publisher("/robotis/goal_joint_states", JointState, queue_size=10)
     n = len(names)
+    parent = os.getppid()
     next_time = time.monotonic()
-    while not stopping.is_set() and not rospy.is_shutdown():
+    while not stopping.is_set() and not rospy.is_shutdown() and os.getppid() == parent:
         with shared.get_lock():
             values = list(shared)
         header = _header(rospy.Time.now())

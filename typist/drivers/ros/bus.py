@@ -69,15 +69,25 @@ class RospyBus:
             self._pubs[topic] = self._rospy.Publisher(topic, _message_class(type_name), queue_size=10)
         return self._pubs[topic]
 
+    def _subscriber_nodes(self, topic: str) -> int:
+        """How many nodes the master lists as subscribed to `topic` (each is one connection)."""
+        import rosgraph
+        _, subscribers, _ = rosgraph.Master(self._rospy.get_name()).getSystemState()
+        return next((len(nodes) for name, nodes in subscribers if name == topic), 0)
+
     def publish(self, topic: str, type_name: str, fields: dict, wait: bool = False) -> None:
-        """Publish; with `wait`, first wait (up to the timeout) for a subscriber, for one-shot commands
-        that a new publisher would otherwise send before anyone listens."""
+        """Publish; with `wait`, first wait (up to the timeout) until every node the master lists as a
+        subscriber is connected, for one-shot commands that a new publisher would otherwise send before
+        they listen (one connection is not enough: it may be another listener's, not the robot's). A
+        listed node that never connects (a dead one the master still lists) delays it by the timeout."""
         pub = self._publisher(topic, type_name)
         if wait:
             deadline = time.monotonic() + self.timeout
-            while pub.get_num_connections() == 0:
+            while pub.get_num_connections() == 0 or pub.get_num_connections() < self._subscriber_nodes(topic):
                 if time.monotonic() > deadline:
-                    raise DriverError(f"nothing on the robot listens to {topic}")
+                    if pub.get_num_connections() == 0:
+                        raise DriverError(f"nothing on the robot listens to {topic}")
+                    break
                 time.sleep(0.01)
         pub.publish(_message_class(type_name)(**fields))
 
