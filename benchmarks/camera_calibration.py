@@ -5,6 +5,8 @@ offsets, light, noise, blur), `self_calibrate` exactly as `typist camera` runs i
 robot now uses against the true one: the optical centre's distance (mm), the rotation between them
 (deg), and what matters for pressing, how far apart the two cameras put points on the key-top plane
 over the keyboard area (mm), before and after. Prints one row per seed and a summary; --out writes JSON.
+--no-joint-offsets keeps everything else random but the joints exact: what is left then is the fit's
+own error, and the difference is the arms' forward-kinematics error the fit takes into the camera.
 
     python benchmarks/camera_calibration.py --seeds 60 --jobs 2 --out camera.json
 """
@@ -29,9 +31,15 @@ def plane_error_mm(driver, truth) -> float:
     return float(np.mean(np.linalg.norm(back - pts, axis=1)) * 1000)
 
 
-def one(seed: int, keyboard: str) -> dict:
+def one(seed: int, keyboard: str, joint_offsets: bool = True) -> dict:
+    import dataclasses
+
+    import typist.drivers.sim as sim
     from typist.camera_calibration import CameraCalibrationError, apply, self_calibrate
     from typist.drivers.sim import open_sim
+    if not joint_offsets:       # the scene's other unknowns as drawn, the joints' zeros exact
+        drawn = sim.scene_unknowns
+        sim.scene_unknowns = lambda s, model: dataclasses.replace(drawn(s, model), joint_offsets=())
     from typist.keyboard import builtin_keyboard
     from typist.scoring import camera_error
     driver, truth = open_sim(builtin_keyboard(keyboard), seed, randomize=True)
@@ -56,9 +64,11 @@ def main() -> None:
     ap.add_argument("--keyboard", default="A", help="the keyboard in the scene (it does not enter the fit)")
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--out", type=Path)
+    ap.add_argument("--no-joint-offsets", action="store_true", help="joints' zero offsets exact (the rest random)")
     args = ap.parse_args()
     with ProcessPoolExecutor(args.jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
-        rows = list(pool.map(one, range(args.seeds), [args.keyboard] * args.seeds))
+        rows = list(pool.map(one, range(args.seeds), [args.keyboard] * args.seeds,
+                             [not args.no_joint_offsets] * args.seeds))
     for r in rows:
         if "failed" in r:
             print(f"seed {r['seed']:3d}: FAILED {r['failed']}")
@@ -77,7 +87,8 @@ def main() -> None:
           f"key-plane {stat('plane_mm', 'before')} mm). Simulated time {ok[0]['sim_seconds'] if ok else 0:.2f} s each, "
           f"wall {np.mean([r['wall_seconds'] for r in ok]):.2f} s each.")
     if args.out:
-        args.out.write_text(json.dumps({"keyboard": args.keyboard, "rows": rows}, indent=1))
+        args.out.write_text(json.dumps({"keyboard": args.keyboard, "joint_offsets": not args.no_joint_offsets,
+                                        "rows": rows}, indent=1))
 
 
 if __name__ == "__main__":
