@@ -150,7 +150,8 @@ def test_a_stop_mid_press_lifts_the_finger_and_keeps_the_keystroke(robot):
 
 def test_a_held_press_is_not_a_joint_off_its_goal(robot):
     """Shift held by the left arm while the right arm moves: arrival is judged against the goals sent
-    (the left arm's pressed-down pose), not against its rest point above the key."""
+    (the left arm's pressed-down pose), not against its rest point above the key; a stiff arm holds
+    the key just past where it registered."""
     fake, driver = robot
     rest = driver.tip_positions()["left"]
     fake.key_top_z = rest[2] - 0.010
@@ -158,7 +159,8 @@ def test_a_held_press_is_not_a_joint_off_its_goal(robot):
     assert result.event is not None
     driver.move_joints({"r_arm_el_y": fake.q["r_arm_el_y"] - 0.1})
     driver.wait_motion()                    # no "did not reach its goal" for the holding arm
-    assert driver.press_extension("left") > 0.01
+    # ... and the held key is held just past where it registered, not pushed on to the stroke's end
+    assert result.extension < driver.press_extension("left") <= result.extension + 0.0015 + 1e-6
 
 
 def test_motion_streams_speed_limited_joint_states(robot):

@@ -276,6 +276,10 @@ class Driver(abc.ABC):
             stroke = float(np.clip(self.tip_positions()[arm][2] - self.floor_z, 0.0, stroke))
         self._hw_press(arm, stroke, force)
 
+    def hold_press(self, arm: str) -> None:
+        """The pressed key is to be held (Shift): no deeper than it needs. The simulated finger's
+        force-limited actuator rests on the key by itself."""
+
     def release(self, arm: str) -> None:
         self._hw_press(arm, 0.0, self.model.press_force)
 

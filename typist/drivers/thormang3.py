@@ -51,6 +51,9 @@ PRESS_SPEED_M_S = 0.05      # the arm's own descent for a press: slow, since it 
                             # arrives (a few control cycles of lag), and it pushes on the key until then
 START_TIMEOUT_S = 10.0      # the base module's ini_pose takes 4 s; the head's move about 1-3 s
 FRESH_IMAGE_TIMEOUT_S = 1.0
+HOLD_PAST_M = 0.0015        # a held key (Shift) is held this much deeper than where it registered
+RETRACT_WATCH_S = 0.5       # after a press, the measured fingertip counts until it is back up ...
+TRACKING_DEADBAND_M = 0.001  # ... beyond the arm's steady tracking error (SETTLE_TOL_RAD is about 1 mm)
 KEY_GRACE_S = 0.3           # after a stop, keystrokes still in flight from the keyboard are waited for
 STREAMING_MODULE = "none"
 HOME_MODULE = "base_module"
@@ -127,6 +130,7 @@ def decode_image(msg: dict) -> np.ndarray:
 class _Press:
     target: float = 0.0        # commanded descent (m)
     depth: float = 0.0         # current commanded descent (m)
+    last_down: float = -1e9    # when the descent was last above zero (driver clock)
 
 
 @dataclass
@@ -282,7 +286,20 @@ class Thormang3Driver(Driver):
         return q
 
     def press_extension(self, arm: str) -> float:
-        return self._press[arm].depth
+        """How far below its rest point the fingertip is: as commanded, or as measured (FK of the
+        encoders) where the arm is further down, as on its way back up (it follows a few cycles late),
+        so a finger is clear of the keys only once it truly is, before the arm moves sideways."""
+        commanded = self._press[arm].depth
+        if commanded <= 0 and not self._pressed_recently(arm):
+            return 0.0
+        with self._lock:
+            present = dict(self._present)
+        here = self.ik.tip_positions({n: present.get(n, self._q_cmd[n]) for n in self.model.arm_joints})[arm]
+        rest = self.ik.tip_positions({n: self._q_cmd[n] for n in self.model.arm_joints})[arm]
+        return max(commanded, float(rest[2] - here[2]) - TRACKING_DEADBAND_M)
+
+    def _pressed_recently(self, arm: str) -> bool:
+        return self.time() - self._press[arm].last_down < RETRACT_WATCH_S
 
     def tip_positions(self, pressing: bool = False) -> dict[str, np.ndarray]:
         """The press is made by the arm itself: FK of the encoders is already the pressing point;
@@ -302,6 +319,12 @@ class Thormang3Driver(Driver):
         with self._lock:
             msg = self._image
         return fit_frame(decode_image(msg), size)
+
+    def hold_press(self, arm: str) -> None:
+        # A stiff arm pushed on to the stroke's end would drive the held key into its stop, hard: it
+        # goes on only a little past where the key registered, to keep it well past its actuation point.
+        pr = self._press[arm]
+        pr.target = min(pr.target, pr.depth + HOLD_PAST_M)
 
     def _hw_keystrokes(self) -> list[KeyEvent]:
         events = []
@@ -330,6 +353,8 @@ class Thormang3Driver(Driver):
             pr = self._press[arm]
             step = PRESS_SPEED_M_S * self.speed_scale * self.control_dt
             pr.depth = float(np.clip(pr.target, pr.depth - step, pr.depth + step))
+            if pr.depth > 0:
+                pr.last_down = self.time()
         pressing = [a for a in ARMS if self._press[a].depth > 1e-6]
         if pressing:
             rest = self.ik.tip_positions(self._q_cmd)
