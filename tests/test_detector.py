@@ -57,43 +57,41 @@ def test_a_keyboard_turned_15_degrees_is_still_its_layout(sim):
 def test_a_light_keyboard_on_a_dark_table_is_found(sim, tmp_path):
     """KLE's own colours (a light case from `backcolor`, light keycaps from `c`) are what the camera
     sees; on a dark table the keyboard is the light blob."""
-    import json
     from dataclasses import replace
 
     from typist.drivers.sim_appearance import PLAIN
-    from typist.keyboard import load_keyboard
-    layout = json.loads((Path(__file__).resolve().parents[1] / "typist" / "keyboards" / "C.json").read_text())
-    layout[0]["backcolor"] = "#e6e6e0"
-    layout[1].insert(0, {"c": "#f4f4f0"})
-    path = tmp_path / "light.json"
-    path.write_text(json.dumps(layout))
-    kb = load_keyboard(path)
+    kb = _recoloured("C", case="#e6e6e0", keys="#f4f4f0", path=tmp_path / "light.json")
     assert kb.case_color[0] > 0.85 and all(key.color is not None and key.color[0] > 0.9 for key in kb.keys)
     driver, truth = sim(kb, seed=4)
     driver._world.apply_appearance(replace(PLAIN, table_rgba=(0.15, 0.13, 0.12, 1.0)))
     frame = driver.camera_frame()
     assert frame.mean() < 120          # mostly dark table
-    det = detect_keyboard(frame, kb, driver.model.camera.intrinsics(), driver.camera_pose(), driver.table_z)
-    a, l = reference_keys(kb)
-    for key, pt in zip((a, l), det.to_base(np.array([a.center, l.center]), kb.height_mm)):
-        assert np.linalg.norm(pt[:2] - truth.key_centre(key.index)[:2]) < 0.003
+    _assert_reference_keys_found(frame, kb, driver, truth)
 
 
 def test_keyboard_layout_editors_default_colours_on_the_default_table(sim, tmp_path):
     """KLE's own defaults (a #eeeeee case, #cccccc keys) on the plain scene's beige table: the keys are
     hardly unlike the table, only the case's rim stands out, and what it encloses is the keyboard."""
+    kb = _recoloured("A", case="#eeeeee", keys="#cccccc", path=tmp_path / "kle_defaults.json")
+    driver, truth = sim(kb, seed=0)
+    _assert_reference_keys_found(driver.camera_frame(), kb, driver, truth)
+
+
+def _recoloured(builtin: str, case: str, keys: str, path: Path):
+    """A built-in keyboard's KLE file with its case (`backcolor`) and every keycap (`c`) recoloured."""
     import json
 
     from typist.keyboard import load_keyboard
-    layout = json.loads((Path(__file__).resolve().parents[1] / "typist" / "keyboards" / "A.json").read_text())
-    layout[0]["backcolor"] = "#eeeeee"
-    layout[1].insert(0, {"c": "#cccccc"})
-    path = tmp_path / "kle_defaults.json"
+    layout = json.loads((Path(__file__).resolve().parents[1] / "typist" / "keyboards" / f"{builtin}.json").read_text())
+    layout[0]["backcolor"] = case
+    layout[1].insert(0, {"c": keys})
     path.write_text(json.dumps(layout))
-    kb = load_keyboard(path)
-    driver, truth = sim(kb, seed=0)
-    det = detect_keyboard(driver.camera_frame(), kb, driver.model.camera.intrinsics(), driver.camera_pose(),
-                          driver.table_z)
+    return load_keyboard(path)
+
+
+def _assert_reference_keys_found(frame, kb, driver, truth):
+    """The keyboard fit from `frame` puts 'A' and 'L' within 3 mm of their true centres."""
+    det = detect_keyboard(frame, kb, driver.model.camera.intrinsics(), driver.camera_pose(), driver.table_z)
     a, l = reference_keys(kb)
     for key, pt in zip((a, l), det.to_base(np.array([a.center, l.center]), kb.height_mm)):
         assert np.linalg.norm(pt[:2] - truth.key_centre(key.index)[:2]) < 0.003

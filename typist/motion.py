@@ -106,13 +106,13 @@ def press_once(driver: Driver, arm: str, actuation_m: float, hold: bool = False,
         if now - then >= STALL_WINDOW_S and now - start > STALL_WINDOW_S * 2 and extension - before < STALL_TRAVEL_M:
             stall_tip = driver.tip_positions(pressing=True)[arm]
             break
-    if hold and event is not None:
-        driver.hold_press(arm)
     if not hold:
         driver.release(arm)
         # At actuation the tip was `actuation_m` below the key tops; it is clear CLEAR_M above them.
         clear_at = max(ext - actuation_m - CLEAR_M, 0.0) if event is not None else 0.0
         others += wait_retracted(driver, arm, clear_at)
+    elif event is not None:
+        driver.hold_press(arm)
     return PressResult(arm, event, tip, ext, others, stall_tip)
 
 

@@ -9,6 +9,7 @@ wrong, refines the key frame.
 """
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -260,7 +261,7 @@ class Typewriter:
                 last_len = len(typed)
                 if progress:
                     progress(typed)
-            right = _common_prefix(typed, text) if not cleaning else -1
+            right = len(os.path.commonprefix([typed, text])) if not cleaning else -1
             strokes_at[right] = strokes_at.get(right, 0) + 1
             if cleaning and strokes_at[right] > cleaning_budget or \
                     not cleaning and strokes_at[right] > 2 * MAX_TRIES_PER_CHAR:
@@ -285,15 +286,6 @@ class Typewriter:
         self.driver.wait_motion()
         self.driver.advance(0.05)
         self._take(self.driver.keystrokes())
-
-
-def _common_prefix(a: str, b: str) -> int:
-    n = 0
-    for x, y in zip(a, b):
-        if x != y:
-            break
-        n += 1
-    return n
 
 
 def type_text(driver: Driver, keyboard: Keyboard, frame: KeyFrame, text: str, editor: Editor | None = None,

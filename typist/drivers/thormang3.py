@@ -230,8 +230,7 @@ class Thormang3Driver(Driver):
             self._q_cmd = {n: self._present[n] for n in self._streamed}
         # The stream's publisher connects before the joints are handed over (a new one drops what it sends
         # until the framework has subscribed).
-        self.bus.publish("/robotis/set_joint_states", "sensor_msgs/JointState",
-                         {"name": list(self._q_cmd), "position": list(self._q_cmd.values())}, wait=True)
+        self._send_goals(self._q_cmd, wait=True)
         self._set_modules(self._streamed, STREAMING_MODULE)
 
     def close(self) -> None:
@@ -335,7 +334,7 @@ class Thormang3Driver(Driver):
         return events
 
     def final_keystrokes(self) -> list[KeyEvent]:
-        _time.sleep(KEY_GRACE_S)
+        self._sleep(KEY_GRACE_S)
         return self.keystrokes()
 
     # -- acting -------------------------------------------------------------------------------------
@@ -379,8 +378,7 @@ class Thormang3Driver(Driver):
         self._trajectories = []
         self._q_cmd.update(here)
         try:
-            self.bus.publish("/robotis/set_joint_states", "sensor_msgs/JointState",
-                             {"name": list(here), "position": [float(v) for v in here.values()]})
+            self._send_goals(here)
         except DriverError:
             pass
         self._halted = True
@@ -424,6 +422,10 @@ class Thormang3Driver(Driver):
                            f"{SETTLE_TIME_S:g} s after its motion); motion stopped")
             self.advance(self.control_dt)
 
+    def _send_goals(self, q: dict[str, float], wait: bool = False) -> None:
+        self.bus.publish("/robotis/set_joint_states", "sensor_msgs/JointState",
+                         {"name": list(q), "position": [float(v) for v in q.values()]}, wait=wait)
+
     def _hw_advance(self, dt: float) -> None:
         if self._halted:
             raise DriverError("the robot was stopped after a fault; reconnect to go on")
@@ -432,8 +434,7 @@ class Thormang3Driver(Driver):
             start = self._clock()
             q = {**self._q_cmd, **self._descend()}
             self._q_sent = q
-            self.bus.publish("/robotis/set_joint_states", "sensor_msgs/JointState",
-                             {"name": list(q), "position": [float(v) for v in q.values()]})
+            self._send_goals(q)
             if self._sent is None:
                 self._sent = (start, np.array([q[n] for n in self._streamed]))
             self._watch(q, start)
