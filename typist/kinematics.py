@@ -18,6 +18,7 @@ from .robot_model import ARMS, RobotModel
 DOWN = np.array([0.0, 0.0, -1.0])
 POSITION_TOL = 2e-4      # m
 AXIS_TOL = 5e-3          # rad (the axis-align task's error is about the angle for small errors)
+NEAR_M = 5e-3            # m: a start this close to converging is iterated further before the next
 
 
 class IKError(RuntimeError):
@@ -99,16 +100,20 @@ class DualArmIK:
             self.robot.reset()
             self._set_state(start)
             sol = self._iterate(goals, iterations)
+            if not self._converged(sol) and max(sol.position_error.values()) < NEAR_M:
+                # Close but slow (an unusual start, e.g. a joint left where it stuck): keep going
+                # from here rather than give up a reachable target by a fraction of a millimetre.
+                sol = self._iterate(goals, 4 * iterations, posture=False)
             if self._converged(sol):
                 return sol
             if best is None or max(sol.position_error.values()) < max(best.position_error.values()):
                 best = sol
         return best
 
-    def _iterate(self, targets, iterations) -> IKSolution:
+    def _iterate(self, targets, iterations, posture: bool = True) -> IKSolution:
         # First with the posture task, to choose a natural solution; then without it, since a soft
         # posture also pulls the tips off their targets by up to a millimetre.
-        for posture_weight in (1e-4, 0.0):
+        for posture_weight in ((1e-4, 0.0) if posture else (0.0,)):
             self.posture.configure("posture", "soft", posture_weight)
             for _ in range(iterations):
                 self.solver.solve(True)
