@@ -158,4 +158,4 @@ def test_fovea_is_the_camera_around_each_fingertip(sim):
         assert abs((u0 + u1) / 2 - u) <= 1 and abs((v0 + v1) / 2 - v) <= 1
         # The simulator renders only the region; it is the same image as a crop of the full frame.
         fast = driver.camera_region(regions[arm], FOVEA_PX)
-        np.testing.assert_array_equal(fast, Driver.camera_region(driver, regions[arm], FOVEA_PX))
+        np.testing.assert_array_equal(fast, Driver._hw_camera_region(driver, regions[arm], FOVEA_PX)[0])

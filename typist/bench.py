@@ -14,6 +14,7 @@ from .calibrate import calibrate
 from .camera_calibration import CameraCalibrationError
 from .colours import colours_for
 from .drivers import sim
+from .drivers.base import DriverError
 from .keyboard import Keyboard
 from .keyframe import KeyFrameError
 from .kinematics import IKError
@@ -163,11 +164,17 @@ def bench_chart(rows: list[dict], path, title: str = "") -> None:
 
 def run_trial(keyboard: Keyboard, policy_name: str, seed: int, yaw_range_deg: float = 5.0,
               detector: str | None = None, randomize: bool = False, camera: bool = True,
-              closed_loop: bool = True) -> dict:
+              closed_loop: bool = True, faults: tuple[str, ...] = ()) -> dict:
     """One calibration on a fresh scene (its camera self-calibrated anew, never saved). A keyboard the
-    camera could not find, a camera that could not be calibrated, or keys the arms could not reach
-    is a failed trial (no presses; `failure` says why)."""
-    driver, truth = sim.open_sim(keyboard, seed, yaw_range_deg, randomize=randomize)
+    camera could not find, a camera that could not be calibrated, keys the arms could not reach, or a
+    fault the robot stopped on is a failed trial (no presses; `failure` says why). `faults`: --fault
+    specs, counted in the calibration's keystrokes."""
+    from .drivers.sim_faults import parse_fault
+    injected = [parse_fault(spec, keyboard) for spec in faults]
+    driver, truth = sim.open_sim(keyboard, seed, yaw_range_deg, randomize=randomize, faults=injected,
+                                 count="keystrokes")
+    if truth.faults is not None:
+        truth.faults.reached(0)
     out = {"success": False, "after": False, "errors": {"left": None, "right": None}, "retries": 0,
            "camera": None, "failure": None}
     try:
@@ -178,7 +185,7 @@ def run_trial(keyboard: Keyboard, policy_name: str, seed: int, yaw_range_deg: fl
         if camera:
             err = camera_error(driver, truth)
             out["camera"] = (err["mm"], err["deg"])
-    except (DetectionError, IKError, CameraCalibrationError, KeyFrameError) as e:
+    except (DetectionError, IKError, CameraCalibrationError, KeyFrameError, DriverError) as e:
         out["failure"] = type(e).__name__       # a failed trial, counted; the row goes on
     finally:
         out["sim_seconds"] = driver.time()
@@ -188,14 +195,15 @@ def run_trial(keyboard: Keyboard, policy_name: str, seed: int, yaw_range_deg: fl
 
 def bench_row(keyboard: Keyboard, label: str, policy_name: str, trials: int, seed: int,
               yaw_range_deg: float = 5.0, on_trial=None, pool=None, detector: str | None = None,
-              randomize: bool = False, camera: bool = True, closed_loop: bool = True) -> BenchRow:
+              randomize: bool = False, camera: bool = True, closed_loop: bool = True,
+              faults: tuple[str, ...] = ()) -> BenchRow:
     """One row: `trials` calibrations on seeds seed..seed+trials-1, in `pool` (an executor) if given.
     Results are gathered in seed order, so a row is the same however many processes ran it."""
     start = time.perf_counter()
     detector = detector or get_policy(policy_name).detector
     row = BenchRow(label, policy_name, detector, trials, 0, [], 0, 0.0, 0.0, (seed, seed + trials - 1), camera,
                    closed_loop, 0, 0, [], {})
-    args = [(keyboard, policy_name, seed + i, yaw_range_deg, detector, randomize, camera, closed_loop)
+    args = [(keyboard, policy_name, seed + i, yaw_range_deg, detector, randomize, camera, closed_loop, faults)
             for i in range(trials)]
     results = (pool.map(run_trial, *zip(*args)) if pool is not None else (run_trial(*a) for a in args))
     for r in results:

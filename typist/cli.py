@@ -24,7 +24,8 @@ try:        # typer >= 0.26 vendors click
 except ImportError:  # pragma: no cover - older typer on top of click
     from click.exceptions import ClickException, UsageError
 
-from .keyboard import BUILTIN_NAMES, Keyboard, KeyboardError, builtin_keyboard, load_keyboard, reference_keys
+from .keyboard import (BUILTIN_NAMES, Keyboard, KeyboardError, builtin_keyboard, check_reach, load_keyboard,
+                       reference_keys)
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   help="A dual-arm THORMANG3 that types on any keyboard (PyBullet simulator by default).")
@@ -38,12 +39,99 @@ def _quiet(as_json: bool) -> bool:
     return as_json and not err.is_terminal
 
 
+MAX_TEXT_CHARS = 100_000        # one run's text (100,000 characters are about 7 hours of typing)
+
+
 class InputError(ValueError):
     """Bad input or configuration: exit 2."""
 
 
 class JobFailed(RuntimeError):
     """The job ran but failed its goal: exit 1 (its JSON, if any, was already printed)."""
+
+
+class Interrupted(KeyboardInterrupt):
+    """SIGINT or SIGTERM arrived: the job stops, lifts the arms, goes home and reports (exit 128 + N)."""
+
+    def __init__(self, signum: int):
+        import signal
+        super().__init__(signal.Signals(signum).name)
+        self.signum, self.name = signum, signal.Signals(signum).name
+
+
+class ExitWith(Exception):
+    """Leave with this exit code (the report is already out)."""
+
+    def __init__(self, code: int):
+        super().__init__(code)
+        self.code = code
+
+
+@contextmanager
+def _signals_stop_the_job(driver):
+    """SIGINT and SIGTERM become `Interrupted` while a job runs, raised at the end of the driver's next
+    control tick (never inside one: a half-streamed tick would leave the arm's commands inconsistent).
+    A second signal interrupts the homing that follows the first."""
+    import signal
+    pending: list[int] = []
+
+    def handler(signum, frame):
+        pending.append(signum)
+
+    def at_tick_end(_driver):
+        if pending:
+            raise Interrupted(pending.pop())
+    saved = {}
+    try:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            saved[sig] = signal.signal(sig, handler)
+    except ValueError:          # not the main thread (a test calling main()): leave signals alone
+        pass
+    driver.add_tick_hook(at_tick_end)
+    try:
+        yield
+    finally:
+        driver.remove_tick_hook(at_tick_end)
+        for sig, old in saved.items():
+            signal.signal(sig, old)
+
+
+def _lift_and_go_home(driver) -> str:
+    """After an interruption: fingers up, hands raised clear of the keys, then the home pose.
+    Returns "home", or "stopped" where the arms could not get there (the reason is in the report)."""
+    import numpy as np
+
+    from .drivers.base import DriverError
+    from .kinematics import IKError
+    from .motion import go_home, move_tips_and_wait, wait_retracted
+    from .robot_model import ARMS
+    try:
+        for arm in ARMS:
+            driver.release(arm)
+        for arm in ARMS:
+            wait_retracted(driver, arm)
+        try:
+            tips = driver.tip_positions()
+            move_tips_and_wait(driver, {a: tips[a] + np.array([0.0, 0.0, 0.04]) for a in ARMS}, lock_torso=True)
+        except (IKError, DriverError):
+            pass                # already high, or out of reach: go home from here
+        go_home(driver)
+        return "home"
+    except (IKError, DriverError, KeyboardInterrupt):
+        return "stopped"
+
+
+def _faults(specs: list[str] | None, kb, robot: str, text_length: int | None = None) -> list:
+    """The --fault specs, parsed and checked (exit 2 before anything moves when one is wrong)."""
+    if not specs:
+        return []
+    from .drivers.sim_faults import FaultSpecError, parse_fault
+    if robot != "sim":
+        raise InputError("--fault injects faults into the simulator; it cannot be used with --robot thormang3")
+    try:
+        return [parse_fault(spec, kb, text_length) for spec in specs]
+    except FaultSpecError as e:
+        raise InputError(str(e)) from None
 
 
 SeedOpt = Annotated[int, typer.Option("--seed", help="Seed of the scene (keyboard pose) and everything random.")]
@@ -66,6 +154,7 @@ DetectorOpt = Annotated[Optional[str], typer.Option("--detector", help="Keyboard
 RandomizeOpt = Annotated[bool, typer.Option("--randomize", help="Simulator: randomise light, colours (light keyboards too), the camera's mounting, the table's height, joint zero offsets, noise and blur.")]
 CameraCalOpt = Annotated[bool, typer.Option("--camera-calibration/--no-camera-calibration", help="Measure the camera's mounting with the hands' markers, or reuse this setup's valid calibration (default); off: trust the drawing.")]
 ClosedLoopOpt = Annotated[bool, typer.Option("--closed-loop/--no-closed-loop", help="Aim the reference presses by the fingertip the camera sees (default).")]
+FaultOpt = Annotated[Optional[list[str]], typer.Option("--fault", help="Simulator: inject a fault (repeatable): bump@N:MM,DEG, dead:KEY, sticky:KEY, chatter:KEY, lose@N, late@N, camera:black@N, camera:frozen@N, camera:none@N, stall:ARM@N, lag:ARM (docs/faults.md).")]
 RetriesOpt = Annotated[int, typer.Option("--retries", help="Keystroke-feedback presses per arm after a wrong or empty reference press (0: the paper's single attempt).")]
 
 
@@ -89,12 +178,13 @@ class RobotLink:
             raise InputError("--robot thormang3 needs --key-device (the keyboard's /dev/input/eventN) or --key-topic")
 
 
-def _open_driver(robot: str, kb: Keyboard, seed: int, yaw: float, gui: bool, link: RobotLink, randomize: bool = False):
+def _open_driver(robot: str, kb: Keyboard, seed: int, yaw: float, gui: bool, link: RobotLink, randomize: bool = False,
+                 faults=(), count: str = "characters"):
     """(driver, ground truth or None). The real robot has no ground truth: its errors are null."""
     link.check(robot)
     if robot == "sim":
         from .drivers.sim import open_sim
-        driver, truth = open_sim(kb, seed, yaw, gui, randomize)
+        driver, truth = open_sim(kb, seed, yaw, gui, randomize, faults, count)
     else:
         driver, truth = _open_thormang3(kb, link), None
     driver.speed_scale = link.speed_scale
@@ -126,6 +216,7 @@ def _keyboard(name: str | None, path: Path | None) -> Keyboard:
         raise InputError("give --keyboard or --keyboard-file, not both")
     kb = load_keyboard(path) if path else builtin_keyboard(name or "A")
     reference_keys(kb)          # a layout without 'A' or 'L' cannot be calibrated
+    check_reach(kb)             # nor one with keys the arms cannot reach
     return kb
 
 
@@ -209,11 +300,12 @@ def _attach(recorder, driver, view: str, caption=None) -> None:
 
 
 @contextmanager
-def _session(robot, kb, seed, yaw_range, gui, link, record, view, caption=None, randomize=False):
+def _session(robot, kb, seed, yaw_range, gui, link, record, view, caption=None, randomize=False, faults=(),
+             count="characters"):
     """An opened driver (and ground truth, None on the real robot) with the video recorder attached;
     both are closed however the job ends."""
     rec = _recorder(record, view)
-    driver, truth = _open_driver(robot, kb, seed, yaw_range, gui, link, randomize)
+    driver, truth = _open_driver(robot, kb, seed, yaw_range, gui, link, randomize, faults, count)
     try:
         _attach(rec, driver, view, caption)
         yield driver, truth
@@ -280,7 +372,7 @@ def calibrate_cmd(keyboard: KeyboardOpt = None, keyboard_file: KeyboardFileOpt =
              key_topic: KeyTopicOpt = None, speed_scale: SpeedOpt = 1.0, dry_run_mm: DryRunOpt = None,
                   detector: DetectorOpt = None, randomize: RandomizeOpt = False,
                   camera_calibration: CameraCalOpt = True, closed_loop: ClosedLoopOpt = True,
-                  retries: RetriesOpt = 2) -> None:
+                  retries: RetriesOpt = 2, fault: FaultOpt = None) -> None:
     """Measure the camera and the table, find the keyboard, press 'A' (left arm) and 'L' (right arm), fit the key frame."""
     from .policies import get_policy
     from .scoring import frame_error, press_errors_mm
@@ -290,17 +382,32 @@ def calibrate_cmd(keyboard: KeyboardOpt = None, keyboard_file: KeyboardFileOpt =
     _check_retries(retries)
     detector = detector or pol.detector
     _check_detector(detector)
+    faults = _faults(fault, kb, robot)
+    interrupted, arms = None, None
     with _session(robot, kb, seed, yaw_range, gui,
                   RobotLink(ros_master, key_device, key_topic, speed_scale, dry_run_mm), record, view,
-                  randomize=randomize) as (driver, truth):
-        cal, stopped = _try_calibrate(driver, kb, pol, detector, camera_calibration, closed_loop, retries)
+                  randomize=randomize, faults=faults, count="keystrokes") as (driver, truth), \
+            _signals_stop_the_job(driver):
+        injected = truth.faults if truth is not None else None
+        try:
+            if injected is not None:
+                injected.reached(0)
+            cal, stopped = _try_calibrate(driver, kb, pol, detector, camera_calibration, closed_loop, retries)
+        except Interrupted as e:
+            interrupted, cal, stopped = e, None, f"interrupted by {e.name}"
+            arms = _lift_and_go_home(driver)
         camera = _camera_payload(cal.camera, driver, truth) if cal is not None else None
         link = _link_stats(driver)
+        extra = {"faults": injected.report() if injected is not None else [], "recovered": list(driver.incidents),
+                 "safety": driver.safety.summary()}
     if cal is None:
         _emit(as_json, {"success": False, "success_after_retries": False, "pressed": {"left": None, "right": None},
                         "error_mm": {"left": None, "right": None}, "frame_error": {"mm": None, "deg": None},
                         "policy": pol.name, "detector": detector, "keyboard": kb.name, "seed": seed,
-                        **link, "stopped": stopped})
+                        **link, **extra, "stopped": stopped, **({"arms": arms} if arms else {})})
+        if interrupted is not None:
+            err.print(f"stopped early: {stopped}; arms {arms}", markup=False, highlight=False)
+            raise ExitWith(128 + interrupted.signum)
         raise JobFailed(stopped)
     scored = truth is not None
     payload = {"success": cal.success, "success_after_retries": cal.success_after_retries,
@@ -309,7 +416,7 @@ def calibrate_cmd(keyboard: KeyboardOpt = None, keyboard_file: KeyboardFileOpt =
                "frame_error": frame_error(cal, truth, kb) if scored else {"mm": None, "deg": None},
                "policy": pol.name, "detector": detector, "closed_loop": closed_loop, "camera": camera,
                "table_z_m": round(cal.table_z, 5), "keyboard": kb.name, "seed": seed,
-               "sim_seconds": round(cal.sim_seconds, 3), **link}
+               "sim_seconds": round(cal.sim_seconds, 3), **link, **extra}
     _emit(as_json, payload)
     if not as_json:
         t = Table(title=f"calibration on {kb.name}, seed {seed}, policy {pol.name}, detector {detector}")
@@ -342,7 +449,8 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
              escapes: Annotated[bool, typer.Option("--escapes", help="Read \\n, \\t and \\\\ in TEXT as newline, tab, backslash.")] = False,
              detector: DetectorOpt = None, randomize: RandomizeOpt = False,
              camera_calibration: CameraCalOpt = True, closed_loop: ClosedLoopOpt = True,
-             retries: RetriesOpt = 2) -> None:
+             retries: RetriesOpt = 2, fault: FaultOpt = None,
+             continue_from: Annotated[Optional[str], typer.Option("--continue", help="What the computer's text already shows (the \"typed\" of a run that stopped): typing goes on from there.")] = None) -> None:
     """Calibrate, then type TEXT, checking every keystroke; reports what the computer received."""
     from .drivers.base import DriverError
     from .editor import Editor
@@ -355,42 +463,71 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
         text = text.replace("\\\\", "\0").replace("\\n", "\n").replace("\\t", "\t").replace("\0", "\\")
     if not text:
         raise InputError("nothing to type: TEXT is empty")
+    if len(text) > MAX_TEXT_CHARS:
+        raise InputError(f"TEXT is {len(text)} characters long; typist types at most {MAX_TEXT_CHARS} in one run "
+                         "(split it, and use --continue)")
     kb = _keyboard(keyboard, keyboard_file)
     plan_strokes(kb, text)              # characters the keyboard cannot type: error before moving
+    already = continue_from or ""
+    if len(already) > len(text) or any(ord(c) < 32 and c not in "\n\t" for c in already):
+        raise InputError("--continue must be what the computer shows of TEXT so far (no longer than TEXT, "
+                         "no control characters)")
     pol = get_policy(policy)
     _check_yaw(yaw_range)
     _check_retries(retries)
     detector = detector or pol.detector
     _check_detector(detector)
-    editor = Editor(kb)
-    writer, report = None, None
+    faults = _faults(fault, kb, robot, len(text))
+    editor = Editor(kb, already)
+    writer, report, cal, arms = None, None, None, None
+    stopped, interrupted = None, None
     start_wall = time.perf_counter()
     with _session(robot, kb, seed, yaw_range, gui,
                   RobotLink(ros_master, key_device, key_topic, speed_scale, dry_run_mm), record, view,
-                  caption=lambda: editor.text, randomize=randomize) as (driver, truth):
-        cal, stopped = _try_calibrate(driver, kb, pol, detector, camera_calibration, closed_loop, retries)
-        if cal is not None:
-            editor.feed(cal.events)
-            if cal.frame is None:
-                stopped = f"calibration failed: {cal.reason}"
+                  caption=lambda: editor.text, randomize=randomize, faults=faults) as (driver, truth), \
+            _signals_stop_the_job(driver):
+        injected = truth.faults if truth is not None else None
         typing_from = len(driver.key_log)
-        if stopped is None:
-            writer = Typewriter(driver, kb, cal.frame, editor)
-            with Progress(TextColumn("typing"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                          console=err, transient=True, disable=_quiet(as_json)) as progress:
-                task = progress.add_task("typing", total=len(text))
-                try:
-                    report = writer.type_text(text, progress=lambda typed: progress.update(
-                        task, completed=len(typed) if text.startswith(typed) else 0))
-                except KeyboardInterrupt:
-                    stopped = "interrupted"
-                except (TypingAborted, IKError, DriverError) as e:
-                    stopped = str(e)
-            if report is None:      # what the computer got is the keyboard's whole report, including keys
-                driver.final_keystrokes()           # a press saw just before the fault stopped it
-                editor = Editor(kb)
-                editor.feed((cal.events if cal is not None else []) + driver.key_log[typing_from:])
+        try:
+            if injected is not None:
+                injected.reached(0)
+            cal, stopped = _try_calibrate(driver, kb, pol, detector, camera_calibration, closed_loop, retries)
+            if cal is not None:
+                editor.feed(cal.events)
+                if cal.frame is None:
+                    stopped = f"calibration failed: {cal.reason}"
+            typing_from = len(driver.key_log)
+            if stopped is None:
+                writer = Typewriter(driver, kb, cal.frame, editor, keep=len(already))
+                # One line on stderr (with --json too: a log, not output) saying the typing has begun.
+                err.print(f"calibrated; typing {len(text) - len(already)} characters", highlight=False)
+
+                def progress(typed: str) -> None:
+                    right = text.startswith(typed)
+                    bar.update(task, completed=len(typed) if right else 0)
+                    if right and injected is not None:
+                        injected.reached(len(typed))
+                with Progress(TextColumn("typing"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                              console=err, transient=True, disable=_quiet(as_json)) as bar:
+                    task = bar.add_task("typing", total=len(text))
+                    try:
+                        report = writer.type_text(text, progress=progress)
+                    except (TypingAborted, IKError, DriverError) as e:
+                        stopped = str(e)
+        except Interrupted as e:
+            interrupted, stopped = e, f"interrupted by {e.name}"
+        if report is None:      # what the computer got is the keyboard's whole report, including keys
+            try:                # a press saw just before the fault stopped it
+                driver.final_keystrokes()
+            except (DriverError, KeyboardInterrupt):
+                pass
+            editor = Editor(kb, already)
+            editor.feed((cal.events if cal is not None else []) + driver.key_log[typing_from:])
+        if interrupted is not None:
+            arms = _lift_and_go_home(driver)
         link = _link_stats(driver)
+        extra = {"faults": injected.report() if injected is not None else [], "recovered": list(driver.incidents),
+                 "safety": driver.safety.summary()}
     # Calibration as it went: the paper's first-press success, and the presses keystroke feedback added.
     reference = {"policy": pol.name, "reference_success": bool(cal is not None and cal.success),
                  "retries": len(cal.retries) if cal is not None else 0}
@@ -398,22 +535,30 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
         payload = {"text": text, "typed": editor.text, "exact": False, "keystrokes": editor.keystrokes,
                    "wrong_keystrokes": writer.wrong if writer else 0,
                    "corrections": writer.corrections if writer else 0, "sim_seconds": None,
-                   "wpm": None, "keyboard": kb.name, "seed": seed, **reference, **link, "stopped": stopped}
+                   "wpm": None, "keyboard": kb.name, "seed": seed, **reference, **link, **extra, "stopped": stopped}
+        if arms is not None:
+            payload["arms"] = arms
     else:
         payload = {"text": text, "typed": report.typed, "exact": report.exact, "keystrokes": report.keystrokes,
                    "wrong_keystrokes": report.wrong_keystrokes, "corrections": report.corrections,
                    "sim_seconds": round(report.sim_seconds, 3), "wpm": round(report.wpm, 1),
-                   "keyboard": kb.name, "seed": seed, **reference, **link}
+                   "keyboard": kb.name, "seed": seed, **reference, **link, **extra}
     _emit(as_json, payload)
     if not as_json:
-        out.print(f"typed: {payload['typed']!r}")
+        out.print(f"typed: {payload['typed']!r}", markup=False, highlight=False, soft_wrap=True)
+        for r in payload["recovered"]:
+            times = f" ({r['times']} times)" if r["times"] > 1 else ""
+            out.print(f"  noticed at {r['sim_time_s']:.2f} s: {r['what']}{times}", markup=False, highlight=False,
+                      soft_wrap=True)
         if report is not None:
             out.print(f"{'[green]exact[/]' if report.exact else '[red]not exact[/]'}: {report.keystrokes} keystrokes, "
                       f"{report.wrong_keystrokes} wrong, {report.corrections} corrected; "
                       f"{report.sim_seconds:.2f} s simulated = {report.wpm:.1f} WPM "
                       f"(wall {time.perf_counter() - start_wall:.1f} s){'; video: ' + str(record) if record else ''}")
         else:
-            out.print(f"[red]stopped early[/]: {stopped}")
+            out.print(f"[red]stopped early[/]: {stopped}" + (f"; arms {arms}" if arms else ""))
+    if interrupted is not None:
+        raise ExitWith(128 + interrupted.signum)
     if report is None or not report.exact:
         raise JobFailed("")
 
@@ -429,7 +574,8 @@ def bench_cmd(keyboard: Annotated[Optional[list[str]], typer.Option("--keyboard"
               randomize: RandomizeOpt = False,
               camera_calibration: Annotated[Optional[list[str]], typer.Option("--camera-calibration", help="on (default) or off: self-calibrate the camera in every trial, or trust its drawing (repeatable: a row for each).")] = None,
               closed_loop: Annotated[Optional[list[str]], typer.Option("--closed-loop", help="on (default) or off: aim the reference presses by the fingertip the camera sees (repeatable).")] = None,
-              chart: Annotated[Optional[Path], typer.Option("--chart", help="Write a bar chart of success per keyboard and policy (FILE.png, like the paper's Fig. 8).")] = None) -> None:
+              chart: Annotated[Optional[Path], typer.Option("--chart", help="Write a bar chart of success per keyboard and policy (FILE.png, like the paper's Fig. 8).")] = None,
+              fault: FaultOpt = None) -> None:
     """Calibration success rate and press error per keyboard and policy (trial i uses seed + i)."""
     from .bench import PAPER, bench_chart, bench_row, comparison_table, rows_table
     from .policies import LEARNED, SCRIPTED, get_policy
@@ -442,6 +588,8 @@ def bench_cmd(keyboard: Annotated[Optional[list[str]], typer.Option("--keyboard"
     kbs += [(str(p), load_keyboard(p)) for p in (keyboard_file or [])]
     for _, kb in kbs:
         reference_keys(kb)
+        check_reach(kb)
+        _faults(fault, kb, "sim")          # every spec valid for every keyboard, before any trial runs
     if chart is not None and chart.suffix.lower() != ".png":
         raise InputError(f"--chart must name a .png file, not {chart}")
     policies = [get_policy(p).name for p in (policy or [*LEARNED, *SCRIPTED])]
@@ -469,10 +617,12 @@ def bench_cmd(keyboard: Annotated[Optional[list[str]], typer.Option("--keyboard"
                 det = det or get_policy(pol).detector
                 progress.update(task, description=f"{label} / {pol} / {det}")
                 rows.append(bench_row(kb, label, pol, trials, seed, yaw_range, on_trial=lambda: progress.advance(task),
-                                      pool=pool, detector=det, randomize=randomize, camera=cam, closed_loop=loop))
+                                      pool=pool, detector=det, randomize=randomize, camera=cam, closed_loop=loop,
+                                      faults=tuple(fault or ())))
     total = time.perf_counter() - start
     payload = {"rows": [r.as_dict() for r in rows], "seed": seed, "trials": trials, "yaw_range_deg": yaw_range,
-               "randomize": randomize, "jobs": jobs, "seconds": round(total, 2), "paper": PAPER}
+               "randomize": randomize, "faults": list(fault or []), "jobs": jobs, "seconds": round(total, 2),
+               "paper": PAPER}
     if chart is not None:
         bench_chart(payload["rows"], chart, title=f"{trials} trials per bar, seeds {seed}..{seed + trials - 1}"
                     f"{', randomised looks' if randomize else ''}")
@@ -728,11 +878,15 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     except typer.Exit as e:
         return e.exit_code
+    except ExitWith as e:
+        return e.code
     except UsageError as e:
         return fail(2, e.format_message().replace("\n", " "))
     except ClickException as e:
         return fail(2, e.format_message().replace("\n", " "))
-    except (typer.Abort, KeyboardInterrupt):
+    except KeyboardInterrupt:           # Ctrl-C before a job began (nothing had moved)
+        return fail(130, "interrupted")
+    except typer.Abort:
         return fail(1, "interrupted")
     except (InputError, KeyboardError, TypingError, PolicyError, KeyFrameError, ModelFileError) as e:
         return fail(2, str(e))

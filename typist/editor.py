@@ -11,9 +11,11 @@ from .keyboard import Keyboard
 
 
 class Editor:
-    def __init__(self, keyboard: Keyboard):
+    def __init__(self, keyboard: Keyboard, text: str = ""):
+        """`text`: what the editor already shows (a text being continued)."""
         self.keyboard = keyboard
-        self.chars: list[str] = []
+        self.chars: list[str] = list(text)
+        self.low_water = len(self.chars)     # the shortest the text has been since a reader last reset this
         self.shift_down: set[int] = set()
         self.keystrokes = 0            # key-down events seen
 
@@ -39,6 +41,7 @@ class Editor:
             if key.name == "backspace":
                 if self.chars:
                     self.chars.pop()
+                    self.low_water = min(self.low_water, len(self.chars))
                 continue
             ch = key.shifted if self.shifted else key.unshifted
             if ch is None and self.shifted:

@@ -153,6 +153,19 @@ class Keyboard:
         except KeyError:
             raise KeyboardError(f"{self.name} cannot type {ch!r}") from None
 
+    def keys_for_char(self, ch: str) -> list[tuple[Key, bool]]:
+        """Every (key, needs_shift) that types ``ch``, the best first (as `key_for_char`)."""
+        return self._char_ways.get(ch, [])
+
+    @cached_property
+    def _char_ways(self) -> dict[str, list[tuple[Key, bool]]]:
+        ways: dict[str, list[tuple[Key, bool]]] = {}
+        for key in self.keys:
+            for ch, shift in ((key.unshifted, False), (key.shifted, True)):
+                if ch is not None:
+                    ways.setdefault(ch, []).append((key, shift))
+        return {ch: sorted(w, key=lambda kw: (kw[1], self._distance(kw[0]))) for ch, w in ways.items()}
+
     def unsupported_chars(self, text: str) -> list[str]:
         """Distinct characters of ``text`` this keyboard cannot type, in order of first appearance."""
         return [ch for ch in dict.fromkeys(text) if ch not in self._char_map]
@@ -174,7 +187,29 @@ def reference_keys(kb: Keyboard) -> tuple[Key, Key]:
     for name in ("a", "l"):
         if not kb.named(name):
             raise KeyboardError(f"{kb.name} has no {name.upper()!r} key, needed for calibration")
+        if len(kb.named(name)) > 1:
+            raise KeyboardError(f"{kb.name} has {len(kb.named(name))} {name.upper()!r} keys: calibration needs "
+                                "exactly one (the key frame is fixed by which key registered)")
     return kb.find("a"), kb.find("l")
+
+
+# How far from the middle of 'A'-'L' the arms are known to reach every key (tests/test_reach.py checks
+# every built-in key, up to 310 mm to the side and 67 mm ahead or behind, at the corners of the poses).
+REACH_SIDEWAYS_MM = 320.0
+REACH_DEPTH_MM = 90.0
+
+
+def check_reach(kb: Keyboard) -> None:
+    """Refuse a keyboard with keys beyond the arms' tested reach (before anything moves)."""
+    a, l = reference_keys(kb)
+    mid = (np.array(a.center) + np.array(l.center)) / 2
+    for key in kb.keys:
+        dx, dy = np.abs(np.subtract(key.center, mid))
+        if dx > REACH_SIDEWAYS_MM or dy > REACH_DEPTH_MM:
+            raise KeyboardError(
+                f"{kb.name}: key {key.name!r} lies {dx:.0f} mm to the side and {dy:.0f} mm ahead/behind of the "
+                f"home row's middle; the arms reach keys up to {REACH_SIDEWAYS_MM:g} mm to the side and "
+                f"{REACH_DEPTH_MM:g} mm ahead or behind")
 
 
 def keyboard_to_base_xy(xy_mm, x: float, y: float, yaw: float) -> np.ndarray:
@@ -200,8 +235,15 @@ def builtin_keyboard(name: str) -> Keyboard:
     raise KeyboardError(f"unknown keyboard {name!r}; built-in keyboards: {', '.join(BUILTIN_NAMES)}")
 
 
+MAX_FILE_BYTES = 2_000_000     # KLE presets are a few kB to 100 kB
+MAX_KEYS = 500
+
+
 def _load(path: Path, source: str) -> Keyboard:
     try:
+        if path.is_file() and path.stat().st_size > MAX_FILE_BYTES:
+            raise KeyboardError(f"{source}: the keyboard file is {path.stat().st_size / 1e6:.1f} MB; a keyboard "
+                                f"layout is at most {MAX_FILE_BYTES / 1e6:g} MB")
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise KeyboardError(f"keyboard file not found: {path}") from None
@@ -213,6 +255,8 @@ def _load(path: Path, source: str) -> Keyboard:
     except json.JSONDecodeError as err:
         where = f"line {err.lineno}, column {err.colno}"
         raise KeyboardError(f"{source}: malformed JSON at {where}: {err.msg}") from None
+    except RecursionError:
+        raise KeyboardError(f"{source}: the JSON is nested too deeply to be a keyboard layout") from None
     return _build(data, source, path.stem)
 
 
@@ -244,6 +288,9 @@ def _build(data: Any, source: str, default_name: str) -> Keyboard:
     if "backcolor" in meta:
         case_color = _colour(meta["backcolor"], f"{source}: metadata 'backcolor'")
     keys = _layout(rows, pitch, source)
+    if len(keys) > MAX_KEYS:
+        raise KeyboardError(f"{source}: {len(keys)} keys; a keyboard has at most {MAX_KEYS}")
+    _check_overlaps(keys, source)
     xmin, ymin, xmax, ymax = _bounds(keys)
     field = (xmax - xmin, ymax - ymin)
     case = m.pair("case_mm", (field[0] + 2 * _CASE_MARGIN_MM, field[1] + 2 * _CASE_MARGIN_MM), positive=True)
@@ -255,6 +302,25 @@ def _build(data: Any, source: str, default_name: str) -> Keyboard:
     shift = (offset[0] - (xmin + xmax) / 2, offset[1] - (ymin + ymax) / 2)
     return Keyboard(name, tuple(_finish(keys, shift, pitch[0])), pitch, case, travel, actuation, hysteresis,
                     keycap, height, source, case_color)
+
+
+def _check_overlaps(keys: list[Key], source: str) -> None:
+    """Refuse keys lying on top of each other (a press could not say which one it hit). Keys are
+    compared by their main rectangles, unrotated ones only; touching edges are fine."""
+    flat = [k for k in keys if abs(k.angle_deg) < 1e-9]
+    if len(flat) < 2:
+        return
+    c = np.array([k.center for k in flat])
+    h = np.array([k.size for k in flat]) / 2
+    gap_x = np.abs(c[:, None, 0] - c[None, :, 0]) - (h[:, None, 0] + h[None, :, 0])
+    gap_y = np.abs(c[:, None, 1] - c[None, :, 1]) - (h[:, None, 1] + h[None, :, 1])
+    overlap = (gap_x < -1.0) & (gap_y < -1.0)          # more than 1 mm into each other both ways
+    np.fill_diagonal(overlap, False)
+    if overlap.any():
+        i, j = map(int, np.argwhere(overlap)[0])
+        raise KeyboardError(f"{source}: keys {flat[i].legend.splitlines()[0] if flat[i].legend else flat[i].name!r} "
+                            f"and {flat[j].legend.splitlines()[0] if flat[j].legend else flat[j].name!r} lie on top "
+                            "of each other")
 
 
 def _colour(value: Any, where: str) -> tuple[float, float, float, float]:

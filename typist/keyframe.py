@@ -27,6 +27,8 @@ from .keyboard import Key, Keyboard, keyboard_to_base_xy
 
 FOOTPRINT_MARGIN_MM = 1.5     # a press this close to a key's edge counts as outside it
 PRIOR_WEIGHT = 0.02            # pull towards the reference fit, per mm of offset
+WINDOW = 48                    # presses the refit uses: the newest ones
+MOVED_MM = 4.0                 # a press the best fit leaves this far outside its key: the keyboard moved
 ARM_ERROR_MM = 4.0             # how far forward kinematics may put a press point (joint zero offsets)
 
 
@@ -43,7 +45,8 @@ class KeyFrame:
     top_z: float                # key tops at rest, base frame (m)
     pairs: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)   # (keyboard mm, base xy m)
     keys: list[Key] = field(default_factory=list)
-    prior: tuple[float, float, float] | None = None      # the reference fit
+    prior: tuple[float, float, float] | None = None      # the reference fit (or the last re-location)
+    relocations: list[dict] = field(default_factory=list)   # each time the keyboard was found to have moved
 
     def to_base(self, xy_mm) -> np.ndarray:
         """Keyboard-frame point(s) in mm -> base-frame xy in m."""
@@ -60,35 +63,52 @@ class KeyFrame:
         return np.array([*self.to_base(key.center)[0], self.top_z + hover])
 
     def add(self, key: Key, tip_xy: np.ndarray) -> None:
-        """Record a registered keystroke (the key and where the fingertip was) and refit."""
+        """Record a registered keystroke (the key and where the fingertip was) and refit. A press the
+        refit leaves well outside its key says the keyboard itself moved (a bumped desk): the frame is
+        then re-located from that press on (see `relocations`)."""
         self.pairs.append((np.asarray(key.center, float), np.asarray(tip_xy, float)[:2]))
         self.keys.append(key)
+        if len(self.pairs) > WINDOW:        # the newest presses say where the keyboard is now; a bounded
+            del self.pairs[0], self.keys[0]     # window keeps each refit's cost flat over a long text
         if len(self.pairs) == 2 and self.prior is None:
             self.x, self.y, self.yaw = _fit([k for k, _ in self.pairs], [b for _, b in self.pairs])
             self.prior = (self.x, self.y, self.yaw)
         elif self.prior is not None:
             self._refit()
+            off = float(np.linalg.norm(self.outside_mm()[-1]))
+            if off > MOVED_MM:
+                self._relocate(key, np.asarray(tip_xy, float)[:2], off)
+
+    def _relocate(self, key: Key, tip: np.ndarray, off_mm: float) -> None:
+        """Start again from the newest press: the keyboard shifted so that its key's centre is under
+        that press (within half a key of the truth); later presses refine it, turn included."""
+        before = np.array([self.x, self.y])
+        rotated = self.to_base(key.center)[0] - before     # the key's centre relative to the origin
+        self.x, self.y = (float(v) for v in tip - rotated)
+        self.prior = (self.x, self.y, self.yaw)
+        self.pairs, self.keys = self.pairs[-1:], self.keys[-1:]
+        self.relocations.append({"outside_mm": round(off_mm, 1),
+                                 "moved_mm": round(float(np.linalg.norm(np.array([self.x, self.y]) - before)) * 1000, 1)})
 
     def outside_mm(self, params=None) -> np.ndarray:
         """For each press, the vector (mm, keyboard frame) from the footprint of the key it registered
         (shrunk by a margin) to the press point: zero when the frame explains the press."""
         frame = self if params is None else KeyFrame(*params, self.top_z)
         tips = frame.to_keyboard(np.array([b for _, b in self.pairs]))
-        out = []
-        for key, u in zip(self.keys, tips):
-            a = math.radians(key.angle_deg)
-            c, s = math.cos(a), math.sin(a)
-            d = u - np.asarray(key.center)
-            local = np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1]])
-            half = np.maximum(np.asarray(key.size) / 2 - FOOTPRINT_MARGIN_MM, 0.5)
-            r = local - np.clip(local, -half, half)
-            out.append([c * r[0] - s * r[1], s * r[0] + c * r[1]])
-        return np.array(out)
+        centre = np.array([k.center for k in self.keys], float)
+        a = np.radians([k.angle_deg for k in self.keys])
+        c, s = np.cos(a), np.sin(a)
+        half = np.maximum(np.array([k.size for k in self.keys], float) / 2 - FOOTPRINT_MARGIN_MM, 0.5)
+        d = tips - centre
+        local = np.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]], axis=1)
+        r = local - np.clip(local, -half, half)
+        return np.stack([c * r[:, 0] - s * r[:, 1], s * r[:, 0] + c * r[:, 1]], axis=1)
 
     def _refit(self) -> None:
         prior = np.array(self.prior)
         params = np.array([self.x, self.y, self.yaw])
         scale = np.array([1000.0, 1000.0, 150.0]) * PRIOR_WEIGHT   # m, m, rad -> comparable mm
+
         def residual(p):
             return np.concatenate([self.outside_mm(p).ravel(), (p - prior) * scale])
         for _ in range(10):       # Gauss-Newton, numerical Jacobian (3 parameters)

@@ -19,6 +19,16 @@ class VideoRecorder:
             raise ValueError(f"--record needs a .mp4 file name, not '{self.path.name}'")
         if not self.path.parent.exists():
             raise ValueError(f"--record: the folder '{self.path.parent}' does not exist")
+        if self.path.is_dir():
+            raise ValueError(f"--record: '{self.path}' is a folder")
+        try:        # find out now, not after the run, that the video cannot be written there
+            existed = self.path.exists()
+            with open(self.path, "ab"):
+                pass
+            if not existed:
+                self.path.unlink()
+        except OSError as e:
+            raise ValueError(f"--record: cannot write '{self.path}' ({e.strerror or e})") from None
         self.render, self.period, self.caption = render, 1.0 / fps, caption
         self.fps = fps
         self.writer = None

@@ -9,7 +9,6 @@ wrong, refines the key frame.
 """
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -24,6 +23,9 @@ from .motion import HOVER_M, move_tips, other, press_once, wait_retracted
 MIN_HAND_GAP_MM = 90.0     # fingertips of the two arms stay at least this far apart along the rows
 PLAUSIBLE_MARGIN_MM = 15.0 # a registered key this far beyond the fingertip was not pressed by it
 MAX_TRIES_PER_CHAR = 4
+DEAD_AFTER = 2             # presses on a key that register nothing at all before it counts as dead
+KEY_BOTTOM_TOL_M = 0.002   # a finger that stopped this close to a pressed key's bottom pressed a key
+STUCK_S = 0.5              # a key the robot is not holding that stays down this long is stuck
 
 
 class TypingError(ValueError):
@@ -55,6 +57,7 @@ class TypingReport:
     corrections: int
     sim_seconds: float
     events: list[KeyEvent] = field(default_factory=list)
+    start_at: int = 0          # characters of the text already there when this run began (--continue)
 
     @property
     def exact(self) -> bool:
@@ -62,7 +65,7 @@ class TypingReport:
 
     @property
     def wpm(self) -> float:
-        return (len(self.text) / 5) / (self.sim_seconds / 60) if self.sim_seconds > 0 else 0.0
+        return ((len(self.text) - self.start_at) / 5) / (self.sim_seconds / 60) if self.sim_seconds > 0 else 0.0
 
 
 def split_x(keyboard: Keyboard) -> float:
@@ -77,33 +80,52 @@ def arm_for(keyboard: Keyboard, key: Key) -> str:
     return "left" if key.center[0] <= split_x(keyboard) + 1e-3 else "right"
 
 
-def plan_strokes(keyboard: Keyboard, text: str) -> list[Stroke]:
-    """Key, arm and Shift for every character; raises TypingError before anything moves."""
+def plan_strokes(keyboard: Keyboard, text: str, avoid: frozenset[int] = frozenset()) -> list[Stroke]:
+    """Key, arm and Shift for every character; raises TypingError before anything moves. Keys in
+    `avoid` (found dead while typing) are replaced by another way to type the character where the
+    layout has one (the numpad's digits, the other Shift)."""
     missing = keyboard.unsupported_chars(text)
     if missing:
         shown = ", ".join(repr(c) for c in missing)
         raise TypingError(f"the keyboard '{keyboard.name}' cannot type {shown}")
-    shifts = sorted(keyboard.named("shift"), key=lambda k: k.center[0])
-    strokes = []
-    for ch in text:
-        key, needs_shift = keyboard.key_for_char(ch)
-        arm = arm_for(keyboard, key)
-        shift = None
-        if needs_shift:
-            side = [s for s in shifts if arm_for(keyboard, s) == other(arm)]
-            if not side:
-                raise TypingError(f"{ch!r} needs a Shift key on the {other(arm)} arm's side of '{keyboard.name}'")
-            shift = side[0] if other(arm) == "left" else side[-1]
-        strokes.append(Stroke(ch, key, arm, shift))
-    return strokes
+    shifts = sorted((k for k in keyboard.named("shift") if k.index not in avoid), key=lambda k: k.center[0])
+    cache: dict[str, Stroke] = {}
+    for ch in dict.fromkeys(text):
+        ways = []
+        for key, needs_shift in keyboard.keys_for_char(ch):
+            if key.index in avoid:
+                continue
+            arm = arm_for(keyboard, key)
+            shift = None
+            if needs_shift:
+                side = [s for s in shifts if arm_for(keyboard, s) == other(arm)]
+                if not side:
+                    continue
+                shift = side[0] if other(arm) == "left" else side[-1]
+            ways.append(Stroke(ch, key, arm, shift))
+        if not ways:
+            dead = [k.name for k, _ in keyboard.keys_for_char(ch) if k.index in avoid]
+            why = f" (the '{dead[0]}' key does not register)" if dead else ""
+            raise TypingError(f"{ch!r} needs a Shift key on the other arm's side of '{keyboard.name}'{why}"
+                              if not dead else f"no working key types {ch!r} on '{keyboard.name}'{why}")
+        cache[ch] = ways[0]
+    return [cache[ch] for ch in text]
 
 
 class Typewriter:
     """Types text through a driver, given a calibrated key frame."""
 
-    def __init__(self, driver: Driver, keyboard: Keyboard, frame: KeyFrame, editor: Editor | None = None):
+    def __init__(self, driver: Driver, keyboard: Keyboard, frame: KeyFrame, editor: Editor | None = None,
+                 keep: int = 0):
+        """`keep`: how many characters of the editor's text were there before calibration typed its
+        'a' and 'l' (a text being continued); calibration's keystrokes are erased back to there."""
         self.driver, self.keyboard, self.frame = driver, keyboard, frame
         self.editor = editor or Editor(keyboard)
+        self.keep = keep
+        self.avoid: set[int] = set()            # keys found dead
+        self._silent: dict[int, int] = {}       # key index -> presses in a row that registered nothing
+        self._down_since: dict[int, float] = {}  # keys down now (by the keyboard's report), since when
+        self._right = 0                          # the typed text is right up to here (see _right_now)
         self.holding: dict[str, Key | None] = {"left": None, "right": None}
         self.tips: dict[str, np.ndarray] = {}      # where each arm's tip is meant to be (hover)
         self.wrong = 0
@@ -137,6 +159,9 @@ class Typewriter:
         return downs + [e for e in result.other_events if e.down and e.key_index not in held
                         and all(e.key_index != d.key_index for d in downs)]
 
+    def note(self, what: str) -> None:
+        self.driver.note(what)
+
     def _learn(self, downs: list[KeyEvent], tip: np.ndarray | None) -> None:
         """Refine the key frame with the keys a press registered, each if that fingertip could have
         pressed it: a key the frame puts far from the fingertip went down for another reason and says
@@ -147,12 +172,56 @@ class Typewriter:
             key = self.keyboard.keys[event.key_index]
             reach = max(key.size) / 2 + PLAUSIBLE_MARGIN_MM
             if np.linalg.norm(self.frame.to_base(key.center)[0] - tip[:2]) * 1000 <= reach:
+                moved = len(self.frame.relocations)
                 self.frame.add(key, tip)
+                if len(self.frame.relocations) > moved:
+                    r = self.frame.relocations[-1]
+                    self.note(f"the keyboard moved: a press on '{key.name}' landed {r['outside_mm']} mm outside it; "
+                              f"re-located the keyboard from the keys hit ({r['moved_mm']} mm)")
 
     # -- events ---------------------------------------------------------------------------------
     def _take(self, events: list[KeyEvent]) -> None:
         self.events += events
         self.editor.feed(events)
+        for ev in events:
+            if ev.down:
+                self._down_since.setdefault(ev.key_index, ev.time)
+            else:
+                self._down_since.pop(ev.key_index, None)
+
+    def _heard(self, key: Key, result) -> None:
+        """What a press of `key` says about the keyboard itself: a press that registered nothing at all
+        (a lost keystroke, or a dead switch when it happens again), or one key registered twice."""
+        if result.event is None and not any(e.down for e in result.other_events):
+            bottom = self.frame.top_z - self.keyboard.travel_mm / 1000
+            if result.stall_tip is None or abs(result.stall_tip[2] - bottom) > KEY_BOTTOM_TOL_M:
+                self.note(f"a press for '{key.name}' found no key there (it stopped "
+                          f"{'nowhere' if result.stall_tip is None else f'{(bottom - result.stall_tip[2]) * 1000:.1f} mm below a key bottom'})")
+                return
+            self._silent[key.index] = self._silent.get(key.index, 0) + 1
+            if self._silent[key.index] >= DEAD_AFTER:
+                self.avoid.add(key.index)
+                self.note(f"the '{key.name}' key registered nothing in {DEAD_AFTER} presses: a dead key, avoided")
+            else:
+                self.note(f"a press on '{key.name}' registered nothing (a lost keystroke?); pressing again")
+            return
+        self._silent[key.index] = 0
+        downs = [e.key_index for e in result.events if e.down]
+        if downs.count(key.index) > 1:
+            self.note(f"one press on '{key.name}' registered {downs.count(key.index)} times (a chattering "
+                      "switch?); the extra characters are erased")
+
+    def _check_stuck(self) -> None:
+        """A key that stays down after the finger left it (a jammed switch) makes the computer type on
+        by itself: stop, with the fingers lifted, rather than type into that."""
+        held = {k.index for k in self.holding.values() if k is not None}
+        now = self.driver.time()
+        for index, since in self._down_since.items():
+            if index not in held and now - since > STUCK_S:
+                self._finish()
+                name = self.keyboard.keys[index].name
+                raise TypingAborted(f"the '{name}' key stays down after the finger left it (stuck); stopped so that "
+                                    "it types nothing more", self.editor.text)
 
     # -- motions --------------------------------------------------------------------------------
     def _move(self, targets: dict[str, np.ndarray], wait: bool = True) -> None:
@@ -184,6 +253,7 @@ class Typewriter:
         arm = other(arm_pressing)
         result = press_once(self.driver, arm, self.act, hold=True)
         self._take(result.events)
+        self._heard(wanted, result)
         downs = self._pressed_by(result)
         self._learn(downs, result.tip)
         self.wrong += sum(d.key_index != wanted.index for d in downs)
@@ -196,6 +266,7 @@ class Typewriter:
     def _press(self, stroke: Stroke) -> None:
         result = press_once(self.driver, stroke.arm, self.act)
         self._take(result.events)
+        self._heard(stroke.key, result)
         downs = self._pressed_by(result)
         self._learn(downs, result.tip)
         self.wrong += sum(d.key_index != stroke.key.index for d in downs)
@@ -236,49 +307,74 @@ class Typewriter:
         self._press(stroke)
 
     # -- the job ----------------------------------------------------------------------------------
+    def _right_now(self, text: str) -> int:
+        """How much of the typed text is right: the longest prefix it shares with `text`. Kept as it
+        goes (the text only changes at its end), so a long text costs the same per character throughout."""
+        chars = self.editor.chars
+        r = min(self._right, self.editor.low_water)
+        while r < len(chars) and r < len(text) and chars[r] == text[r]:
+            r += 1
+        self._right = r
+        self.editor.low_water = len(chars)
+        return r
+
     def type_text(self, text: str, progress=None) -> TypingReport:
-        strokes = plan_strokes(self.keyboard, text)   # raises before anything moves
+        avoid = frozenset(self.avoid)
+        strokes = plan_strokes(self.keyboard, text, avoid)   # raises before anything moves
         self.tips = self.driver.tip_positions()
         start = self.driver.time()
         last_len = -1
         # What calibration typed ('a', 'l') is erased first, even where the text starts the same way,
         # so every character of the text is typed in the measured time; those Backspaces are not
         # corrections of typing mistakes, and keystrokes count from here.
-        cleaning = bool(self.editor.text)
-        cleaning_budget = len(self.editor.text) + MAX_TRIES_PER_CHAR
+        cleaning = len(self.editor.chars) > self.keep
+        cleaning_budget = len(self.editor.chars) - self.keep + MAX_TRIES_PER_CHAR
+        self._right, self.editor.low_water = 0, 0
+        begun_at = self._right_now(text) if not cleaning else min(self.keep, self._right_now(text))
         # Strokes made while the text is right up to character i: a try at it and, when it comes out
         # wrong, the Backspaces after it. Counted per character for the whole text, so a character that
         # keeps coming out wrong ends the run (a counter reset whenever the text's length changed
         # never tripped: wrong, Backspace, wrong, ... went on for ever).
         strokes_at: dict[int, int] = {}
         keystrokes_before = self.editor.keystrokes
-        while cleaning or self.editor.text != text:
-            typed = self.editor.text
-            if cleaning and not typed:
+        while True:
+            n = len(self.editor.chars)
+            if cleaning and n <= self.keep:
                 cleaning = False
-                continue
-            if len(typed) != last_len:
-                last_len = len(typed)
+            right = self._right_now(text)
+            if not cleaning and right == n == len(text):
+                break
+            if n != last_len:
+                last_len = n
                 if progress:
-                    progress(typed)
-            right = len(os.path.commonprefix([typed, text])) if not cleaning else -1
-            strokes_at[right] = strokes_at.get(right, 0) + 1
-            if cleaning and strokes_at[right] > cleaning_budget or \
-                    not cleaning and strokes_at[right] > 2 * MAX_TRIES_PER_CHAR:
+                    progress(self.editor.text)
+            self._check_stuck()
+            key = -1 if cleaning else right
+            strokes_at[key] = strokes_at.get(key, 0) + 1
+            if cleaning and strokes_at[key] > cleaning_budget or \
+                    not cleaning and strokes_at[key] > 2 * MAX_TRIES_PER_CHAR:
                 self._finish()
                 where = "erasing what calibration typed" if cleaning else f"character {right + 1}"
                 raise TypingAborted(f"gave up after {MAX_TRIES_PER_CHAR} tries at {where}", self.editor.text)
-            if not cleaning and text.startswith(typed):
-                pos = len(typed)
-                self._stroke(strokes[pos], strokes, pos)
+            if self.avoid != avoid:         # a key died: type its characters another way, if there is one
+                avoid = frozenset(self.avoid)
+                try:
+                    strokes = plan_strokes(self.keyboard, text, avoid)
+                    if self.backspace.key.index in avoid:
+                        raise TypingError("the Backspace key does not register")
+                except TypingError as e:
+                    self._finish()
+                    raise TypingAborted(f"stopped: {e}", self.editor.text) from None
+            if not cleaning and right == n:
+                self._stroke(strokes[n], strokes, n)
             else:
                 self.corrections += not cleaning
-                self._stroke(self.backspace, strokes, len(typed))
+                self._stroke(self.backspace, strokes, n)
         self._finish()
         if progress:
             progress(self.editor.text)
         return TypingReport(text, self.editor.text, self.editor.keystrokes - keystrokes_before, self.wrong,
-                            self.corrections, self.driver.time() - start, list(self.events))
+                            self.corrections, self.driver.time() - start, list(self.events), begun_at)
 
     def _finish(self) -> None:
         """Let go of any held key and wait for the last releases."""

@@ -20,6 +20,12 @@ from ..kinematics import DualArmIK
 from ..robot_model import ARMS, RobotModel
 
 
+FRAME_TRIES = 20            # a camera image that is missing, black or frozen is tried again this often ...
+FRAME_RETRY_S = 0.1        # ... this far apart (2 s in all)
+STALE_IMAGE_S = 0.3        # an image whose time stamp has not moved and is this old is a frozen camera's
+BLACK_LEVEL = 12           # an image whose brightest 1% stays below this is black
+
+
 class DriverError(RuntimeError):
     """The robot refused or could not carry out a command."""
 
@@ -51,17 +57,47 @@ def fit_frame(frame: np.ndarray, size: tuple[int, int] | None) -> np.ndarray:
 
 
 class JointPath:
-    """A time-parameterised path through joint-space waypoints: a trapezoidal speed profile along the
-    path, scaled so that no joint exceeds the speed or acceleration limit (each segment's length is
-    its largest joint change, so a unit path speed is a unit speed of the fastest joint)."""
+    """A time-parameterised path through joint-space waypoints, within every joint's speed and
+    acceleration limits at every control tick.
 
-    def __init__(self, waypoints: list[dict[str, float]], vmax: float, amax: float, t0: float):
+    The waypoints (IK solutions a few mm apart along a fingertip line) are joined by a C1 cubic
+    (Catmull-Rom tangents over the path parameter s, each segment as long as its largest joint change),
+    so no joint's velocity jumps where two segments meet: straight segments did, at every waypoint
+    (25.7 rad/s^2 against 20 on 1.5% of ticks). Along s runs a trapezoidal speed profile; sampled
+    every `dt` as the driver streams it, the whole path is then slowed (time scaled by k: speeds
+    fall as 1/k, accelerations as 1/k^2) until no joint exceeds either limit."""
+
+    def __init__(self, waypoints: list[dict[str, float]], vmax: float, amax: float, t0: float,
+                 dt: float | None = None):
         self.names = list(waypoints[-1])
-        self.q = np.array([[w[n] for n in self.names] for w in waypoints], float)
-        seg = np.max(np.abs(np.diff(self.q, axis=0)), axis=1) if len(self.q) > 1 else np.zeros(0)
-        self.s = np.concatenate([[0.0], np.cumsum(seg)])
+        q = np.array([[w[n] for n in self.names] for w in waypoints], float)
+        seg = np.max(np.abs(np.diff(q, axis=0)), axis=1) if len(q) > 1 else np.zeros(0)
+        self.q = q[np.concatenate([[True], seg > 1e-12])]      # repeated waypoints add nothing
+        self.s = np.concatenate([[0.0], np.cumsum(seg[seg > 1e-12])])
         self.t0 = t0
+        self.tangent = self._tangents()
+        self._profile(vmax, amax)
+        for _ in range(4 if dt is not None and self.dist > 0 else 0):
+            speed, accel = self.peak_rates(dt)
+            k = max(speed / vmax, float(np.sqrt(accel / amax)))
+            if k <= 1.0:
+                break
+            k *= 1.01
+            self._profile(self.vpeak_limit / k, self.amax / k ** 2)
+
+    def _tangents(self) -> np.ndarray:
+        q, s = self.q, self.s
+        m = np.zeros_like(q)
+        if len(q) > 2:
+            m[1:-1] = (q[2:] - q[:-2]) / (s[2:] - s[:-2])[:, None]
+        if len(q) > 1:
+            m[0] = (q[1] - q[0]) / (s[1] - s[0])
+            m[-1] = (q[-1] - q[-2]) / (s[-1] - s[-2])
+        return m
+
+    def _profile(self, vmax: float, amax: float) -> None:
         dist = float(self.s[-1])
+        self.vpeak_limit = vmax
         t_acc = vmax / amax
         if dist < vmax * t_acc:       # triangle profile: never reaches full speed
             t_acc = float(np.sqrt(dist / amax))
@@ -72,26 +108,147 @@ class JointPath:
             self.duration = 2 * t_acc + (dist - vmax * t_acc) / vmax
         self.t_acc, self.amax, self.dist = t_acc, amax, dist
 
-    def _s(self, t: float) -> float:
-        t = min(max(t, 0.0), self.duration)
-        a, ta = self.amax, self.t_acc
-        if t < ta:
-            return 0.5 * a * t * t
-        if t < self.duration - ta:
-            return 0.5 * a * ta * ta + self.vpeak * (t - ta)
+    def _s(self, t):
+        """Path parameter at time(s) t since the start (vectorised)."""
+        t = np.clip(t, 0.0, self.duration)
+        a, ta, v = self.amax, self.t_acc, self.vpeak
         rest = self.duration - t
-        return self.dist - 0.5 * a * rest * rest
+        return np.where(t < ta, 0.5 * a * t * t,
+                        np.where(t < self.duration - ta, 0.5 * a * ta * ta + v * (t - ta), self.dist - 0.5 * a * rest * rest))
+
+    def _at(self, s) -> np.ndarray:
+        s = np.minimum(np.atleast_1d(s), self.dist)
+        i = np.clip(np.searchsorted(self.s, s, side="right") - 1, 0, len(self.s) - 2)
+        h = self.s[i + 1] - self.s[i]
+        u = ((s - self.s[i]) / h)[:, None]
+        hh = h[:, None]
+        return ((2 * u ** 3 - 3 * u ** 2 + 1) * self.q[i] + (u ** 3 - 2 * u ** 2 + u) * hh * self.tangent[i]
+                + (-2 * u ** 3 + 3 * u ** 2) * self.q[i + 1] + (u ** 3 - u ** 2) * hh * self.tangent[i + 1])
+
+    def peak_rates(self, dt: float) -> tuple[float, float]:
+        """The largest joint speed and acceleration of the path sampled every `dt`, from rest to rest."""
+        t = np.arange(0, int(np.ceil(self.duration / dt)) + 2) * dt
+        q = self._at(self._s(t))
+        v = np.vstack([np.zeros((1, q.shape[1])), np.diff(q, axis=0) / dt])
+        a = np.diff(v, axis=0) / dt
+        return float(np.max(np.abs(v))), float(np.max(np.abs(a)))
 
     def sample(self, t: float) -> dict[str, float]:
         if self.dist <= 0:
             return dict(zip(self.names, self.q[-1].tolist()))
-        s = min(self._s(t - self.t0), self.dist)
-        i = int(np.clip(np.searchsorted(self.s, s, side="right") - 1, 0, len(self.s) - 2))
-        f = (s - self.s[i]) / max(self.s[i + 1] - self.s[i], 1e-12)
-        return dict(zip(self.names, (self.q[i] + f * (self.q[i + 1] - self.q[i])).tolist()))
+        return dict(zip(self.names, self._at(float(self._s(t - self.t0)))[0].tolist()))
 
     def done(self, t: float) -> bool:
         return t - self.t0 >= self.duration
+
+
+class JointLimiter:
+    """The last stage before the servos: each joint follows its reference (the sampled path) with its
+    speed and acceleration held within the limits at every tick. The paths' own profile bounds the
+    speed along the path, but where the path turns between waypoints one joint's velocity can jump
+    within a tick (25.7 rad/s^2 against 20 on 1.5% of ticks, before); here it ramps instead, a few
+    ticks behind, then catches up. Braking is planned (v <= sqrt(2 a d)), so a joint never overshoots."""
+
+    def __init__(self, vmax: float, amax: float):
+        self.vmax, self.amax = vmax, amax
+        self.scale = 1.0                    # the driver's speed_scale, applied to both limits
+        self._state: dict[str, list[float]] = {}   # joint -> [position, speed, reference, reference before]
+
+    def position(self, name: str, default: float) -> float:
+        st = self._state.get(name)
+        return st[0] if st is not None else default
+
+    def busy(self, joints: set[str] | None = None) -> bool:
+        return any(joints is None or n in joints for n in self._state)
+
+    def clear(self) -> None:
+        self._state.clear()
+
+    def start(self, name: str, position: float) -> None:
+        """A path of this joint begins at `position` (where it is commanded, at rest if it was idle)."""
+        self._state.setdefault(name, [position, 0.0, position, position])
+
+    def step(self, ref: dict[str, float], dt: float) -> dict[str, float]:
+        vmax, amax = self.vmax * self.scale, self.amax * self.scale
+        ok = 1 + 1e-6       # rounding
+        for name, value in ref.items():
+            st = self._state.setdefault(name, [value, 0.0, value, value])
+            st[3], st[2] = st[2], value
+        out = {}
+        for name in list(self._state):
+            q, v, r, r_before = self._state[name]
+            v_pass = (r - q) / dt
+            if abs(v_pass) <= vmax * ok and abs(v_pass - v) <= amax * dt * ok:
+                q, v = r, v_pass                    # the reference is within the limits: follow it exactly
+            else:
+                v_ref = (r - r_before) / dt if name in ref else 0.0
+                e = r - q
+                # the reference's speed, plus closing the gap no faster than braking allows (no overshoot)
+                # (half the acceleration for the closing, the other half left for the reference's own)
+                v_want = v_ref + float(np.sign(e)) * min(abs(e) / dt, float(np.sqrt(amax * abs(e))))
+                v_want = float(np.clip(v_want, -vmax, vmax))
+                v += float(np.clip(v_want - v, -amax * dt, amax * dt))
+                q += v * dt
+            out[name] = q
+            if name not in ref and q == r and v == 0.0:
+                del self._state[name]               # at rest on its goal
+            else:
+                self._state[name] = [q, v, r, r]
+        return out
+
+
+class SafetyMonitor:
+    """Every joint command streamed, checked on every control tick: its speed and acceleration against
+    the joint limits. A command over a limit (beyond rounding) is counted and stops the motion."""
+
+    TOLERANCE = 1.02
+
+    def __init__(self, vmax: float, amax: float, tick: float):
+        self.vmax, self.amax, self.tick = vmax, amax, tick
+        self.violations = 0
+        self.peak_speed = 0.0       # fractions of the limits
+        self.peak_accel = 0.0
+        self._last: dict[str, tuple[float, float, float]] = {}     # joint -> (time, position, speed)
+
+    def check(self, q: dict[str, float], t: float) -> None:
+        """Check one tick's commands (time `t`); they count only once they pass."""
+        worst, seen = None, {}
+        for name, value in q.items():
+            prev = self._last.get(name)
+            speed = accel = 0.0
+            if prev is not None and t - prev[0] > 1e-9:
+                dt, before = t - prev[0], prev[2]
+                if dt > 1.5 * self.tick:    # not commanded for a while: it was at rest until this tick
+                    dt, before = self.tick, 0.0
+                speed = (value - prev[1]) / dt
+                accel = (speed - before) / dt
+            fs, fa = abs(speed) / self.vmax, abs(accel) / self.amax
+            seen[name] = (t, value, speed, fs, fa)
+            if max(fs, fa) > self.TOLERANCE and worst is None:
+                worst = (name, fs, fa)
+        if worst is not None:
+            self.violations += 1
+            name, fs, fa = worst
+            which = (f"{fs * 100:.0f}% of its speed limit" if fs > self.TOLERANCE else
+                     f"{fa * 100:.0f}% of its acceleration limit")
+            raise SafetyError(f"joint {name} was commanded at {which}; motion stopped")
+        for name, (t_, value, speed, fs, fa) in seen.items():
+            self._last[name] = (t_, value, speed)
+            self.peak_speed, self.peak_accel = max(self.peak_speed, fs), max(self.peak_accel, fa)
+
+    def start(self, q: dict[str, float], t: float) -> None:
+        """Motions of these joints begin at `q` at time `t` (at rest, if they were not moving)."""
+        for name, value in q.items():
+            prev = self._last.get(name)
+            if prev is None or t - prev[0] > 1.5 * self.tick:
+                self._last[name] = (t, value, 0.0)
+
+    def forget(self) -> None:
+        self._last.clear()
+
+    def summary(self) -> dict:
+        return {"violations": self.violations, "peak_joint_speed": round(self.peak_speed, 3),
+                "peak_joint_accel": round(self.peak_accel, 3)}
 
 
 class Driver(abc.ABC):
@@ -116,6 +273,11 @@ class Driver(abc.ABC):
         self.speed_scale = 1.0
         self.floor_z: float | None = None
         self.key_log: list[KeyEvent] = []     # every keystroke event delivered: what the computer got
+        self.incidents: list[dict] = []        # what the robot noticed and dealt with (`note`)
+        self._commanded: dict[str, float] = {}     # the joint positions last streamed
+        self._limiter = JointLimiter(model.velocity_limit, model.acceleration_limit)
+        self.safety = SafetyMonitor(model.velocity_limit, model.acceleration_limit, self.control_dt)
+        self._last_stamp: float | None = None
 
     # Whether a finger stopped by a surface shows it (the press stalls): then the table can be found by
     # touch. The simulated finger's force-limited actuator does; the stock THORMANG3 arm has no sensing
@@ -141,22 +303,67 @@ class Driver(abc.ABC):
     def joint_positions(self) -> dict[str, float]:
         """Encoder readings of every joint (arms, torso, head, press actuators)."""
 
-    @abc.abstractmethod
     def camera_frame(self, size: tuple[int, int] | None = None) -> np.ndarray:
         """The head camera's current image, HxWx3 uint8 RGB; with `size` (W, H), brought to that size
-        keeping the full horizontal field of view (rows are cropped evenly top and bottom, or added)."""
+        keeping the full horizontal field of view (rows are cropped evenly top and bottom, or added).
+        A missing, black or frozen image is waited out (see `_usable`)."""
+        return self._usable(lambda: self._hw_camera_frame(size))
 
     def camera_region(self, region: tuple[int, int, int, int], size: tuple[int, int]) -> np.ndarray:
         """The part (u0, v0, u1, v1), in pixels of a full camera frame, of the head camera's current image,
         area-resized to `size` (W, H). Parts outside the frame are black."""
-        frame = self.camera_frame()
+        return self._usable(lambda: self._hw_camera_region(region, size))
+
+    def _usable(self, grab) -> np.ndarray:
+        """An image worth looking at. A camera can give none (a dropped frame), a black one (a lens cap,
+        a sensor reset) or the same old image again (a hung driver: its time stamp stops moving); each is
+        waited out for a while, then the job stops with the reason."""
+        problem = None
+        for _ in range(FRAME_TRIES):
+            image, stamp = grab()
+            if image is None:
+                problem = "no image"
+            elif stamp is not None and self._last_stamp is not None and stamp <= self._last_stamp \
+                    and self.time() - stamp > STALE_IMAGE_S:
+                problem = f"the same image again (time stamp {self.time() - stamp:.2f} s old)"
+            elif float(np.percentile(image[::4, ::4], 99)) < BLACK_LEVEL:
+                problem = "a black image"
+            else:
+                if stamp is not None:
+                    self._last_stamp = stamp
+                if problem is not None:
+                    self.note(f"the camera gave {problem}; waited for a good image")
+                return image
+            self.advance(FRAME_RETRY_S)
+        raise DriverError(f"the camera gave no usable image for {FRAME_TRIES * FRAME_RETRY_S:.1f} s ({problem})")
+
+    def note(self, what: str, seconds: float | None = None) -> None:
+        """Record something the robot noticed and dealt with (the run's JSON lists them); the same
+        thing noticed again is counted on its first entry (with the `seconds` it cost, if given)."""
+        for entry in self.incidents:
+            if entry["what"] == what:
+                entry["times"] += 1
+                if seconds is not None:
+                    entry["seconds"] = round(entry["seconds"] + seconds, 3)
+                return
+        self.incidents.append({"sim_time_s": round(self.time(), 3), "what": what, "times": 1,
+                               **({"seconds": round(seconds, 3)} if seconds is not None else {})})
+
+    @abc.abstractmethod
+    def _hw_camera_frame(self, size: tuple[int, int] | None) -> tuple[np.ndarray | None, float | None]:
+        """(the camera's latest image at `size`, or None if none came; its time stamp on the driver's clock)."""
+
+    def _hw_camera_region(self, region, size) -> tuple[np.ndarray | None, float | None]:
+        frame, stamp = self._hw_camera_frame(None)
+        if frame is None:
+            return None, stamp
         u0, v0, u1, v1 = map(int, region)
         h, w = frame.shape[:2]
         pad = max(0, -u0, -v0, u1 - w, v1 - h)
         if pad:
             frame = cv2.copyMakeBorder(frame, pad, pad, pad, pad, cv2.BORDER_CONSTANT)
         crop = frame[v0 + pad:v1 + pad, u0 + pad:u1 + pad]
-        return cv2.resize(crop, tuple(size), interpolation=cv2.INTER_AREA)
+        return cv2.resize(crop, tuple(size), interpolation=cv2.INTER_AREA), stamp
 
     def keystrokes(self) -> list[KeyEvent]:
         """Keystroke events since the last call (the keyboard's own report), oldest first; each is
@@ -253,19 +460,36 @@ class Driver(abc.ABC):
         for q in waypoints:
             self.check_joint_target(q, current)
         names = set(waypoints[-1])
-        start = {n: current[n] for n in names}
+        # From where each joint is commanded (an arm that lags its commands is not where it was told).
+        start = {n: self._limiter.position(n, self._commanded.get(n, current[n])) for n in names}
+        self._limiter.scale = self.speed_scale
+        for n, value in start.items():
+            self._limiter.start(n, value)
+        self.safety.start(start, self.time())
         traj = JointPath([start] + list(waypoints), self.model.velocity_limit * self.speed_scale,
-                         self.model.acceleration_limit * self.speed_scale, self.time())
+                         self.model.acceleration_limit * self.speed_scale, self.time(), self.control_dt)
         self._trajectories = [t for t in self._trajectories if not set(t.names) & names] + [traj]
         return traj.duration
 
     def add_tick_hook(self, fn) -> None:
-        """Call fn(driver) after every control tick (video recording)."""
+        """Call fn(driver) after every control tick (video recording, a stop asked for by a signal)."""
         self._tick_hooks.append(fn)
+
+    def remove_tick_hook(self, fn) -> None:
+        if fn in self._tick_hooks:
+            self._tick_hooks.remove(fn)
 
     def moving(self, joints: set[str] | None = None) -> bool:
         """Whether a motion (of any of `joints`, or of any joint) is still running."""
-        return any(joints is None or set(t.names) & joints for t in self._trajectories)
+        return any(joints is None or set(t.names) & joints for t in self._trajectories) or \
+            self._limiter.busy(joints)
+
+    def _stop_motion(self) -> None:
+        """Drop every running motion (a stop: the caller decides where the joints are held; the next
+        motion starts from rest)."""
+        self._trajectories = []
+        self._limiter.clear()
+        self.safety.forget()
 
     def press(self, arm: str, force_fraction: float = 1.0) -> None:
         """Extend the arm's press actuator with a force up to the cap (`force_fraction` of it), never
@@ -288,11 +512,18 @@ class Driver(abc.ABC):
         end = self.time() + dt - 1e-9
         while self.time() < end:
             t_next = self.time() + self.control_dt
-            if self._trajectories:
-                q = {}
+            if self._trajectories or self._limiter.busy():
+                ref = {}
                 for traj in self._trajectories:
-                    q.update(traj.sample(t_next))
+                    ref.update(traj.sample(t_next))
+                q = self._limiter.step(ref, self.control_dt)
+                try:
+                    self.safety.check(q, t_next)
+                except SafetyError:
+                    self._stop_motion()
+                    raise
                 self._hw_set_joints(q)
+                self._commanded.update(q)
                 self._trajectories = [t for t in self._trajectories if not t.done(t_next)]
             self._hw_advance(self.control_dt)
             for hook in self._tick_hooks:

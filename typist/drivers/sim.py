@@ -28,6 +28,8 @@ from .base import Driver, DriverError, KeyEvent
 from .sim_appearance import KNOWN, PLAIN, Appearance, Unknowns, degrade, sample_appearance, sample_unknowns
 
 PHYSICS_DT = 1 / 240
+SETTLE_TOL_RAD = 0.003         # a motion has arrived when every joint is this close to its goal ...
+SETTLE_TIME_S = 1.0            # ... within this long after its trajectory ends, or it is stopped
 SPRING_FORCE_N = 0.55          # a typical switch's force near actuation (MX-style 0.45-0.6 N)
 KEY_RETURN_M_S = 0.1           # a key comes back up at most this fast (its stem slides in a housing): an
                                # undamped return servo kicked a key held mid-travel by a stiff finger
@@ -38,6 +40,7 @@ KEY_GAP_M = 0.0015             # between neighbouring keycaps
 CAP_THICKNESS_M = 0.006
 KEY_COLOR = (0.16, 0.16, 0.18, 1)
 PRESSED_COLOR = (0.1, 0.75, 0.3, 1)
+EVENT_TIPS_KEPT = 256          # true fingertips kept for the latest key-downs (scoring needs the last few)
 DEBOUNCE_S = 0.005             # keyboard firmware: a switch change is final for 5 ms (contact bounce)
 CASE_COLOR = (0.08, 0.08, 0.09, 1)
 TABLE_COLOR = (0.78, 0.72, 0.62, 1)
@@ -98,6 +101,7 @@ class SimWorld:
         self.gui = gui
         self._wall0 = None
         self.unknowns = unknowns
+        self.faults = None       # injected faults (sim_faults.SimFaults), if any
         self._truth = _Truth(pose, keyboard, self.table_z)
         self.steps = 0
         self._build()
@@ -150,6 +154,10 @@ class SimWorld:
         self.key_changed = [-1.0] * len(kb.keys)
         self.events: list[KeyEvent] = []
         self._event_tips: dict[KeyEvent, dict[str, np.ndarray]] = {}
+        # Broken switches, set by injected faults (sim_faults): never register, stay down, register twice.
+        self.dead_keys: set[int] = set()
+        self.sticky_keys: set[int] = set()
+        self.chatter_keys: set[int] = set()
 
     def set_pose(self, pose: ScenePose, unknowns: Unknowns | None = None) -> None:
         """Move the keyboard to a new pose with every body at rest, as just built (much faster than
@@ -165,14 +173,8 @@ class SimWorld:
             self._key_z += dz
         p.resetBasePositionAndOrientation(self.table, [*self._table_xy, self.base_z + self.table_z - self._table_half_z],
                                           [0, 0, 0, 1], physicsClientId=c)
-        self._truth = _Truth(pose, kb, self.table_z)
-        case_xy = keyboard_to_base(pose, np.zeros(2))[0]
-        p.resetBasePositionAndOrientation(self.case, [case_xy[0], case_xy[1], self._case_z],
-                                          p.getQuaternionFromEuler([0, 0, pose.yaw]), physicsClientId=c)
-        for key, body, xy in zip(kb.keys, self.key_bodies, self._truth.key_centres):
-            yaw = pose.yaw + math.radians(key.angle_deg)
-            p.resetBasePositionAndOrientation(body, [xy[0], xy[1], self._key_z], p.getQuaternionFromEuler([0, 0, yaw]),
-                                              physicsClientId=c)
+        self._place_keyboard(pose)
+        for body in self.key_bodies:
             p.resetJointState(body, 0, 0.0, 0.0, physicsClientId=c)
         for i in range(len(kb.keys)):
             if self.key_down[i]:
@@ -181,6 +183,24 @@ class SimWorld:
         self.key_changed = [-1.0] * len(kb.keys)
         self.events = []
         self._event_tips = {}
+
+    def bump_keyboard(self, dx: float, dy: float, dyaw: float) -> None:
+        """Knock the keyboard: shift it by (dx, dy) m and turn it by `dyaw` rad about its centre, keys and
+        all, mid-run (held keys stay where they are in their travel)."""
+        old = self._truth.pose
+        self._place_keyboard(ScenePose(old.x + dx, old.y + dy, old.yaw + dyaw))
+
+    def _place_keyboard(self, pose: ScenePose) -> None:
+        """The case and every key body at `pose` (the truth moves with them)."""
+        c, kb = self.client, self.keyboard
+        self._truth = _Truth(pose, kb, self.table_z)
+        case_xy = keyboard_to_base(pose, np.zeros(2))[0]
+        p.resetBasePositionAndOrientation(self.case, [case_xy[0], case_xy[1], self._case_z],
+                                          p.getQuaternionFromEuler([0, 0, pose.yaw]), physicsClientId=c)
+        for key, body, xy in zip(kb.keys, self.key_bodies, self._truth.key_centres):
+            yaw = pose.yaw + math.radians(key.angle_deg)
+            p.resetBasePositionAndOrientation(body, [xy[0], xy[1], self._key_z], p.getQuaternionFromEuler([0, 0, yaw]),
+                                              physicsClientId=c)
 
     def mark_rest_state(self) -> None:
         """Remember the physics state now (the robot as its driver set it up, keys at rest) for set_pose."""
@@ -263,17 +283,24 @@ class SimWorld:
                 continue
             if not self.key_down[i] and travel >= act:
                 self._switch(i, True)
-            elif self.key_down[i] and travel < rel:
+            elif self.key_down[i] and travel < rel and i not in self.sticky_keys:
                 self._switch(i, False)
 
     def _switch(self, i: int, down: bool) -> None:
         self.key_down[i] = down
         self.key_changed[i] = self.time
+        if down and i in self.sticky_keys:      # its stem jams at the bottom of its travel
+            p.setJointMotorControl2(self.key_bodies[i], 0, p.POSITION_CONTROL, targetPosition=-self.keyboard.travel_mm / 1000,
+                                    force=5.0, physicsClientId=self.client)
+        if i in self.dead_keys:
+            return
         key = self.keyboard.keys[i]
         event = KeyEvent(key.index, key.name, down, self.time)
         self.events.append(event)
         if down:        # where the fingertips truly were, for scoring the press
             self._event_tips[event] = self.true_tips()
+            while len(self._event_tips) > EVENT_TIPS_KEPT:     # a long text must not grow memory
+                del self._event_tips[next(iter(self._event_tips))]
         p.changeVisualShape(self.key_bodies[i], 0, rgbaColor=PRESSED_COLOR if down else self._key_rgba[i],
                             physicsClientId=self.client)
 
@@ -393,6 +420,12 @@ class SimGroundTruth:
         return self._world._truth.table_z
 
     @property
+    def faults(self):
+        """The run's injected faults (sim_faults.SimFaults), or None: the harness tells them how far the
+        run has got and reports them; the robot's side never sees them."""
+        return self._world.faults
+
+    @property
     def unknowns(self) -> Unknowns:
         return self._world.unknowns
 
@@ -450,6 +483,8 @@ class SimDriver(Driver):
         self.release("right")
         self._q_cmd = {n: home[n] for n in self.model.arm_joints}
         self._qd_cmd = {n: 0.0 for n in self.model.arm_joints}
+        self._q_arm = dict(self._q_cmd)     # where the arm joints physically are (encoder units): where
+        # commanded, unless an injected fault blocks or slows an arm
         world.mark_rest_state()
 
     def render_overview(self) -> np.ndarray:
@@ -478,31 +513,41 @@ class SimDriver(Driver):
 
     def _hw_keystrokes(self) -> list[KeyEvent]:
         events, self._world.events = self._world.events, []
-        return events
+        faults = self._world.faults
+        return faults.deliver(events, self.time()) if faults is not None else events
 
-    def camera_frame(self, size: tuple[int, int] | None = None) -> np.ndarray:
+    def _camera(self, grab):
+        faults = self._world.faults
+        return faults.camera(grab) if faults is not None else grab()
+
+    def _hw_camera_frame(self, size: tuple[int, int] | None = None):
         cam = self.model.camera
         size = size or (cam.width, cam.height)
-        return self._world.render_camera(size, cam.hfov_deg, cam.near, cam.far)
+        return self._camera(lambda: (self._world.render_camera(size, cam.hfov_deg, cam.near, cam.far), self.time()))
 
-    def camera_region(self, region: tuple[int, int, int, int], size: tuple[int, int]) -> np.ndarray:
+    def _hw_camera_region(self, region: tuple[int, int, int, int], size: tuple[int, int]):
         # Only the region is rendered (an off-axis view): the same pixels as cropping a full frame.
         cam = self.model.camera
-        crop = self._world.render_camera((cam.width, cam.height), cam.hfov_deg, cam.near, cam.far, region=region)
-        u0, v0, u1, v1 = map(int, region)       # what lies outside the camera's frame it cannot see
-        crop[:max(0, -v0)] = 0
-        crop[max(0, cam.height - v0):] = 0
-        crop[:, :max(0, -u0)] = 0
-        crop[:, max(0, cam.width - u0):] = 0
-        return cv2.resize(crop, tuple(size), interpolation=cv2.INTER_AREA)
+
+        def grab():
+            crop = self._world.render_camera((cam.width, cam.height), cam.hfov_deg, cam.near, cam.far, region=region)
+            u0, v0, u1, v1 = map(int, region)       # what lies outside the camera's frame it cannot see
+            crop[:max(0, -v0)] = 0
+            crop[max(0, cam.height - v0):] = 0
+            crop[:, :max(0, -u0)] = 0
+            crop[:, max(0, cam.width - u0):] = 0
+            return cv2.resize(crop, tuple(size), interpolation=cv2.INTER_AREA), self.time()
+        return self._camera(grab)
 
     def jump_to(self, q: dict[str, float]) -> None:
         """Simulator only: put arm joints at `q` at once (still inside the safety limits). Datasets and
         RL training use it to skip the time of slow, uneventful arm motions; presses stay physical."""
         self.check_joint_target(q)
-        self._trajectories = []
+        self._stop_motion()
+        self.safety.forget()            # a teleport is no motion: the next one starts from rest
         for name, value in q.items():
             self._q_cmd[name], self._qd_cmd[name] = value, 0.0
+            self._q_arm[name] = self._commanded[name] = value
         self._hold_arms()       # every servoed joint where it is commanded, the head included
 
     def _hw_set_joints(self, q: dict[str, float]) -> None:
@@ -517,7 +562,7 @@ class SimDriver(Driver):
         w = self._world
         offsets = w.unknowns.offsets
         for name, idx in self._arm_idx.items():
-            p.resetJointState(w.robot, idx, self._q_cmd[name] + offsets.get(name, 0.0), self._qd_cmd[name],
+            p.resetJointState(w.robot, idx, self._q_arm[name] + offsets.get(name, 0.0), self._qd_cmd[name],
                               physicsClientId=w.client)
             self._qd_cmd[name] = 0.0
         for name, idx in self._head_idx.items():
@@ -530,8 +575,69 @@ class SimDriver(Driver):
                                 force=force, maxVelocity=self.model.press_speed, positionGain=0.2,
                                 physicsClientId=w.client)
 
+    def _follow(self) -> None:
+        """One physics step of the arm servos: at the command (stiff servos), unless a fault blocks an arm
+        (its joints stay put) or slows it (a first-order lag)."""
+        faults = self._world.faults
+        if faults is None:
+            self._q_arm.update(self._q_cmd)
+            return
+        from .sim_faults import LAG_TAU_S
+        for arm in ARMS:
+            joints = self.model.arms[arm].joints
+            if arm in faults.stalled:
+                for n in joints:
+                    self._qd_cmd[n] = 0.0
+            elif arm in faults.lagging:
+                k = min(1.0, PHYSICS_DT / LAG_TAU_S)
+                for n in joints:
+                    step = k * (self._q_cmd[n] - self._q_arm[n])
+                    self._q_arm[n] += step
+                    self._qd_cmd[n] = step / PHYSICS_DT
+            else:
+                for n in joints:
+                    self._q_arm[n] = self._q_cmd[n]
+        torso = self.model.torso_joint
+        if not faults.stalled and not faults.lagging:
+            self._q_arm[torso] = self._q_cmd[torso]
+        elif not faults.stalled:
+            self._q_arm[torso] += min(1.0, PHYSICS_DT / LAG_TAU_S) * (self._q_cmd[torso] - self._q_arm[torso])
+
+    def wait_motion(self, joints: set[str] | None = None, timeout: float = 10.0) -> None:
+        """The trajectory's end, and then the arm's arrival: every joint within SETTLE_TOL_RAD of its
+        goal, as the encoders show it (a slow arm arrives late), or the motion is stopped."""
+        super().wait_motion(joints, timeout)
+        start = self.time()
+        while True:
+            q = self.joint_positions()
+            errors = {n: abs(q[n] - v) for n, v in self._q_cmd.items() if joints is None or n in joints}
+            name = max(errors, key=errors.get)
+            if errors[name] <= SETTLE_TOL_RAD:
+                if self.time() - start > 0.05:
+                    self.note("waited for the arms to arrive after their motions (they lag their commands)",
+                              self.time() - start)
+                return
+            if self.time() - start > SETTLE_TIME_S:
+                self._halt(f"joint {name} did not reach its goal ({errors[name]:.3f} rad off {SETTLE_TIME_S:g} s "
+                           "after its motion: blocked?); motion stopped, fingers lifted")
+            self.advance(self.control_dt)
+
+    def _halt(self, why: str) -> None:
+        """Stop where the arms are, lift both fingers, then raise."""
+        self._stop_motion()
+        q = self.joint_positions()
+        for n in self._q_cmd:
+            self._q_cmd[n] = self._commanded[n] = q[n]
+        for arm in ARMS:
+            self.release(arm)
+        end = self.time() + 0.3
+        while self.time() < end:
+            self._hw_advance(self.control_dt)
+        raise DriverError(why)
+
     def _hw_advance(self, dt: float) -> None:
         for _ in range(max(1, round(dt / PHYSICS_DT))):
+            self._follow()
             self._hold_arms()
             self._world.step()
             self._hold_arms()     # no sag: the servos hold the commanded pose between ticks
@@ -548,11 +654,12 @@ def scene_unknowns(seed: int, model: RobotModel) -> Unknowns:
 
 
 def open_sim(keyboard: Keyboard, seed: int, yaw_range_deg: float = 5.0, gui: bool = False,
-             randomize: bool = False) -> tuple[SimDriver, SimGroundTruth]:
+             randomize: bool = False, faults=(), count: str = "characters") -> tuple[SimDriver, SimGroundTruth]:
     """A fresh simulated scene for one run: the driver (for the robot's side) and the ground truth
     (for scoring only; never hand it to calibration or typing). `randomize` draws the scene's look
     (light, colours, camera mounting, noise) and its unknowns (table height, joint zero offsets) from
-    the seed as well (sim_appearance)."""
+    the seed as well (sim_appearance). `faults` (sim_faults.Fault) are injected as the run reaches them
+    (`count`: characters of a text, or keystrokes); the ground truth's `faults` drives and reports them."""
     config = SceneConfig(yaw_range_deg=yaw_range_deg)
     model = load_robot()
     appearance = sample_appearance(np.random.default_rng([seed, 1])) if randomize else PLAIN
@@ -560,6 +667,9 @@ def open_sim(keyboard: Keyboard, seed: int, yaw_range_deg: float = 5.0, gui: boo
     world = SimWorld(keyboard, sample_pose(keyboard, seed, config), model=model, config=config, gui=gui,
                      appearance=appearance, unknowns=unknowns)
     driver = SimDriver(world)
+    if faults:
+        from .sim_faults import SimFaults
+        world.faults = SimFaults(world, list(faults), seed, count)
     # A scene's camera and joints are its seed's (the keyboard and its pose do not change them).
     driver.setup_id = f"sim-seed{seed}" + ("-randomized" if randomize else "")
     return driver, SimGroundTruth(world)

@@ -309,7 +309,7 @@ class Thormang3Driver(Driver):
             tips = {arm: tips[arm] + np.array([0, 0, self._press[arm].depth]) for arm in ARMS}
         return tips
 
-    def camera_frame(self, size: tuple[int, int] | None = None) -> np.ndarray:
+    def _hw_camera_frame(self, size: tuple[int, int] | None = None):
         """An image the camera took after this call began (at 10 Hz an older one may show the arms
         where they were a moment ago)."""
         asked = self._clock()
@@ -317,7 +317,7 @@ class Thormang3Driver(Driver):
                    "no new image from /robotis/sensor/camera/image_raw")
         with self._lock:
             msg = self._image
-        return fit_frame(decode_image(msg), size)
+        return fit_frame(decode_image(msg), size), None     # (freshness is checked above, on arrival)
 
     def hold_press(self, arm: str) -> None:
         # A stiff arm pushed on to the stroke's end would drive the held key into its stop, hard: it
@@ -375,8 +375,9 @@ class Thormang3Driver(Driver):
             if pr.depth > 0:
                 here.update({j: self._q_cmd[j] for j in self.model.arms[arm].joints})
             pr.target = pr.depth = 0.0
-        self._trajectories = []
+        self._stop_motion()
         self._q_cmd.update(here)
+        self._commanded.update(here)
         try:
             self._send_goals(here)
         except DriverError:
@@ -403,7 +404,7 @@ class Thormang3Driver(Driver):
             elif now - self._off_since.setdefault(name, now) > LAG_TIME_S:
                 self._halt(f"joint {name} does not follow its goal ({err:.3f} rad behind for {LAG_TIME_S:g} s); "
                            "motion stopped")
-        if self._trajectories or any(pr.depth > 0 for pr in self._press.values()):
+        if self.moving() or any(pr.depth > 0 for pr in self._press.values()):
             self.stats.lags.append(max(errors.values()))
 
     def wait_motion(self, joints: set[str] | None = None, timeout: float = 10.0) -> None:

@@ -1,0 +1,89 @@
+"""Injected faults: typist notices each from what a real robot senses and finishes exactly, or stops
+with one line and the arms lifted; `typed` is always what the computer received, never a silent wrong
+character. (The simulator's side of each fault: typist/drivers/sim_faults.py.)"""
+import json
+
+import pytest
+
+from typist import cli
+from typist.drivers.sim_faults import FaultSpecError, parse_fault
+from typist.keyboard import builtin_keyboard
+
+TEXT = "the quick brown fox"
+
+
+def typist_type(capsys, *args, text=TEXT, keyboard="E", seed=2):
+    code = cli.main(["type", text, "--keyboard", keyboard, "--seed", str(seed), "--json", *args])
+    out = capsys.readouterr().out
+    return code, json.loads(out)
+
+
+@pytest.mark.parametrize("spec, recoverable, noticed", [
+    ("bump@6:12,3", True, None),
+    ("chatter:o", True, "registered 2 times"),
+    ("lose@4", True, "registered nothing"),
+    ("late@4", True, "registered nothing"),
+    ("camera:black@0", True, "black image"),
+    ("camera:frozen@0", True, "same image again"),
+    ("camera:none@0", True, "no image"),
+    ("lag:left", True, "lag their commands"),
+    ("dead:q", False, "dead key"),
+    ("sticky:u", False, None),
+    ("stall:right@5", False, None),
+])
+def test_each_fault_is_noticed_and_handled(capsys, spec, recoverable, noticed):
+    code, run = typist_type(capsys, "--fault", spec)
+    (fault,) = run["faults"]
+    assert fault["spec"] == spec and fault["injected"], fault
+    assert TEXT.startswith(run["typed"]), run          # never a wrong character left standing
+    assert run["safety"]["violations"] == 0
+    if recoverable:
+        assert code == 0 and run["exact"], run
+    else:
+        assert code == 1 and not run["exact"] and run["stopped"], run
+        assert len(run["stopped"].splitlines()) == 1
+    if noticed:
+        assert any(noticed in r["what"] for r in run["recovered"]), run["recovered"]
+
+
+def test_a_stuck_key_and_a_blocked_arm_say_so(capsys):
+    _, sticky = typist_type(capsys, "--fault", "sticky:u")
+    assert "'u' key stays down" in sticky["stopped"]
+    _, stalled = typist_type(capsys, "--fault", "stall:right@5")
+    assert "did not reach its goal" in stalled["stopped"] and "fingers lifted" in stalled["stopped"]
+
+
+def test_a_dead_key_with_another_way_is_typed_that_way(capsys):
+    """Keyboard A's numpad types '5' too: a dead main-row '5' is avoided, and the text still comes out."""
+    code, run = typist_type(capsys, "--fault", "dead:5", text="a5b5", keyboard="A", seed=1)
+    assert code == 0 and run["exact"], run
+    assert any("dead key, avoided" in r["what"] for r in run["recovered"])
+
+
+@pytest.mark.parametrize("spec, message", [
+    ("bump@x", "is not a fault"),
+    ("bump@2:40,1", "0-30 mm"),
+    ("bump@2:5,nan", "is not a fault"),
+    ("bump@2:5,1e400", "0-30 mm"),
+    ("dead:zz", "has no key 'zz'"),
+    ("lose@99", "past the end"),
+    ("stall:middle@1", "is not a fault"),
+    ("camera:blurry@1", "is not a fault"),
+])
+def test_malformed_fault_specs_are_refused(spec, message):
+    with pytest.raises(FaultSpecError, match=message):
+        parse_fault(spec, builtin_keyboard("E"), limit=10)
+
+
+def test_faults_are_for_the_simulator_only(capsys):
+    code = cli.main(["type", "hi", "--robot", "thormang3", "--key-topic", "/k", "--fault", "lose@0"])
+    assert code == 2 and "simulator" in capsys.readouterr().err
+
+
+def test_bench_takes_calibration_faults(capsys):
+    code = cli.main(["bench", "--keyboard", "E", "--trials", "1", "--policy", "scripted", "--json",
+                     "--fault", "camera:black@0", "--fault", "chatter:a"])
+    payload = json.loads(capsys.readouterr().out)
+    assert code == 0 and payload["faults"] == ["camera:black@0", "chatter:a"]
+    (row,) = payload["rows"]
+    assert row["trials"] == 1
