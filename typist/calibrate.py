@@ -83,6 +83,14 @@ def locate_keyboard(driver: Driver, keyboard: Keyboard, detector: str = "opencv"
                               driver.table_z)
 
 
+def look_again(driver: Driver, keyboard: Keyboard, detector: str = "opencv") -> tuple[float, float, float]:
+    """The keyboard's pose (x, y, yaw of its frame in the base frame), looked for anew from the home
+    pose (the arms out of the camera's view): what typing uses when its presses say the keyboard moved."""
+    go_home(driver)
+    det = locate_keyboard(driver, keyboard, detector)
+    return det.x, det.y, det.yaw
+
+
 @functools.lru_cache(maxsize=1)
 def learned_detector():
     from .perception.detector import Detector

@@ -498,7 +498,9 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
                     stopped = f"calibration failed: {cal.reason}"
             typing_from = len(driver.key_log)
             if stopped is None:
-                writer = Typewriter(driver, kb, cal.frame, editor, keep=len(already))
+                from .calibrate import look_again
+                writer = Typewriter(driver, kb, cal.frame, editor, keep=len(already),
+                                    look_again=lambda: look_again(driver, kb, detector))
                 # One line on stderr (with --json too: a log, not output) saying the typing has begun.
                 err.print(f"calibrated; typing {len(text) - len(already)} characters", highlight=False)
 

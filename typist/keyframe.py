@@ -73,7 +73,7 @@ class KeyFrame:
         if len(self.pairs) == 2 and self.prior is None:
             self.x, self.y, self.yaw = _fit([k for k, _ in self.pairs], [b for _, b in self.pairs])
             self.prior = (self.x, self.y, self.yaw)
-        elif self.prior is not None:
+        elif self.prior is not None and len(self.pairs) > 1:
             self._refit()
             off = float(np.linalg.norm(self.outside_mm()[-1]))
             if off > MOVED_MM:
@@ -89,6 +89,12 @@ class KeyFrame:
         self.pairs, self.keys = self.pairs[-1:], self.keys[-1:]
         self.relocations.append({"outside_mm": round(off_mm, 1),
                                  "moved_mm": round(float(np.linalg.norm(np.array([self.x, self.y]) - before)) * 1000, 1)})
+
+    def reset_to(self, params: tuple[float, float, float]) -> None:
+        """Start again from a pose measured some other way (the camera, looking again)."""
+        self.x, self.y, self.yaw = (float(v) for v in params)
+        self.prior = (self.x, self.y, self.yaw)
+        self.pairs, self.keys = [], []
 
     def outside_mm(self, params=None) -> np.ndarray:
         """For each press, the vector (mm, keyboard frame) from the footprint of the key it registered

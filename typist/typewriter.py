@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .drivers.base import Driver, KeyEvent
+from .drivers.base import Driver, DriverError, KeyEvent
 from .editor import Editor
 from .keyboard import Key, Keyboard, reference_keys
 from .keyframe import KeyFrame
@@ -25,6 +25,7 @@ PLAUSIBLE_MARGIN_MM = 15.0 # a registered key this far beyond the fingertip was 
 MAX_TRIES_PER_CHAR = 4
 DEAD_AFTER = 2             # presses on a key that register nothing at all before it counts as dead
 KEY_BOTTOM_TOL_M = 0.002   # a finger that stopped this close to a pressed key's bottom pressed a key
+MAX_LOOKS = 3              # times one text may look for a moved keyboard with the camera
 STUCK_S = 0.5              # a key the robot is not holding that stays down this long is stuck
 
 
@@ -116,9 +117,14 @@ class Typewriter:
     """Types text through a driver, given a calibrated key frame."""
 
     def __init__(self, driver: Driver, keyboard: Keyboard, frame: KeyFrame, editor: Editor | None = None,
-                 keep: int = 0):
+                 keep: int = 0, look_again=None):
         """`keep`: how many characters of the editor's text were there before calibration typed its
-        'a' and 'l' (a text being continued); calibration's keystrokes are erased back to there."""
+        'a' and 'l' (a text being continued); calibration's keystrokes are erased back to there.
+        `look_again()`, if given, finds the keyboard with the camera once more (the arms out of its
+        view) and returns its pose (x, y, yaw): used when the presses say the keyboard has moved."""
+        self.look_again = look_again
+        self._moved = False
+        self.looks = 0
         self.driver, self.keyboard, self.frame = driver, keyboard, frame
         self.editor = editor or Editor(keyboard)
         self.keep = keep
@@ -178,6 +184,7 @@ class Typewriter:
                     r = self.frame.relocations[-1]
                     self.note(f"the keyboard moved: a press on '{key.name}' landed {r['outside_mm']} mm outside it; "
                               f"re-located the keyboard from the keys hit ({r['moved_mm']} mm)")
+                    self._moved = True
 
     # -- events ---------------------------------------------------------------------------------
     def _take(self, events: list[KeyEvent]) -> None:
@@ -197,6 +204,7 @@ class Typewriter:
             if result.stall_tip is None or abs(result.stall_tip[2] - bottom) > KEY_BOTTOM_TOL_M:
                 self.note(f"a press for '{key.name}' found no key there (it stopped "
                           f"{'nowhere' if result.stall_tip is None else f'{(bottom - result.stall_tip[2]) * 1000:.1f} mm below a key bottom'})")
+                self._moved = True
                 return
             self._silent[key.index] = self._silent.get(key.index, 0) + 1
             if self._silent[key.index] >= DEAD_AFTER:
@@ -210,6 +218,27 @@ class Typewriter:
         if downs.count(key.index) > 1:
             self.note(f"one press on '{key.name}' registered {downs.count(key.index)} times (a chattering "
                       "switch?); the extra characters are erased")
+
+    def _relocate_by_looking(self) -> None:
+        """The presses say the keyboard moved: with Shift let go and the arms home (out of the camera's
+        view), look for it again; the keys hit from here on refine that."""
+        self._moved = False
+        if self.look_again is None or self.looks >= MAX_LOOKS:
+            return
+        self.looks += 1
+        self._set_shift(None, "left")
+        before = np.array([self.frame.x, self.frame.y, self.frame.yaw])
+        try:
+            pose = np.array(self.look_again(), float)
+        except Exception as e:        # noqa: BLE001 - a detection that fails leaves the keystroke re-location
+            self.note(f"looked for the keyboard again and did not find it ({e})")
+            pose = None
+        finally:
+            self.tips = self.driver.tip_positions()
+        if pose is not None:
+            self.frame.reset_to(pose)
+            self.note(f"looked for the keyboard again: {np.linalg.norm(pose[:2] - before[:2]) * 1000:.1f} mm and "
+                      f"{np.degrees(abs(pose[2] - before[2])):.1f} deg from the key frame before")
 
     def _check_stuck(self) -> None:
         """A key that stays down after the finger left it (a jammed switch) makes the computer type on
@@ -349,10 +378,13 @@ class Typewriter:
                 if progress:
                     progress(self.editor.text)
             self._check_stuck()
+            if self._moved:
+                self._relocate_by_looking()
             key = -1 if cleaning else right
             strokes_at[key] = strokes_at.get(key, 0) + 1
             if cleaning and strokes_at[key] > cleaning_budget or \
                     not cleaning and strokes_at[key] > 2 * MAX_TRIES_PER_CHAR:
+                self._erase_back_to(self.keep if cleaning else right, text)
                 self._finish()
                 where = "erasing what calibration typed" if cleaning else f"character {right + 1}"
                 raise TypingAborted(f"gave up after {MAX_TRIES_PER_CHAR} tries at {where}", self.editor.text)
@@ -375,6 +407,17 @@ class Typewriter:
             progress(self.editor.text)
         return TypingReport(text, self.editor.text, self.editor.keystrokes - keystrokes_before, self.wrong,
                             self.corrections, self.driver.time() - start, list(self.events), begun_at)
+
+    def _erase_back_to(self, length: int, text: str) -> None:
+        """Before giving up, take back what is wrong (a few Backspaces, as far as they work), so the
+        computer is left with a right beginning of the text rather than a wrong character."""
+        for _ in range(len(self.editor.chars) - length + 2):
+            if len(self.editor.chars) <= length:
+                return
+            try:
+                self._stroke(self.backspace, [], len(self.editor.chars))
+            except (IKError, DriverError):
+                return
 
     def _finish(self) -> None:
         """Let go of any held key and wait for the last releases."""
