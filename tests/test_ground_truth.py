@@ -7,14 +7,17 @@ from pathlib import Path
 
 import pytest
 
-from typist.calibrate import calibrate
+from typist.calibrate import calibrate, look_again
+from typist.drivers.robot_view import robot_view
+from typist.drivers.sim_faults import parse_fault
 from typist.editor import Editor
 from typist.keyboard import builtin_keyboard
-from typist.policies import get_policy
-from typist.typewriter import type_text
+from typist.policies import get_policy, policy_names
+from typist.typewriter import Typewriter, type_text
 
 PACKAGE = Path(__file__).resolve().parents[1] / "typist"
 TYPING_PATH = ["calibrate.py", "typewriter.py", "motion.py", "keyframe.py", "editor.py", "policies.py",
+               "drivers/robot_view.py",
                "camera_calibration.py", "closed_loop.py", "perception/markers.py", "perception/self_model.py",
                "perception/keyboard_detector.py", "drivers/base.py", "learning/observation.py",
                "learning/networks.py", "learning/wrappers.py", "perception/frames.py", "perception/start_points.py",
@@ -29,20 +32,38 @@ class Tripwire:
         raise AssertionError(f"the typing path read the ground truth ({name})")
 
 
+def test_the_robot_view_has_no_path_to_the_world(sim):
+    driver, _ = sim(builtin_keyboard("E"), seed=0)
+    robot = robot_view(driver)
+    for name in ("_world", "_truth", "render_overview", "jump_to", "_q_cmd", "__dict__"):
+        with pytest.raises(AttributeError):
+            getattr(robot, name)
+    with pytest.raises(AttributeError):
+        robot.keyboard = None
+    assert robot.time() == driver.time() and robot.model is driver.model
+
+
 def test_calibrate_and_type_with_the_ground_truth_cut_off(sim):
-    """A randomised scene: the camera self-calibration, the table probe, the closed loop and keystroke
-    feedback all run with the truth cut off."""
+    """A randomised scene with faults injected: the camera self-calibration (through black frames), the
+    table probe, the closed loop, keystroke feedback and the typing's handling of lost, late and doubled
+    keystrokes and of a slow arm all run with the truth cut off, on the robot's view of the driver."""
     kb = builtin_keyboard("B")
-    driver, truth = sim(kb, seed=11, randomize=True)
+    text = "Ground truth? None!"
+    faults = [parse_fault(spec, kb, len(text)) for spec in ("camera:black@0", "lose@3", "late@8", "chatter:n", "lag:left")]
+    driver, truth = sim(kb, seed=11, randomize=True, faults=faults)
     world = driver._world
+    truth.faults.reached(0)
     saved, world._truth = world._truth, Tripwire()
-    cal = calibrate(driver, kb, get_policy("scripted"), save_camera=False)
+    robot = robot_view(driver)
+    cal = calibrate(robot, kb, get_policy("scripted"), save_camera=False)
     editor = Editor(kb)
     editor.feed(cal.events)
-    report = type_text(driver, kb, cal.frame, "Ground truth? None!", editor)
+    report = Typewriter(robot, kb, cal.frame, editor).type_text(
+        text, progress=lambda typed: text.startswith(typed) and truth.faults.reached(len(typed)))
     world._truth = saved
     assert cal.success
     assert report.exact, report.typed
+    assert all(f["injected"] for f in truth.faults.report()), truth.faults.report()
     # ... and the tripwire does trip when something does read the truth:
     world._truth = Tripwire()
     with pytest.raises(AssertionError, match="read the ground truth"):
@@ -50,8 +71,23 @@ def test_calibrate_and_type_with_the_ground_truth_cut_off(sim):
     world._truth = saved
 
 
-@pytest.mark.parametrize("policy", ["hddpg", "ddpg", "dql"])
-def test_learned_policies_calibrate_with_the_ground_truth_cut_off(sim, policy):
+def test_a_bumped_keyboard_is_found_again_through_the_robot_view(sim):
+    """(The bump itself moves the world's truth, so it runs without the tripwire; the robot still holds
+    only its view of the driver, with no path to the truth.)"""
+    kb = builtin_keyboard("C")
+    text = "the quick brown fox"
+    driver, truth = sim(kb, seed=1, randomize=True, faults=[parse_fault("bump@6:15,4", kb, len(text))])
+    robot = robot_view(driver)
+    cal = calibrate(robot, kb, get_policy("scripted"), save_camera=False)
+    editor = Editor(kb)
+    editor.feed(cal.events)
+    report = Typewriter(robot, kb, cal.frame, editor, look_again=lambda: look_again(robot, kb)).type_text(
+        text, progress=lambda typed: text.startswith(typed) and truth.faults.reached(len(typed)))
+    assert report.exact, report.typed
+
+
+@pytest.mark.parametrize("policy", policy_names())
+def test_every_policy_calibrates_with_the_ground_truth_cut_off(sim, policy):
     """The trained agents see only camera frames: with the truth behind a tripwire they still run (and
     press exactly as they do with it, same seed)."""
     kb = builtin_keyboard("D")
@@ -62,7 +98,7 @@ def test_learned_policies_calibrate_with_the_ground_truth_cut_off(sim, policy):
         saved = world._truth
         if cut:
             world._truth = Tripwire()
-        cal = calibrate(driver, kb, get_policy(policy), save_camera=False)
+        cal = calibrate(robot_view(driver), kb, get_policy(policy), save_camera=False)
         world._truth = saved
         runs.append((cal.pressed, {a: None if r.tip is None else r.tip.round(6).tolist() for a, r in cal.presses.items()}))
     assert runs[0] == runs[1]

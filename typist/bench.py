@@ -15,6 +15,7 @@ from .camera_calibration import CameraCalibrationError
 from .colours import colours_for
 from .drivers import sim
 from .drivers.base import DriverError
+from .drivers.robot_view import robot_view
 from .keyboard import Keyboard
 from .keyframe import KeyFrameError
 from .kinematics import IKError
@@ -178,7 +179,7 @@ def run_trial(keyboard: Keyboard, policy_name: str, seed: int, yaw_range_deg: fl
     out = {"success": False, "after": False, "errors": {"left": None, "right": None}, "retries": 0,
            "camera": None, "failure": None}
     try:
-        cal = calibrate(driver, keyboard, get_policy(policy_name), detector, camera=camera,
+        cal = calibrate(robot_view(driver), keyboard, get_policy(policy_name), detector, camera=camera,
                         closed_loop=closed_loop, save_camera=False)
         out.update(success=cal.success, after=cal.success_after_retries, retries=len(cal.retries),
                    errors=press_errors_mm(cal, truth, keyboard))

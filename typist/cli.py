@@ -24,6 +24,7 @@ try:        # typer >= 0.26 vendors click
 except ImportError:  # pragma: no cover - older typer on top of click
     from click.exceptions import ClickException, UsageError
 
+from .drivers.robot_view import robot_view
 from .keyboard import (BUILTIN_NAMES, Keyboard, KeyboardError, builtin_keyboard, check_reach, load_keyboard,
                        reference_keys)
 
@@ -392,10 +393,11 @@ def calibrate_cmd(keyboard: KeyboardOpt = None, keyboard_file: KeyboardFileOpt =
         try:
             if injected is not None:
                 injected.reached(0)
-            cal, stopped = _try_calibrate(driver, kb, pol, detector, camera_calibration, closed_loop, retries)
+            cal, stopped = _try_calibrate(robot_view(driver), kb, pol, detector, camera_calibration, closed_loop,
+                                          retries)
         except Interrupted as e:
             interrupted, cal, stopped = e, None, f"interrupted by {e.name}"
-            arms = _lift_and_go_home(driver)
+            arms = _lift_and_go_home(robot_view(driver))
         camera = _camera_payload(cal.camera, driver, truth) if cal is not None else None
         link = _link_stats(driver)
         extra = {"faults": injected.report() if injected is not None else [], "recovered": list(driver.incidents),
@@ -487,11 +489,12 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
                   caption=lambda: editor.text, randomize=randomize, faults=faults) as (driver, truth), \
             _signals_stop_the_job(driver):
         injected = truth.faults if truth is not None else None
+        robot = robot_view(driver)      # all that calibration and typing get: the Driver interface
         typing_from = len(driver.key_log)
         try:
             if injected is not None:
                 injected.reached(0)
-            cal, stopped = _try_calibrate(driver, kb, pol, detector, camera_calibration, closed_loop, retries)
+            cal, stopped = _try_calibrate(robot, kb, pol, detector, camera_calibration, closed_loop, retries)
             if cal is not None:
                 editor.feed(cal.events)
                 if cal.frame is None:
@@ -499,8 +502,8 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
             typing_from = len(driver.key_log)
             if stopped is None:
                 from .calibrate import look_again
-                writer = Typewriter(driver, kb, cal.frame, editor, keep=len(already),
-                                    look_again=lambda: look_again(driver, kb, detector))
+                writer = Typewriter(robot, kb, cal.frame, editor, keep=len(already),
+                                    look_again=lambda: look_again(robot, kb, detector))
                 # One line on stderr (with --json too: a log, not output) saying the typing has begun.
                 err.print(f"calibrated; typing {len(text) - len(already)} characters", highlight=False)
 
@@ -526,7 +529,7 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
             editor = Editor(kb, already)
             editor.feed((cal.events if cal is not None else []) + driver.key_log[typing_from:])
         if interrupted is not None:
-            arms = _lift_and_go_home(driver)
+            arms = _lift_and_go_home(robot)
         link = _link_stats(driver)
         extra = {"faults": injected.report() if injected is not None else [], "recovered": list(driver.incidents),
                  "safety": driver.safety.summary()}
@@ -812,7 +815,7 @@ def camera_cmd(keyboard: KeyboardOpt = None, keyboard_file: KeyboardFileOpt = No
                   RobotLink(ros_master, key_device, key_topic, speed_scale, dry_run_mm), record, view,
                   randomize=randomize) as (driver, truth):
         try:
-            cal = self_calibrate(driver)
+            cal = self_calibrate(robot_view(driver))
         except CameraCalibrationError as e:
             _emit(as_json, {"setup": driver.setup_id, "file": None, "seed": seed, "stopped": str(e)})
             raise JobFailed(f"camera calibration failed: {e}") from None

@@ -117,11 +117,20 @@ class KeyFrame:
 
         def residual(p):
             return np.concatenate([self.outside_mm(p).ravel(), (p - prior) * scale])
-        for _ in range(10):       # Gauss-Newton, numerical Jacobian (3 parameters)
-            r = residual(params)
+        r = residual(params)
+        for _ in range(10):       # Gauss-Newton, numerical Jacobian (3 parameters), with a line search:
+            # the distances outside the footprints are hinges, and a full step can overshoot far
             jac = np.stack([(residual(params + dp) - r) / 1e-6 for dp in np.eye(3) * 1e-6], axis=1)
             step = np.linalg.lstsq(jac, -r, rcond=None)[0]
-            params = params + step
+            cost = float(r @ r)
+            for _ in range(12):
+                trial = residual(params + step)
+                if float(trial @ trial) < cost:
+                    break
+                step = step / 2
+            else:
+                break                   # no step downhill: converged
+            params, r = params + step, trial
             if np.max(np.abs(step)) < 1e-7:
                 break
         self.x, self.y, self.yaw = (float(v) for v in params)

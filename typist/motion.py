@@ -16,6 +16,7 @@ from .drivers.base import Driver, DriverError, KeyEvent
 from .robot_model import ARMS
 
 HOVER_M = 0.010          # fingertip height above the (estimated) key tops while moving
+MIN_PRESS_EXTENSION_M = 0.5 * HOVER_M   # a finger extended less than this cannot have pressed a key
 CLEAR_M = 0.004          # the finger counts as retracted once its tip is this far above the key tops
 PRESS_TIMEOUT_S = 0.6
 WAYPOINT_SPACING_M = 0.004   # IK waypoints along a straight fingertip path
@@ -90,7 +91,9 @@ def press_once(driver: Driver, arm: str, actuation_m: float, hold: bool = False,
     while driver.time() - start < PRESS_TIMEOUT_S:
         driver.advance(driver.control_dt)
         for ev in driver.keystrokes():
-            if ev.down and event is None:
+            # A key-down before the finger could have reached the key tops is not this press's (a
+            # keystroke the keyboard reported late, or another finger's).
+            if ev.down and event is None and driver.press_extension(arm) >= MIN_PRESS_EXTENSION_M:
                 event = ev
                 ext = driver.press_extension(arm)
                 tip = driver.tip_positions(pressing=True)[arm]

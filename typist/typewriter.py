@@ -22,6 +22,7 @@ from .motion import HOVER_M, move_tips, other, press_once, wait_retracted
 
 MIN_HAND_GAP_MM = 90.0     # fingertips of the two arms stay at least this far apart along the rows
 PLAUSIBLE_MARGIN_MM = 15.0 # a registered key this far beyond the fingertip was not pressed by it
+BORDER_MARGIN_MM = 4.0     # a second key down in one press counts if the tip was this close to it
 MAX_TRIES_PER_CHAR = 4
 DEAD_AFTER = 2             # presses on a key that register nothing at all before it counts as dead
 KEY_BOTTOM_TOL_M = 0.002   # a finger that stopped this close to a pressed key's bottom pressed a key
@@ -174,9 +175,11 @@ class Typewriter:
         nothing about where this finger is. Two keys from one press put the tip on their border."""
         if tip is None:
             return
-        for event in downs:
+        for i, event in enumerate(downs):
             key = self.keyboard.keys[event.key_index]
-            reach = max(key.size) / 2 + PLAUSIBLE_MARGIN_MM
+            # The first key the press put down may be far from where the frame thinks (it may have moved);
+            # a second one went down with it only if the tip was on their border.
+            reach = max(key.size) / 2 + (PLAUSIBLE_MARGIN_MM if i == 0 else BORDER_MARGIN_MM)
             if np.linalg.norm(self.frame.to_base(key.center)[0] - tip[:2]) * 1000 <= reach:
                 moved = len(self.frame.relocations)
                 self.frame.add(key, tip)

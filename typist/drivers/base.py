@@ -168,9 +168,12 @@ class JointLimiter:
         """A path of this joint begins at `position` (where it is commanded, at rest if it was idle)."""
         self._state.setdefault(name, [position, 0.0, position, position])
 
-    def step(self, ref: dict[str, float], dt: float) -> dict[str, float]:
+    def step(self, ref: dict[str, float], dt: float, dt_before: float | None = None) -> dict[str, float]:
+        """One tick, `dt` after the last (`dt_before`: the one before; a real robot's ticks are uneven,
+        and a speed change is judged over the two intervals' midpoints, as the safety monitor does)."""
         vmax, amax = self.vmax * self.scale, self.amax * self.scale
         ok = 1 + 1e-6       # rounding
+        dv_max = amax * 0.5 * (dt + (dt_before if dt_before is not None else dt))
         for name, value in ref.items():
             st = self._state.setdefault(name, [value, 0.0, value, value])
             st[3], st[2] = st[2], value
@@ -178,7 +181,7 @@ class JointLimiter:
         for name in list(self._state):
             q, v, r, r_before = self._state[name]
             v_pass = (r - q) / dt
-            if abs(v_pass) <= vmax * ok and abs(v_pass - v) <= amax * dt * ok:
+            if abs(v_pass) <= vmax * ok and abs(v_pass - v) <= dv_max * ok:
                 q, v = r, v_pass                    # the reference is within the limits: follow it exactly
             else:
                 v_ref = (r - r_before) / dt if name in ref else 0.0
@@ -187,7 +190,7 @@ class JointLimiter:
                 # (half the acceleration for the closing, the other half left for the reference's own)
                 v_want = v_ref + float(np.sign(e)) * min(abs(e) / dt, float(np.sqrt(amax * abs(e))))
                 v_want = float(np.clip(v_want, -vmax, vmax))
-                v += float(np.clip(v_want - v, -amax * dt, amax * dt))
+                v += float(np.clip(v_want - v, -dv_max, dv_max))
                 q += v * dt
             out[name] = q
             if name not in ref and q == r and v == 0.0:
@@ -208,7 +211,7 @@ class SafetyMonitor:
         self.violations = 0
         self.peak_speed = 0.0       # fractions of the limits
         self.peak_accel = 0.0
-        self._last: dict[str, tuple[float, float, float]] = {}     # joint -> (time, position, speed)
+        self._last: dict[str, tuple] = {}     # joint -> (time, position, speed, interval) at its last command
 
     def check(self, q: dict[str, float], t: float) -> None:
         """Check one tick's commands (time `t`); they count only once they pass."""
@@ -217,13 +220,14 @@ class SafetyMonitor:
             prev = self._last.get(name)
             speed = accel = 0.0
             if prev is not None and t - prev[0] > 1e-9:
-                dt, before = t - prev[0], prev[2]
-                if dt > 1.5 * self.tick:    # not commanded for a while: it was at rest until this tick
-                    dt, before = self.tick, 0.0
+                dt, before, dt_before = t - prev[0], prev[2], prev[3]
+                if dt > 3 * self.tick:      # not commanded for a while: it was at rest until this tick
+                    dt, before, dt_before = self.tick, 0.0, self.tick
                 speed = (value - prev[1]) / dt
-                accel = (speed - before) / dt
+                # (speeds are averages over their intervals: their change is over the midpoints)
+                accel = (speed - before) / (0.5 * (dt + dt_before))
             fs, fa = abs(speed) / self.vmax, abs(accel) / self.amax
-            seen[name] = (t, value, speed, fs, fa)
+            seen[name] = (t, value, speed, fs, fa, dt if prev is not None else self.tick)
             if max(fs, fa) > self.TOLERANCE and worst is None:
                 worst = (name, fs, fa)
         if worst is not None:
@@ -232,16 +236,16 @@ class SafetyMonitor:
             which = (f"{fs * 100:.0f}% of its speed limit" if fs > self.TOLERANCE else
                      f"{fa * 100:.0f}% of its acceleration limit")
             raise SafetyError(f"joint {name} was commanded at {which}; motion stopped")
-        for name, (t_, value, speed, fs, fa) in seen.items():
-            self._last[name] = (t_, value, speed)
+        for name, (t_, value, speed, fs, fa, dt_) in seen.items():
+            self._last[name] = (t_, value, speed, dt_)
             self.peak_speed, self.peak_accel = max(self.peak_speed, fs), max(self.peak_accel, fa)
 
     def start(self, q: dict[str, float], t: float) -> None:
         """Motions of these joints begin at `q` at time `t` (at rest, if they were not moving)."""
         for name, value in q.items():
             prev = self._last.get(name)
-            if prev is None or t - prev[0] > 1.5 * self.tick:
-                self._last[name] = (t, value, 0.0)
+            if prev is None or t - prev[0] > 3 * self.tick:
+                self._last[name] = (t, value, 0.0, self.tick)
 
     def forget(self) -> None:
         self._last.clear()
@@ -275,6 +279,7 @@ class Driver(abc.ABC):
         self.key_log: list[KeyEvent] = []     # every keystroke event delivered: what the computer got
         self.incidents: list[dict] = []        # what the robot noticed and dealt with (`note`)
         self._commanded: dict[str, float] = {}     # the joint positions last streamed
+        self._tick_t, self._tick_dt = -1.0, None     # when the last tick was streamed, and its interval
         self._limiter = JointLimiter(model.velocity_limit, model.acceleration_limit)
         self.safety = SafetyMonitor(model.velocity_limit, model.acceleration_limit, self.control_dt)
         self._last_stamp: float | None = None
@@ -516,7 +521,11 @@ class Driver(abc.ABC):
                 ref = {}
                 for traj in self._trajectories:
                     ref.update(traj.sample(t_next))
-                q = self._limiter.step(ref, self.control_dt)
+                # The interval since the last tick streamed (the real robot's ticks are uneven).
+                recent = 0 < t_next - self._tick_t < 3 * self.control_dt
+                dt = t_next - self._tick_t if recent else self.control_dt
+                q = self._limiter.step(ref, dt, self._tick_dt if recent else None)
+                self._tick_t, self._tick_dt = t_next, dt
                 try:
                     self.safety.check(q, t_next)
                 except SafetyError:
