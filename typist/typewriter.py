@@ -27,6 +27,8 @@ MAX_TRIES_PER_CHAR = 4
 DEAD_AFTER = 2             # presses on a key that register nothing at all before it counts as dead
 KEY_BOTTOM_TOL_M = 0.002   # a finger that stopped this close to a pressed key's bottom pressed a key
 MAX_LOOKS = 3              # times one text may look for a moved keyboard with the camera
+RECENT_PRESSES, WRONG_TO_LOOK = 10, 3   # this many wrong presses among the latest: look again
+NUDGE_MM = 4.0             # a press that put a neighbour down aims this much further from it next time
 STUCK_S = 0.5              # a key the robot is not holding that stays down this long is stuck
 
 
@@ -133,6 +135,8 @@ class Typewriter:
         self._silent: dict[int, int] = {}       # key index -> presses in a row that registered nothing
         self._down_since: dict[int, float] = {}  # keys down now (by the keyboard's report), since when
         self._right = 0                          # the typed text is right up to here (see _right_now)
+        self.nudge: dict[int, np.ndarray] = {}   # key index -> aim offset (keyboard mm), see _aim_away
+        self._recent_wrong: list[bool] = []      # whether each of the latest presses put a wrong key down
         self.holding: dict[str, Key | None] = {"left": None, "right": None}
         self.tips: dict[str, np.ndarray] = {}      # where each arm's tip is meant to be (hover)
         self.wrong = 0
@@ -144,7 +148,28 @@ class Typewriter:
 
     # -- geometry -------------------------------------------------------------------------------
     def hover(self, key: Key) -> np.ndarray:
-        return self.frame.key_target(key, HOVER_M)
+        nudge = self.nudge.get(key.index)
+        if nudge is None:
+            return self.frame.key_target(key, HOVER_M)
+        return np.array([*self.frame.to_base(np.asarray(key.center) + nudge)[0], self.frame.top_z + HOVER_M])
+
+    def _aim_away(self, key: Key, downs: list[KeyEvent]) -> None:
+        """A press meant for `key` that put another key down (too) was aimed too near that one: later
+        presses of `key` aim a little further from it (the key frame, fitted to footprints, is only as
+        good as half a key wherever presses have only ever landed inside their keys)."""
+        wrong = any(d.key_index != key.index for d in downs)
+        self._recent_wrong = (self._recent_wrong + [wrong])[-RECENT_PRESSES:]
+        if sum(self._recent_wrong) >= WRONG_TO_LOOK:        # the frame is off, more than a key or two:
+            self._moved, self._recent_wrong = True, []      # look for the keyboard again
+        for d in downs:
+            if d.key_index == key.index:
+                continue
+            away = np.subtract(key.center, self.keyboard.keys[d.key_index].center)
+            if np.linalg.norm(away) < 1e-6:
+                continue
+            nudge = self.nudge.get(key.index, np.zeros(2)) + NUDGE_MM * away / np.linalg.norm(away)
+            limit = min(key.size) / 2
+            self.nudge[key.index] = nudge * min(1.0, limit / max(np.linalg.norm(nudge), 1e-9))
 
     def _clear_of(self, arm: str, target: np.ndarray, pressing: np.ndarray) -> np.ndarray:
         """`target` for the idle arm, moved outwards along the rows if it is too close to the
@@ -240,6 +265,7 @@ class Typewriter:
             self.tips = self.driver.tip_positions()
         if pose is not None:
             self.frame.reset_to(pose)
+            self.nudge.clear()
             self.note(f"looked for the keyboard again: {np.linalg.norm(pose[:2] - before[:2]) * 1000:.1f} mm and "
                       f"{np.degrees(abs(pose[2] - before[2])):.1f} deg from the key frame before")
 
@@ -288,6 +314,7 @@ class Typewriter:
         self._heard(wanted, result)
         downs = self._pressed_by(result)
         self._learn(downs, result.tip)
+        self._aim_away(wanted, downs)
         self.wrong += sum(d.key_index != wanted.index for d in downs)
         if result.event is not None and result.event.key_index == wanted.index:
             self.holding[arm] = wanted
@@ -301,6 +328,7 @@ class Typewriter:
         self._heard(stroke.key, result)
         downs = self._pressed_by(result)
         self._learn(downs, result.tip)
+        self._aim_away(stroke.key, downs)
         self.wrong += sum(d.key_index != stroke.key.index for d in downs)
 
     def _next_for(self, arm: str, strokes: list[Stroke], after: int) -> np.ndarray | None:
