@@ -73,8 +73,16 @@ def run(keyboard: str, seed: int, chars: int) -> dict:
         n = len(typed)
         if text.startswith(typed) and (not marks or n // 250 > marks[-1][0] // 250):
             marks.append((n, time.perf_counter() - start, driver.time(), rss_mb()))
-    report = Typewriter(driver, kb, cal.frame, editor).type_text(text, progress)
+    from typist.drivers.base import DriverError
+    from typist.kinematics import IKError
+    from typist.typewriter import TypingAborted
+    stopped, report = None, None
+    try:
+        report = Typewriter(driver, kb, cal.frame, editor).type_text(text, progress)
+    except (TypingAborted, IKError, DriverError) as e:      # reported, with how far it got
+        stopped = str(e)
     wall = time.perf_counter() - start
+    progress(editor.text)
     driver.close()
 
     def per_char(a, b):
@@ -82,8 +90,11 @@ def run(keyboard: str, seed: int, chars: int) -> dict:
         return round(1000 * (w1 - w0) / max(n1 - n0, 1), 2), round(1000 * (s1 - s0) / max(n1 - n0, 1), 1)
     first = per_char(marks[0], marks[min(4, len(marks) - 1)])
     last = per_char(marks[max(0, len(marks) - 5)], marks[-1])
-    return {"keyboard": keyboard, "seed": seed, "chars": len(text), "exact": report.exact, "wpm": round(report.wpm, 1),
-            "keystrokes": report.keystrokes, "corrections": report.corrections, "wrong": report.wrong_keystrokes,
+    right = len(editor.text) if text.startswith(editor.text) else None
+    return {"keyboard": keyboard, "seed": seed, "chars": len(text), "exact": bool(report and report.exact),
+            "stopped": stopped, "typed_right": right, "wpm": round(report.wpm, 1) if report else None,
+            "keystrokes": editor.keystrokes, "corrections": report.corrections if report else None,
+            "wrong": report.wrong_keystrokes if report else None,
             "wall_s": round(wall, 1), "wall_ms_per_char_first_1000": first[0], "wall_ms_per_char_last_1000": last[0],
             "sim_ms_per_char_first_1000": first[1], "sim_ms_per_char_last_1000": last[1],
             "rss_mb_start": round(marks[0][3], 1), "rss_mb_end": round(marks[-1][3], 1),
@@ -102,7 +113,8 @@ def main() -> None:
     with ProcessPoolExecutor(args.jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
         rows = list(pool.map(run, *zip(*runs), [args.chars] * len(runs)))
     for r in rows:
-        print(f"{r['keyboard']:9s} seed {r['seed']}: {r['chars']} chars exact={r['exact']} wpm={r['wpm']} "
+        print(f"{r['keyboard']:9s} seed {r['seed']}: {r['chars']} chars exact={r['exact']} "
+              f"{'stopped after ' + str(r['typed_right']) + ': ' + r['stopped'] + '; ' if r['stopped'] else ''}wpm={r['wpm']} "
               f"corrections={r['corrections']} wall {r['wall_s']} s; wall ms/char first 1000 "
               f"{r['wall_ms_per_char_first_1000']} last 1000 {r['wall_ms_per_char_last_1000']}; sim ms/char "
               f"{r['sim_ms_per_char_first_1000']} / {r['sim_ms_per_char_last_1000']}; RSS {r['rss_mb_start']} -> "

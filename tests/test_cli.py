@@ -48,13 +48,42 @@ def no_robot(monkeypatch):
     (["bench", "--chart", "fig.svg"], "--chart must name a .png file"),
     (["bench", "--closed-loop", "maybe"], "--closed-loop takes on or off"),
     (["type", "hi", "--retries", "9"], "--retries must be between 0 and 5"),
+    # hostile and odd input (docs/faults.md)
+    (["calibrate", "--keyboard-file", "{huge}"], "a keyboard layout is at most 2 MB"),
+    (["calibrate", "--keyboard-file", "{nested}"], "nested too deeply"),
+    (["calibrate", "--keyboard-file", "{nan}"], "must be a positive number, not nan"),
+    (["calibrate", "--keyboard-file", "{inf}"], "must be a number, not inf"),
+    (["calibrate", "--keyboard-file", "{negative}"], "must be a positive number, not -1"),
+    (["calibrate", "--keyboard-file", "{two_a}"], "has 2 'A' keys"),
+    (["calibrate", "--keyboard-file", "{stacked}"], "lie on top of each other"),
+    (["type", "hi", "--keyboard-file", "{wide}"], "the arms reach keys up to 320 mm"),
+    (["type", "a\x00b"], "cannot type '\\x00'"),
+    (["type", "a\x1b[31mb"], "cannot type '\\x1b'"),
+    (["type", "a" * 100_001], "typist types at most 100000"),
+    (["type", "hi", "--record", "/proc/typist/x.mp4"], "--record"),
+    (["type", "hi", "--record", "/proc/x.mp4"], "cannot write"),
+    (["type", "hi", "--fault", "bump@x"], "is not a fault"),
+    (["type", "hi", "--fault", "lose@7"], "past the end"),
+    (["bench", "--fault", "dead:nokey"], "has no key 'nokey'"),
+    (["type", "hi", "--continue", "a much longer text than hi"], "--continue must be"),
 ])
 def test_bad_input_is_one_line_and_exit_2(capsys, tmp_path, no_robot, args, message):
     bad = tmp_path / "bad.json"
     bad.write_text('[["Q", "W",]')
     noa = tmp_path / "noa.json"
     noa.write_text('[["Q", "W", "E"], ["S", "D"]]')
-    args = [a.format(bad=bad, noa=noa) for a in args]
+    home = '"A", "S", "D", "F", "G", "H", "J", "K", "L"'
+    files = {"huge": "[" + ", ".join(['["Q", "W", "E", "R", "T", "Y"]'] * 100_000) + "]",
+             "nested": "[" * 100_000 + "]" * 100_000,
+             "nan": f'[[{{"w": NaN}}, {home}]]', "inf": f'[[{{"x": Infinity}}, {home}]]',
+             "negative": f'[[{{"w": -1}}, {home}]]', "two_a": f'[[{home}, "A"]]',
+             "stacked": '[["A", {"x": -1}, "S", "D", "F", "G", "H", "J", "K", "L"]]',
+             "wide": '[["A", "S", "D", "F", {"x": 60}, "G", "H", "J", "K", "L"]]'}
+    paths = {}
+    for name, text in files.items():
+        paths[name] = tmp_path / f"{name}.json"
+        paths[name].write_text(text)
+    args = [a.format(bad=bad, noa=noa, **paths) for a in args]
     code, out, err = run(capsys, *args)
     assert code == 2
     lines = [line for line in err.splitlines() if line.strip()]
@@ -172,3 +201,30 @@ def test_a_missing_detector_model_says_how_to_train_one(capsys, monkeypatch, no_
         calibrate.learned_detector.cache_clear()
     assert code == 2 and out == ""
     assert "no-such-detector.pt not found; train one with `typist train --algo detector`" in err
+
+
+@pytest.mark.parametrize("content", [b"PK\x03\x04 truncated", "pickle"])
+def test_a_truncated_or_code_carrying_model_file_is_refused(capsys, monkeypatch, tmp_path, no_robot, content):
+    """A model file is read with torch.load(weights_only=True): a truncated one, or one whose pickle
+    would run code, is one line and exit 2, and the code never runs."""
+    import os
+    import pickle
+
+    import typist.model_files as model_files
+    from typist.policies import get_policy
+    ran = tmp_path / "ran"
+
+    class Payload:
+        def __reduce__(self):
+            return (os.system, (f"touch {ran}",))
+    for name in ("hddpg.pt", "detector.pt"):
+        (tmp_path / name).write_bytes(pickle.dumps(Payload()) if content == "pickle" else content)
+    monkeypatch.setattr(model_files, "MODELS_DIR", tmp_path)
+    get_policy.cache_clear()
+    try:
+        code, out, err = run(capsys, "calibrate", "--policy", "hddpg")
+    finally:
+        get_policy.cache_clear()
+    assert code == 2 and "is not a typist model" in err, err
+    assert len([line for line in err.splitlines() if line.strip()]) == 1
+    assert not ran.exists()

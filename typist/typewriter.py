@@ -362,11 +362,37 @@ class Typewriter:
             except IKError:
                 pass
         else:
-            self._move(targets)
+            try:
+                self._move(targets)
+            except IKError:
+                # Both arms' goals together out of reach (they share the torso): the idle arm makes room
+                # first (back over its reference key, or its Shift), then the pressing arm goes alone.
+                if idle not in targets or self.holding[idle] is not None:
+                    raise
+                a, l = reference_keys(self.keyboard)
+                room = self.hover(stroke.shift) if stroke.shift is not None else self._clear_of(
+                    idle, self.hover(a if idle == "left" else l), target)
+                self._move({idle: room})
+                self._move({arm: target})
         self._set_shift(stroke.shift, arm)
         self._press(stroke)
 
     # -- the job ----------------------------------------------------------------------------------
+    def _check_reach(self, strokes: list[Stroke]) -> None:
+        """Every key the text needs, within its arm's reach where the key frame puts it (the table as
+        touched): a key out of reach stops the run before its first stroke, not in the middle."""
+        q = self.driver.joint_positions()
+        q = {n: q[n] for n in self.driver.model.arm_joints}
+        needed = {(s.arm, s.key.index) for s in strokes} | {(self.backspace.arm, self.backspace.key.index)}
+        needed |= {(other(s.arm), s.shift.index) for s in strokes if s.shift is not None}
+        for arm, index in sorted(needed):
+            key = self.keyboard.keys[index]
+            try:
+                self.driver.ik.solve_or_raise({arm: self.hover(key)}, q)
+            except IKError as e:
+                raise TypingAborted(f"the '{key.name}' key is out of the {arm} arm's reach where the keyboard "
+                                    f"lies ({e}); nothing was typed", self.editor.text) from None
+
     def _right_now(self, text: str) -> int:
         """How much of the typed text is right: the longest prefix it shares with `text`. Kept as it
         goes (the text only changes at its end), so a long text costs the same per character throughout."""
@@ -382,6 +408,7 @@ class Typewriter:
         avoid = frozenset(self.avoid)
         strokes = plan_strokes(self.keyboard, text, avoid)   # raises before anything moves
         self.tips = self.driver.tip_positions()
+        self._check_reach(strokes)
         start = self.driver.time()
         last_len = -1
         # What calibration typed ('a', 'l') is erased first, even where the text starts the same way,
