@@ -150,15 +150,20 @@ def test_bench_compares_policies_with_the_paper_and_draws_fig_8(capsys, tmp_path
     assert chart.stat().st_size > 5_000
 
 
-def test_missing_policy_model_is_a_clear_error_before_moving(capsys, monkeypatch, tmp_path, no_robot):
+def calibrate_with_models_from(capsys, monkeypatch, models_dir, policy):
+    """`typist calibrate --policy POLICY` with the model files read from `models_dir`."""
     import typist.model_files as model_files
     from typist.policies import get_policy
-    monkeypatch.setattr(model_files, "MODELS_DIR", tmp_path)
+    monkeypatch.setattr(model_files, "MODELS_DIR", models_dir)
     get_policy.cache_clear()
     try:
-        code, out, err = run(capsys, "calibrate", "--policy", "ddpg")
+        return run(capsys, "calibrate", "--policy", policy)
     finally:
         get_policy.cache_clear()
+
+
+def test_missing_policy_model_is_a_clear_error_before_moving(capsys, monkeypatch, tmp_path, no_robot):
+    code, out, err = calibrate_with_models_from(capsys, monkeypatch, tmp_path, "ddpg")
     assert code == 2
     assert "model file" in err and "not found" in err and "typist train --algo ddpg" in err
     assert len([line for line in err.splitlines() if line.strip()]) == 1
@@ -209,9 +214,6 @@ def test_a_truncated_or_code_carrying_model_file_is_refused(capsys, monkeypatch,
     would run code, is one line and exit 2, and the code never runs."""
     import os
     import pickle
-
-    import typist.model_files as model_files
-    from typist.policies import get_policy
     ran = tmp_path / "ran"
 
     class Payload:
@@ -219,12 +221,7 @@ def test_a_truncated_or_code_carrying_model_file_is_refused(capsys, monkeypatch,
             return (os.system, (f"touch {ran}",))
     for name in ("hddpg.pt", "detector.pt"):
         (tmp_path / name).write_bytes(pickle.dumps(Payload()) if content == "pickle" else content)
-    monkeypatch.setattr(model_files, "MODELS_DIR", tmp_path)
-    get_policy.cache_clear()
-    try:
-        code, out, err = run(capsys, "calibrate", "--policy", "hddpg")
-    finally:
-        get_policy.cache_clear()
+    code, out, err = calibrate_with_models_from(capsys, monkeypatch, tmp_path, "hddpg")
     assert code == 2 and "is not a typist model" in err, err
     assert len([line for line in err.splitlines() if line.strip()]) == 1
     assert not ran.exists()
