@@ -236,5 +236,7 @@ def test_faults_mid_text_are_one_line_with_the_transcript_kept(master, emulator,
     if kind == "stall":
         assert "joint states stopped" in run["stopped"] and "motion stopped" in run["stopped"]
     if kind == "stuck":     # seen as the joint off its goal, or (stuck near where the next keys need it,
-        # under the settle tolerance) as presses that keep landing wrong
-        assert ("l_arm_el_y" in run["stopped"] and "motion stopped" in run["stopped"]) or "gave up" in run["stopped"]
+        # under the settle tolerance) as presses that keep landing wrong, or (stuck mid-press: the arm
+        # lowers the finger) as a finger that cannot lift
+        assert ("l_arm_el_y" in run["stopped"] and "motion stopped" in run["stopped"]) or "gave up" in run["stopped"] \
+            or "did not retract" in run["stopped"]

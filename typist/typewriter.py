@@ -365,9 +365,18 @@ class Typewriter:
             try:
                 self._move(targets)
             except IKError:
+                if any(self.holding.values()):
+                    # Out of reach with the torso held still for the held Shift: let go of it, move both
+                    # arms with the torso free (the Shift arm back over its Shift), and press it again.
+                    self._release_unwanted(None, arm)
+                    targets = {arm: target, **({idle: self.hover(stroke.shift)} if stroke.shift else {})}
+                    self._move(targets)
+                    self._set_shift(stroke.shift, arm)
+                    self._press(stroke)
+                    return
                 # Both arms' goals together out of reach (they share the torso): the idle arm makes room
                 # first (back over its reference key, or its Shift), then the pressing arm goes alone.
-                if idle not in targets or self.holding[idle] is not None:
+                if idle not in targets:
                     raise
                 a, l = reference_keys(self.keyboard)
                 room = self.hover(stroke.shift) if stroke.shift is not None else self._clear_of(

@@ -279,7 +279,7 @@ class Driver(abc.ABC):
         self.key_log: list[KeyEvent] = []     # every keystroke event delivered: what the computer got
         self.incidents: list[dict] = []        # what the robot noticed and dealt with (`note`)
         self._commanded: dict[str, float] = {}     # the joint positions last streamed
-        self._tick_t, self._tick_dt = -1.0, None     # when the last tick was streamed, and its interval
+        self._motion_clock = 0.0     # s: advances one control period per tick that streams a motion
         self._limiter = JointLimiter(model.velocity_limit, model.acceleration_limit)
         self.safety = SafetyMonitor(model.velocity_limit, model.acceleration_limit, self.control_dt)
         self._last_stamp: float | None = None
@@ -470,9 +470,9 @@ class Driver(abc.ABC):
         self._limiter.scale = self.speed_scale
         for n, value in start.items():
             self._limiter.start(n, value)
-        self.safety.start(start, self.time())
+        self.safety.start(start, self._motion_clock)
         traj = JointPath([start] + list(waypoints), self.model.velocity_limit * self.speed_scale,
-                         self.model.acceleration_limit * self.speed_scale, self.time(), self.control_dt)
+                         self.model.acceleration_limit * self.speed_scale, self._motion_clock, self.control_dt)
         self._trajectories = [t for t in self._trajectories if not set(t.names) & names] + [traj]
         return traj.duration
 
@@ -516,16 +516,15 @@ class Driver(abc.ABC):
         """Let time pass in control ticks, streaming the current trajectory."""
         end = self.time() + dt - 1e-9
         while self.time() < end:
-            t_next = self.time() + self.control_dt
             if self._trajectories or self._limiter.busy():
+                # Motions run on their own clock, one control period per tick streamed: a tick the
+                # computer delivers late (the real robot's are uneven) slows the motion down a little
+                # instead of making it jump to catch up.
+                t_next = self._motion_clock + self.control_dt
                 ref = {}
                 for traj in self._trajectories:
                     ref.update(traj.sample(t_next))
-                # The interval since the last tick streamed (the real robot's ticks are uneven).
-                recent = 0 < t_next - self._tick_t < 3 * self.control_dt
-                dt = t_next - self._tick_t if recent else self.control_dt
-                q = self._limiter.step(ref, dt, self._tick_dt if recent else None)
-                self._tick_t, self._tick_dt = t_next, dt
+                q = self._limiter.step(ref, self.control_dt)
                 try:
                     self.safety.check(q, t_next)
                 except SafetyError:
@@ -533,6 +532,7 @@ class Driver(abc.ABC):
                     raise
                 self._hw_set_joints(q)
                 self._commanded.update(q)
+                self._motion_clock = t_next
                 self._trajectories = [t for t in self._trajectories if not t.done(t_next)]
             self._hw_advance(self.control_dt)
             for hook in self._tick_hooks:
