@@ -228,6 +228,9 @@ def test_faults_mid_text_are_one_line_with_the_transcript_kept(master, emulator,
     text = "abcdefghijklmnopqrstuvwxyz " * 4
     actions = {"killed": emu.stop, "stall": lambda: fault(uri, "stall"), "stuck": lambda: fault(uri, "stuck l_arm_el_y")}
     code, run, errors, received = type_until(uri, env, text, lambda presses: presses >= 20, actions[kind])
+    if kind == "stuck" and code == 0:       # stuck where the keys it still needed were in reach: typed on
+        assert run["exact"] and run["typed"] == received == text, run    # (the feedback aims around it)
+        return
     assert code == 1 and len(errors) <= 1, (code, errors, run)
     assert run is not None and not run["exact"] and "stopped" in run, run
     print(kind, "->", run["stopped"], "| typed", repr(run["typed"]))
