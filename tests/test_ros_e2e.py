@@ -137,6 +137,9 @@ def test_direct_control_mode_does_not_move_and_the_driver_never_asks_for_it(mast
                  {"joint_name": ["l_arm_el_y"], "module_name": ["none"]})
         bus.publish("/robotis/set_control_mode", "std_msgs/String", {"data": "DirectControlMode"}, wait=True)
         time.sleep(0.3)
+        deadline = time.monotonic() + 10.0      # the subscription may take a moment to connect
+        while "l_arm_el_y" not in present and time.monotonic() < deadline:
+            time.sleep(0.05)
         before = present["l_arm_el_y"]
         for _ in range(60):
             bus.publish("/robotis/set_joint_states", "sensor_msgs/JointState",
