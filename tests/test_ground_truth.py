@@ -13,7 +13,7 @@ from typist.drivers.sim_faults import parse_fault
 from typist.editor import Editor
 from typist.keyboard import builtin_keyboard
 from typist.policies import get_policy, policy_names
-from typist.typewriter import Typewriter, type_text
+from typist.typewriter import Typewriter
 
 PACKAGE = Path(__file__).resolve().parents[1] / "typist"
 TYPING_PATH = ["calibrate.py", "typewriter.py", "motion.py", "keyframe.py", "editor.py", "policies.py",

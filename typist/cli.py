@@ -122,6 +122,13 @@ def _lift_and_go_home(driver) -> str:
         return "stopped"
 
 
+def _run_figures(driver, injected) -> dict:
+    """What every type / calibrate report adds: the faults injected, what the robot noticed and did,
+    and its safety figures over every control tick."""
+    return {"faults": injected.report() if injected is not None else [], "recovered": list(driver.incidents),
+            "safety": driver.safety.summary()}
+
+
 def _faults(specs: list[str] | None, kb, robot: str, text_length: int | None = None) -> list:
     """The --fault specs, parsed and checked (exit 2 before anything moves when one is wrong)."""
     if not specs:
@@ -390,18 +397,17 @@ def calibrate_cmd(keyboard: KeyboardOpt = None, keyboard_file: KeyboardFileOpt =
                   randomize=randomize, faults=faults, count="keystrokes") as (driver, truth), \
             _signals_stop_the_job(driver):
         injected = truth.faults if truth is not None else None
+        robot = robot_view(driver)      # all that calibration gets: the Driver interface
         try:
             if injected is not None:
                 injected.reached(0)
-            cal, stopped = _try_calibrate(robot_view(driver), kb, pol, detector, camera_calibration, closed_loop,
-                                          retries)
+            cal, stopped = _try_calibrate(robot, kb, pol, detector, camera_calibration, closed_loop, retries)
         except Interrupted as e:
             interrupted, cal, stopped = e, None, f"interrupted by {e.name}"
-            arms = _lift_and_go_home(robot_view(driver))
+            arms = _lift_and_go_home(robot)
         camera = _camera_payload(cal.camera, driver, truth) if cal is not None else None
         link = _link_stats(driver)
-        extra = {"faults": injected.report() if injected is not None else [], "recovered": list(driver.incidents),
-                 "safety": driver.safety.summary()}
+        extra = _run_figures(driver, injected)
     if cal is None:
         _emit(as_json, {"success": False, "success_after_retries": False, "pressed": {"left": None, "right": None},
                         "error_mm": {"left": None, "right": None}, "frame_error": {"mm": None, "deg": None},
@@ -531,8 +537,7 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
         if interrupted is not None:
             arms = _lift_and_go_home(robot)
         link = _link_stats(driver)
-        extra = {"faults": injected.report() if injected is not None else [], "recovered": list(driver.incidents),
-                 "safety": driver.safety.summary()}
+        extra = _run_figures(driver, injected)
     # Calibration as it went: the paper's first-press success, and the presses keystroke feedback added.
     reference = {"policy": pol.name, "reference_success": bool(cal is not None and cal.success),
                  "retries": len(cal.retries) if cal is not None else 0}

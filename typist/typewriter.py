@@ -13,12 +13,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .drivers.base import Driver, DriverError, KeyEvent
+from .drivers.base import Driver, KeyEvent
 from .editor import Editor
 from .keyboard import Key, Keyboard, reference_keys
 from .keyframe import KeyFrame
 from .kinematics import IKError
 from .motion import HOVER_M, move_tips, other, press_once, wait_retracted
+from .perception.keyboard_detector import DetectionError
 
 MIN_HAND_GAP_MM = 90.0     # fingertips of the two arms stay at least this far apart along the rows
 PLAUSIBLE_MARGIN_MM = 15.0 # a registered key this far beyond the fingertip was not pressed by it
@@ -258,8 +259,8 @@ class Typewriter:
         before = np.array([self.frame.x, self.frame.y, self.frame.yaw])
         try:
             pose = np.array(self.look_again(), float)
-        except Exception as e:        # noqa: BLE001 - a detection that fails leaves the keystroke re-location
-            self.note(f"looked for the keyboard again and did not find it ({e})")
+        except DetectionError as e:     # not found: the keystrokes' re-location goes on alone (a robot
+            self.note(f"looked for the keyboard again and did not find it ({e})")   # fault is no such case)
             pose = None
         finally:
             self.tips = self.driver.tip_positions()
@@ -366,23 +367,21 @@ class Typewriter:
                 self._move(targets)
             except IKError:
                 if any(self.holding.values()):
-                    # Out of reach with the torso held still for the held Shift: let go of it, move both
-                    # arms with the torso free (the Shift arm back over its Shift), and press it again.
+                    # Out of reach with the torso held still for the held Shift: let go of it and move
+                    # both arms with the torso free (the Shift arm back over its Shift); _set_shift below
+                    # presses it again.
                     self._release_unwanted(None, arm)
-                    targets = {arm: target, **({idle: self.hover(stroke.shift)} if stroke.shift else {})}
-                    self._move(targets)
-                    self._set_shift(stroke.shift, arm)
-                    self._press(stroke)
-                    return
-                # Both arms' goals together out of reach (they share the torso): the idle arm makes room
-                # first (back over its reference key, or its Shift), then the pressing arm goes alone.
-                if idle not in targets:
+                    self._move({arm: target, **({idle: self.hover(stroke.shift)} if stroke.shift else {})})
+                elif idle in targets:
+                    # Both arms' goals together out of reach (they share the torso): the idle arm makes
+                    # room first (back over its reference key, or its Shift), then the pressing arm alone.
+                    a, l = reference_keys(self.keyboard)
+                    room = self.hover(stroke.shift) if stroke.shift is not None else self._clear_of(
+                        idle, self.hover(a if idle == "left" else l), target)
+                    self._move({idle: room})
+                    self._move({arm: target})
+                else:
                     raise
-                a, l = reference_keys(self.keyboard)
-                room = self.hover(stroke.shift) if stroke.shift is not None else self._clear_of(
-                    idle, self.hover(a if idle == "left" else l), target)
-                self._move({idle: room})
-                self._move({arm: target})
         self._set_shift(stroke.shift, arm)
         self._press(stroke)
 
@@ -451,7 +450,7 @@ class Typewriter:
             strokes_at[key] = strokes_at.get(key, 0) + 1
             if cleaning and strokes_at[key] > cleaning_budget or \
                     not cleaning and strokes_at[key] > 2 * MAX_TRIES_PER_CHAR:
-                self._erase_back_to(self.keep if cleaning else right, text)
+                self._erase_back_to(self.keep if cleaning else right)
                 self._finish()
                 where = "erasing what calibration typed" if cleaning else f"character {right + 1}"
                 raise TypingAborted(f"gave up after {MAX_TRIES_PER_CHAR} tries at {where}", self.editor.text)
@@ -463,7 +462,7 @@ class Typewriter:
                         raise TypingError("the Backspace key does not register")
                 except TypingError as e:
                     self._finish()
-                    raise TypingAborted(f"stopped: {e}", self.editor.text) from None
+                    raise TypingAborted(str(e), self.editor.text) from None
             if not cleaning and right == n:
                 self._stroke(strokes[n], strokes, n)
             else:
@@ -475,15 +474,16 @@ class Typewriter:
         return TypingReport(text, self.editor.text, self.editor.keystrokes - keystrokes_before, self.wrong,
                             self.corrections, self.driver.time() - start, list(self.events), begun_at)
 
-    def _erase_back_to(self, length: int, text: str) -> None:
-        """Before giving up, take back what is wrong (a few Backspaces, as far as they work), so the
-        computer is left with a right beginning of the text rather than a wrong character."""
+    def _erase_back_to(self, length: int) -> None:
+        """Before giving up, take back what is wrong (a few Backspaces, as far as they reach), so the
+        computer is left with a right beginning of the text rather than a wrong character. A robot fault
+        meanwhile is reported as what stopped the run."""
         for _ in range(len(self.editor.chars) - length + 2):
             if len(self.editor.chars) <= length:
                 return
             try:
                 self._stroke(self.backspace, [], len(self.editor.chars))
-            except (IKError, DriverError):
+            except IKError:
                 return
 
     def _finish(self) -> None:

@@ -143,11 +143,11 @@ class JointPath:
 
 
 class JointLimiter:
-    """The last stage before the servos: each joint follows its reference (the sampled path) with its
-    speed and acceleration held within the limits at every tick. The paths' own profile bounds the
-    speed along the path, but where the path turns between waypoints one joint's velocity can jump
-    within a tick (25.7 rad/s^2 against 20 on 1.5% of ticks, before); here it ramps instead, a few
-    ticks behind, then catches up. Braking is planned (v <= sqrt(2 a d)), so a joint never overshoots."""
+    """The last stage before the servos: each joint follows its reference (the sampled path) exactly
+    while the reference keeps within the speed and acceleration limits (JointPath's do), and otherwise
+    ramps within them, a few ticks behind, then catches up (a replaced motion, rounding): whatever the
+    reference does, no streamed command exceeds a limit. The catching up closes the gap no faster than
+    braking at half the acceleration allows (v <= sqrt(a d)), the other half left for the reference."""
 
     def __init__(self, vmax: float, amax: float):
         self.vmax, self.amax = vmax, amax
@@ -168,12 +168,11 @@ class JointLimiter:
         """A path of this joint begins at `position` (where it is commanded, at rest if it was idle)."""
         self._state.setdefault(name, [position, 0.0, position, position])
 
-    def step(self, ref: dict[str, float], dt: float, dt_before: float | None = None) -> dict[str, float]:
-        """One tick, `dt` after the last (`dt_before`: the one before; a real robot's ticks are uneven,
-        and a speed change is judged over the two intervals' midpoints, as the safety monitor does)."""
+    def step(self, ref: dict[str, float], dt: float) -> dict[str, float]:
+        """One tick, `dt` after the last: each joint's command, given this tick's references."""
         vmax, amax = self.vmax * self.scale, self.amax * self.scale
         ok = 1 + 1e-6       # rounding
-        dv_max = amax * 0.5 * (dt + (dt_before if dt_before is not None else dt))
+        dv_max = amax * dt
         for name, value in ref.items():
             st = self._state.setdefault(name, [value, 0.0, value, value])
             st[3], st[2] = st[2], value
@@ -186,8 +185,6 @@ class JointLimiter:
             else:
                 v_ref = (r - r_before) / dt if name in ref else 0.0
                 e = r - q
-                # the reference's speed, plus closing the gap no faster than braking allows (no overshoot)
-                # (half the acceleration for the closing, the other half left for the reference's own)
                 v_want = v_ref + float(np.sign(e)) * min(abs(e) / dt, float(np.sqrt(amax * abs(e))))
                 v_want = float(np.clip(v_want, -vmax, vmax))
                 v += float(np.clip(v_want - v, -dv_max, dv_max))

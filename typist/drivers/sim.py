@@ -543,8 +543,7 @@ class SimDriver(Driver):
         """Simulator only: put arm joints at `q` at once (still inside the safety limits). Datasets and
         RL training use it to skip the time of slow, uneventful arm motions; presses stay physical."""
         self.check_joint_target(q)
-        self._stop_motion()
-        self.safety.forget()            # a teleport is no motion: the next one starts from rest
+        self._stop_motion()             # (a teleport is no motion: the next one starts from rest)
         for name, value in q.items():
             self._q_cmd[name], self._qd_cmd[name] = value, 0.0
             self._q_arm[name] = self._commanded[name] = value

@@ -38,7 +38,6 @@ CHATTER_GAP_S = 0.012         # a chattering switch opens and closes again this 
 MAX_BUMP_MM = 30.0
 MAX_BUMP_DEG = 10.0
 
-KINDS = ("bump", "dead", "sticky", "chatter", "lose", "late", "camera", "stall", "lag")
 _SPEC = re.compile(r"""^(?:
       bump@(?P<bump_at>\d+):(?P<mm>[-+0-9.eE]+),(?P<deg>[-+0-9.eE]+)
     | (?P<keykind>dead|sticky|chatter):(?P<key>[^@\s]+)
