@@ -50,3 +50,39 @@ def test_the_head_holds_still_while_the_arms_move(sim):
     after = driver.joint_positions()
     for name in driver.model.head_joints:
         assert abs(after[name] - before[name]) < 1e-6, name
+
+
+def test_every_tick_keeps_the_hands_apart(sim):
+    """Targets are checked before a motion starts, the pose in between only tick by tick: a motion
+    bringing the fingertips 30 mm apart is stopped on the tick the gap falls under the limit."""
+    from typist.drivers.base import MIN_ARM_GAP_M
+    driver, _ = sim(builtin_keyboard("E"), seed=0)
+    q = driver.joint_positions()
+    close = driver.ik.solve_or_raise({"left": np.array([0.30, 0.015, -0.10]), "right": np.array([0.30, -0.015, -0.10])},
+                                     {n: q[n] for n in driver.model.arm_joints}).q
+    driver.move_joints(close)
+    with pytest.raises(SafetyError, match="apart"):
+        driver.wait_motion()
+    assert driver.safety.violations == 1 and not driver.moving()
+    tips = driver.tip_positions()
+    assert np.linalg.norm(tips["left"] - tips["right"]) > MIN_ARM_GAP_M * 0.9     # stopped there, not beyond
+
+
+def test_a_finger_pushing_over_its_cap_is_stopped_and_released(sim, monkeypatch):
+    driver, _ = sim(builtin_keyboard("E"), seed=0)
+    driver.advance(0.05)
+    assert driver.safety.summary()["peak_finger_force"] <= 1.0
+    monkeypatch.setattr(driver, "_hw_finger_forces", lambda: {"left": 0.1, "right": driver.model.press_force * 1.5})
+    with pytest.raises(SafetyError, match="right finger pushed"):
+        driver.advance(0.05)
+    assert driver.safety.violations == 1
+
+
+def test_a_commanded_fingertip_outside_the_workspace_counts_as_a_violation():
+    from typist.drivers.base import SafetyMonitor
+    monitor = SafetyMonitor(3.0, 20.0, 1 / 240, (np.array([0.05, -0.55, -0.3]), np.array([0.6, 0.55, 0.3])))
+    hands = {"left": np.array([[0.3, 0.2, 0.0]]), "right": np.array([[0.3, -0.2, 0.0]])}
+    monitor.check_pose({"left": np.array([0.3, 0.2, 0.0]), "right": np.array([0.3, -0.2, 0.0])}, hands)
+    with pytest.raises(SafetyError, match="outside the workspace"):
+        monitor.check_pose({"left": np.array([0.3, 0.2, 0.31]), "right": np.array([0.3, -0.2, 0.0])}, hands)
+    assert monitor.summary()["violations"] == 1 and monitor.summary()["min_arm_gap_mm"] == 400.0

@@ -67,6 +67,10 @@ class DualArmIK:
         self._set_state(q)
         return np.array(self.robot.get_T_world_frame(frame)[:3, 3])
 
+    def frame_positions(self, q: dict[str, float], frames: list[str]) -> dict[str, np.ndarray]:
+        self._set_state(q)
+        return {f: np.array(self.robot.get_T_world_frame(f)[:3, 3]) for f in frames}
+
     def tip_positions(self, q: dict[str, float]) -> dict[str, np.ndarray]:
         self._set_state(q)
         return {arm: np.array(self.robot.get_T_world_frame(self.model.arms[arm].tip_frame)[:3, 3]) for arm in ARMS}

@@ -197,18 +197,58 @@ class JointLimiter:
         return out
 
 
+MIN_ARM_GAP_M = 0.04        # the two hands (fingertip, finger base, wrist) never closer than this
+WORKSPACE_TOLERANCE_M = 0.001
+
+
 class SafetyMonitor:
     """Every joint command streamed, checked on every control tick: its speed and acceleration against
-    the joint limits. A command over a limit (beyond rounding) is counted and stops the motion."""
+    the joint limits, and the pose it commands (by forward kinematics): the fingertips inside the
+    workspace box, the two hands apart; where the driver senses it, each finger's force against its
+    cap. A command over a limit (beyond rounding) is counted and stops the motion."""
 
     TOLERANCE = 1.02
 
-    def __init__(self, vmax: float, amax: float, tick: float):
+    def __init__(self, vmax: float, amax: float, tick: float, workspace: tuple[np.ndarray, np.ndarray] | None = None,
+                 force_cap: float | None = None):
         self.vmax, self.amax, self.tick = vmax, amax, tick
+        self.workspace, self.force_cap = workspace, force_cap
         self.violations = 0
         self.peak_speed = 0.0       # fractions of the limits
         self.peak_accel = 0.0
+        self.peak_force = 0.0
+        self.min_arm_gap = float("inf")     # m, over every pose checked
         self._last: dict[str, tuple] = {}     # joint -> (time, position, speed, interval) at its last command
+
+    def _violation(self, why: str):
+        self.violations += 1
+        raise SafetyError(why)
+
+    def check_pose(self, tips: dict[str, np.ndarray], hands: dict[str, np.ndarray]) -> None:
+        """One tick's commanded pose: `tips` per arm (fingertips), `hands` per arm (N x 3 points along
+        the hand, the fingertip included)."""
+        if self.workspace is not None:
+            lo, hi = self.workspace
+            for arm, tip in tips.items():
+                if np.any(tip < lo - WORKSPACE_TOLERANCE_M) or np.any(tip > hi + WORKSPACE_TOLERANCE_M):
+                    self._violation(f"the {arm} fingertip was commanded to {np.round(tip, 3).tolist()} m, outside "
+                                    "the workspace box; motion stopped")
+        if len(hands) == 2:
+            a, b = hands.values()
+            gap = float(np.min(np.linalg.norm(a[:, None, :] - b[None, :, :], axis=2)))
+            if gap < MIN_ARM_GAP_M:
+                self._violation(f"the hands were commanded {gap * 1000:.0f} mm apart (at least "
+                                f"{MIN_ARM_GAP_M * 1000:.0f}); motion stopped")
+            self.min_arm_gap = min(self.min_arm_gap, gap)
+
+    def check_force(self, forces: dict[str, float]) -> None:
+        """The fingers' forces as sensed this tick (N)."""
+        if self.force_cap is None:
+            return
+        for arm, force in forces.items():
+            if abs(force) > self.force_cap * self.TOLERANCE:
+                self._violation(f"the {arm} finger pushed with {abs(force):.2f} N (cap {self.force_cap:.2f} N)")
+            self.peak_force = max(self.peak_force, abs(force) / self.force_cap)
 
     def check(self, q: dict[str, float], t: float) -> None:
         """Check one tick's commands (time `t`); they count only once they pass."""
@@ -228,11 +268,10 @@ class SafetyMonitor:
             if max(fs, fa) > self.TOLERANCE and worst is None:
                 worst = (name, fs, fa)
         if worst is not None:
-            self.violations += 1
             name, fs, fa = worst
             which = (f"{fs * 100:.0f}% of its speed limit" if fs > self.TOLERANCE else
                      f"{fa * 100:.0f}% of its acceleration limit")
-            raise SafetyError(f"joint {name} was commanded at {which}; motion stopped")
+            self._violation(f"joint {name} was commanded at {which}; motion stopped")
         for name, (t_, value, speed, fs, fa, dt_) in seen.items():
             self._last[name] = (t_, value, speed, dt_)
             self.peak_speed, self.peak_accel = max(self.peak_speed, fs), max(self.peak_accel, fa)
@@ -248,8 +287,12 @@ class SafetyMonitor:
         self._last.clear()
 
     def summary(self) -> dict:
-        return {"violations": self.violations, "peak_joint_speed": round(self.peak_speed, 3),
-                "peak_joint_accel": round(self.peak_accel, 3)}
+        out = {"violations": self.violations, "peak_joint_speed": round(self.peak_speed, 3),
+               "peak_joint_accel": round(self.peak_accel, 3),
+               "min_arm_gap_mm": round(self.min_arm_gap * 1000, 1) if np.isfinite(self.min_arm_gap) else None}
+        if self.force_cap is not None:
+            out["peak_finger_force"] = round(self.peak_force, 3)
+        return out
 
 
 class Driver(abc.ABC):
@@ -278,13 +321,21 @@ class Driver(abc.ABC):
         self._commanded: dict[str, float] = {}     # the joint positions last streamed
         self._motion_clock = 0.0     # s: advances one control period per tick that streams a motion
         self._limiter = JointLimiter(model.velocity_limit, model.acceleration_limit)
-        self.safety = SafetyMonitor(model.velocity_limit, model.acceleration_limit, self.control_dt)
+        self.safety = SafetyMonitor(model.velocity_limit, model.acceleration_limit, self.control_dt,
+                                    (model.workspace_min, model.workspace_max),
+                                    model.press_force if self.senses_finger_force else None)
+        # The points of each hand whose distance to the other hand's is watched (fingertip first).
+        self._hand_frames = {arm: (spec.tip_frame, spec.end_frame, model.markers[arm].frame)
+                             for arm, spec in model.arms.items()}
+        self._pose_seed: dict[str, float] = {}   # joints no motion has streamed yet: where they were
         self._last_stamp: float | None = None
 
     # Whether a finger stopped by a surface shows it (the press stalls): then the table can be found by
     # touch. The simulated finger's force-limited actuator does; the stock THORMANG3 arm has no sensing
     # for it, so the real driver keeps the table height it was set up with.
     senses_contact: bool = False
+    # Whether each tick reads the fingers' force (`_hw_finger_forces`): the simulated actuator's.
+    senses_finger_force: bool = False
 
     # -- lifecycle ---------------------------------------------------------------------------
     def __enter__(self):
@@ -462,6 +513,7 @@ class Driver(abc.ABC):
         for q in waypoints:
             self.check_joint_target(q, current)
         names = set(waypoints[-1])
+        self._pose_seed = {n: current[n] for n in self.model.arm_joints}
         # From where each joint is commanded (an arm that lags its commands is not where it was told).
         start = {n: self._limiter.position(n, self._commanded.get(n, current[n])) for n in names}
         self._limiter.scale = self.speed_scale
@@ -524,6 +576,7 @@ class Driver(abc.ABC):
                 q = self._limiter.step(ref, self.control_dt)
                 try:
                     self.safety.check(q, t_next)
+                    self._check_pose({**self._pose_seed, **self._commanded, **q})
                 except SafetyError:
                     self._stop_motion()
                     raise
@@ -532,8 +585,26 @@ class Driver(abc.ABC):
                 self._motion_clock = t_next
                 self._trajectories = [t for t in self._trajectories if not t.done(t_next)]
             self._hw_advance(self.control_dt)
+            if self.senses_finger_force:
+                try:
+                    self.safety.check_force(self._hw_finger_forces())
+                except SafetyError:
+                    self._stop_motion()
+                    for arm in ARMS:
+                        self.release(arm)
+                    raise
             for hook in self._tick_hooks:
                 hook(self)
+
+    def _check_pose(self, q: dict[str, float]) -> None:
+        frames = [f for arm in ARMS for f in self._hand_frames[arm]]
+        at = self.ik.frame_positions({n: q[n] for n in self.model.arm_joints if n in q}, frames)
+        self.safety.check_pose({arm: at[self._hand_frames[arm][0]] for arm in ARMS},
+                               {arm: np.array([at[f] for f in self._hand_frames[arm]]) for arm in ARMS})
+
+    def _hw_finger_forces(self) -> dict[str, float]:
+        """Each finger's force this tick (N), where `senses_finger_force`."""
+        raise NotImplementedError
 
     def wait_motion(self, joints: set[str] | None = None, timeout: float = 10.0) -> None:
         start = self.time()

@@ -463,6 +463,7 @@ class SimDriver(Driver):
 
     control_dt = PHYSICS_DT
     senses_contact = True
+    senses_finger_force = True      # the press actuator's applied force, as its motor reports it
 
     def __init__(self, world: SimWorld):
         super().__init__(world.model)
@@ -573,6 +574,11 @@ class SimDriver(Driver):
         p.setJointMotorControl2(w.robot, self._press_idx[arm], p.POSITION_CONTROL, targetPosition=extension,
                                 force=force, maxVelocity=self.model.press_speed, positionGain=0.2,
                                 physicsClientId=w.client)
+
+    def _hw_finger_forces(self) -> dict[str, float]:
+        w = self._world
+        return {arm: float(p.getJointState(w.robot, idx, physicsClientId=w.client)[3])
+                for arm, idx in self._press_idx.items()}
 
     def _follow(self) -> None:
         """One physics step of the arm servos: at the command (stiff servos), unless a fault blocks an arm
