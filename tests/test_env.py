@@ -129,3 +129,34 @@ def test_same_seed_same_episode():
     finally:
         a.close()
         b.close()
+
+
+def test_the_calibrated_start_is_the_one_typist_calibrate_gives():
+    """`start="calibrated"` runs calibration's own aiming (camera self-calibration, table by touch,
+    keyboard outline, closed-loop start) on a randomised scene with its unknowns, from the robot's
+    senses alone: the ground truth is cut off while it runs, and the start lands within a few mm."""
+    env = ReferenceKeysEnv(keyboards="E", start="calibrated", randomize=True)
+    try:
+        env.reset(seed=1)           # builds the scene
+        world, driver, truth = env._worlds["E"]
+
+        class Tripwire:
+            def __getattr__(self, name):
+                raise AssertionError(f"the start read the simulator's ground truth ({name})")
+
+        aimed = env._calibrated_start
+        def guarded():
+            saved, env._truth = env._truth, Tripwire()
+            try:
+                aimed()
+            finally:
+                env._truth = saved
+        env._calibrated_start = guarded
+        obs, info = env.reset(seed=2)
+        assert world.unknowns.offsets and world.unknowns.table_dz_m != 0.0     # a scene with unknowns
+        assert max(info["start_error_mm"].values()) < 6.0
+        assert not np.allclose(driver.camera_correction, np.eye(4))             # it measured the camera
+        _, reward, terminated, _, step = env.step(np.array([0, 0, 1, 0, 0, 1], np.float32))
+        assert terminated and step["pressed"] == {"left": "a", "right": "l"}
+    finally:
+        env.close()

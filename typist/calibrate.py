@@ -148,6 +148,32 @@ def _is_reference(result: PressResult, key: Key) -> bool:
     return result.event is not None and result.event.key_index == key.index
 
 
+@dataclass
+class Aim:
+    """Where the reference presses start: the keyboard as seen, each arm's hover point over its key."""
+    detection: KeyboardDetection
+    tips: dict[str, np.ndarray]
+    camera: CameraCalibration | None
+
+
+def aim_reference_presses(driver: Driver, keyboard: Keyboard, detector: str, camera: bool = True,
+                          closed_loop: bool = True, save_camera: bool = True, move=move_tips_and_wait) -> Aim:
+    """Steps 1-4 up to the policy: the camera's mounting, the table's height, the keyboard's pose and
+    the start points over 'A' and 'L' (corrected in closed loop); the arms end hovering there. The
+    learning environment's `calibrated` start runs exactly this, so agents train from what they get
+    (`move`: how the camera calibration's poses are reached; the environment jumps there)."""
+    go_home(driver)
+    driver.keystrokes()                     # forget anything before calibration
+    cam_cal = ensure_calibrated(driver, save=save_camera, move=move)[0] if camera else None
+    if driver.senses_contact and driver.floor_z is None:     # a dry run touches nothing
+        driver.table_z = measure_table(driver)
+    detection = locate_keyboard(driver, keyboard, detector)
+    tips = start_tips(keyboard, detection)
+    if closed_loop:
+        tips = correct_start(driver, tips)
+    return Aim(detection, tips, cam_cal)
+
+
 def calibrate(driver: Driver, keyboard: Keyboard, policy: ReferencePolicy, detector: str | None = None,
               camera: bool = True, closed_loop: bool = True, retries: int = MAX_RETRIES,
               save_camera: bool = True) -> Calibration:
@@ -158,16 +184,9 @@ def calibrate(driver: Driver, keyboard: Keyboard, policy: ReferencePolicy, detec
     feedback presses per arm after a wrong or empty first press (0: the paper's single attempt)."""
     start = driver.time()
     expected = dict(zip(ARMS, reference_keys(keyboard)))
-    go_home(driver)
-    driver.keystrokes()                     # forget anything before calibration
-    cam_cal = ensure_calibrated(driver, save=save_camera)[0] if camera else None
-    if driver.senses_contact and driver.floor_z is None:     # a dry run touches nothing
-        driver.table_z = measure_table(driver)
-    detection = locate_keyboard(driver, keyboard, detector or policy.detector)
-    tips = start_tips(keyboard, detection)
-    if closed_loop:
-        tips = correct_start(driver, tips)
-    pressed = policy.press_reference_keys(driver, keyboard, detection, tips)
+    aim = aim_reference_presses(driver, keyboard, detector or policy.detector, camera, closed_loop, save_camera)
+    detection, cam_cal = aim.detection, aim.camera
+    pressed = policy.press_reference_keys(driver, keyboard, detection, aim.tips)
     presses = {arm: pressed.get(arm) or PressResult(arm, None, None, 0.0, []) for arm in ARMS}
     extra_downs = [ev for r in presses.values() for ev in r.other_events if ev.down]
     success = all(_is_reference(presses[arm], expected[arm]) for arm in ARMS) and not extra_downs

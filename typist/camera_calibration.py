@@ -180,9 +180,10 @@ def solve_camera_pose(points: np.ndarray, pixels: np.ndarray, k: np.ndarray, gue
     return _pose_from_pnp(rvec, tvec), mask
 
 
-def self_calibrate(driver: Driver, progress=None) -> CameraCalibration:
+def self_calibrate(driver: Driver, progress=None, move=move_tips_and_wait) -> CameraCalibration:
     """Show the markers at every calibration pose, fit the camera's mounting, go home. Raises
-    CameraCalibrationError when the result would not be trustworthy. `progress(done, total)`."""
+    CameraCalibrationError when the result would not be trustworthy. `progress(done, total)`;
+    `move(driver, tips)` takes the fingertips to a pose (the learning environment jumps there)."""
     start = driver.time()
     k = driver.model.camera.intrinsics()
     go_home(driver)
@@ -190,7 +191,7 @@ def self_calibrate(driver: Driver, progress=None) -> CameraCalibration:
     targets = calibration_tips(driver)
     for i, tips in enumerate(targets):
         try:
-            move_tips_and_wait(driver, tips)
+            move(driver, tips)
         except IKError:
             continue                            # out of reach on this robot: the others suffice
         poses += 1
@@ -228,14 +229,15 @@ def apply(driver: Driver, cal: CameraCalibration) -> None:
     driver.camera_correction = cal.matrix
 
 
-def ensure_calibrated(driver: Driver, save: bool = True, progress=None) -> tuple[CameraCalibration, bool]:
+def ensure_calibrated(driver: Driver, save: bool = True, progress=None, move=move_tips_and_wait
+                      ) -> tuple[CameraCalibration, bool]:
     """Reuse the setup's valid calibration, or run the self-calibration (and keep it, with `save`);
     applies it to the driver. Returns (calibration, whether it was measured just now)."""
     path = setup_path(driver.setup_id)
     cal = CameraCalibration.load(path) if save else None
     fresh = not valid_for(cal, driver)
     if fresh:
-        cal = self_calibrate(driver, progress)
+        cal = self_calibrate(driver, progress, move)
         if save:
             cal.save(path)
     apply(driver, cal)

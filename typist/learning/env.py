@@ -28,8 +28,9 @@ import gymnasium as gym
 import numpy as np
 
 from ..drivers.base import SafetyError
-from ..drivers.sim import SceneConfig, SimDriver, SimGroundTruth, SimWorld, sample_pose
-from ..drivers.sim_appearance import PLAIN, sample_appearance
+from ..drivers.robot_view import robot_view
+from ..drivers.sim import SceneConfig, SimDriver, SimGroundTruth, SimWorld, driver_joints, sample_pose
+from ..drivers.sim_appearance import KNOWN, PLAIN, sample_appearance, sample_unknowns
 from ..keyboard import BUILTIN_NAMES, Keyboard, builtin_keyboard, load_keyboard, reference_keys
 from ..kinematics import IKError
 from ..motion import HOVER_M, plan_tips, press_once
@@ -44,6 +45,10 @@ from .reward import UNIT_M, eq8
 
 MAX_STEPS = 30
 START_PATH_SPACING_M = 0.03
+# `calibrated`: the start `typist calibrate` gives its policy (calibrate.aim_reference_presses: the
+# camera self-calibrated, the table touched, the keyboard outlined, the start corrected in closed
+# loop), in scenes with the unknowns it measures (table height, joint zero offsets) when randomised.
+STARTS = (*RULES, "calibrated")
 
 
 class ReferenceKeysEnv(gym.Env):
@@ -55,8 +60,8 @@ class ReferenceKeysEnv(gym.Env):
                  render_mode: str | None = None, detector: Detector | None = None, encoder: Encoder | None = None):
         if observation not in OBSERVATIONS:
             raise ValueError(f"observation must be one of {', '.join(OBSERVATIONS)}, not '{observation}'")
-        if start not in RULES:
-            raise ValueError(f"start must be one of {', '.join(RULES)}, not '{start}'")
+        if start not in STARTS:
+            raise ValueError(f"start must be one of {', '.join(STARTS)}, not '{start}'")
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', not '{render_mode}'")
         if keyboard_file is not None:
@@ -100,14 +105,59 @@ class ReferenceKeysEnv(gym.Env):
             self.label = options["keyboard"]
         self.keyboard: Keyboard = self.keyboards[self.label]
         world, self.driver, self._truth = self._scene(self.label)
-        world.set_pose(sample_pose(self.keyboard, int(rng.integers(2**31)), self.config))
-        world.apply_appearance(sample_appearance(rng) if self.randomize else PLAIN)
+        pose = sample_pose(self.keyboard, int(rng.integers(2**31)), self.config)
+        look = sample_appearance(rng) if self.randomize else PLAIN
+        unknowns = None         # the box starts' scenes keep the world's (none: the table and joints as drawn)
+        if self.start_rule == "calibrated":
+            unknowns = sample_unknowns(rng, driver_joints(self.driver.model)) if self.randomize else KNOWN
+        world.set_pose(pose, unknowns)
+        world.apply_appearance(look)
         d = self.driver
         self._home = self._homes.setdefault(self.label, d.ik.home().q)
         for arm in ARMS:
             d.release(arm)
         d.jump_to(self._home)
         d.keystrokes()
+        if self.start_rule == "calibrated":
+            self._calibrated_start()
+        else:
+            self._box_start()
+        self._steps = 0
+        self._done = {arm: False for arm in ARMS}
+        self._pressed: dict[str, str | None] = {arm: None for arm in ARMS}
+        self._error_mm: dict[str, float | None] = {arm: None for arm in ARMS}
+        self._keys: list[str] = []
+        ref = reference_keys(self.keyboard)
+        self._ref = {arm: self._truth.key_centre(k.index) for arm, k in zip(ARMS, ref)}
+        start_err = {arm: float(np.linalg.norm(self._tips[arm][:2] - self._ref[arm][:2]) * 1000) for arm in ARMS}
+        return self._observe(), {"keyboard": self.label, "start_error_mm": start_err, "critic_state": self._critic_state()}
+
+    def _calibrated_start(self) -> None:
+        from ..calibrate import aim_reference_presses
+        from ..camera_calibration import CameraCalibrationError
+        from ..perception.keyboard_detector import DetectionError
+        d = self.driver
+        # What the robot believes before it measures: the camera and the table as drawn.
+        d.camera_correction, d.table_z = np.eye(4), d.model.table_z
+        try:
+            # Through the robot's view (drivers.robot_view): no handle on the simulator's world.
+            aim = aim_reference_presses(robot_view(d), self.keyboard, "hybrid", save_camera=False,
+                                        move=self._jump_tips)
+        except (CameraCalibrationError, DetectionError, IKError):
+            d.jump_to(self._home)       # calibration would have stopped here: start from home, the episode shows it
+            self._q, self._tips = self._home, d.ik.tip_positions(self._home)
+            return
+        q = d.joint_positions()
+        self._tips = {arm: np.asarray(aim.tips[arm], float) for arm in ARMS}
+        self._q = {**self._home, **{name: q[name] for name in self._home}}
+
+    def _jump_tips(self, robot, tips: dict[str, np.ndarray]) -> None:
+        """The fingertips to `tips` at once, by IK along the straight path from where they are (the
+        simulator's shortcut for the camera calibration's poses, as for the moves of an episode)."""
+        self.driver.jump_to(plan_tips(robot, tips, spacing=START_PATH_SPACING_M)[-1])
+
+    def _box_start(self) -> None:
+        d = self.driver
         # The robot's view with its arms out of the way -> keyboard box -> start points (Eq. 7).
         boxes, _ = self.detector.predict_batch(learning_frame(d)[None])
         box = boxes[0, 0] * BOX_SCALE
@@ -121,15 +171,6 @@ class ReferenceKeysEnv(gym.Env):
         except IKError:     # a wild detection: start from home instead, the episode will show it
             self._q, self._tips = self._home, d.ik.tip_positions(self._home)
         d.jump_to(self._q)
-        self._steps = 0
-        self._done = {arm: False for arm in ARMS}
-        self._pressed: dict[str, str | None] = {arm: None for arm in ARMS}
-        self._error_mm: dict[str, float | None] = {arm: None for arm in ARMS}
-        self._keys: list[str] = []
-        ref = reference_keys(self.keyboard)
-        self._ref = {arm: self._truth.key_centre(k.index) for arm, k in zip(ARMS, ref)}
-        start_err = {arm: float(np.linalg.norm(self._tips[arm][:2] - self._ref[arm][:2]) * 1000) for arm in ARMS}
-        return self._observe(), {"keyboard": self.label, "start_error_mm": start_err, "critic_state": self._critic_state()}
 
     def step(self, action):
         if self.driver is None:
