@@ -585,7 +585,8 @@ def bench_cmd(keyboard: Annotated[Optional[list[str]], typer.Option("--keyboard"
               camera_calibration: Annotated[Optional[list[str]], typer.Option("--camera-calibration", help="on (default) or off: self-calibrate the camera in every trial, or trust its drawing (repeatable: a row for each).")] = None,
               closed_loop: Annotated[Optional[list[str]], typer.Option("--closed-loop", help="on (default) or off: aim the reference presses by the fingertip the camera sees (repeatable).")] = None,
               chart: Annotated[Optional[Path], typer.Option("--chart", help="Write a bar chart of success per keyboard and policy (FILE.png, like the paper's Fig. 8).")] = None,
-              fault: FaultOpt = None) -> None:
+              fault: FaultOpt = None,
+              ray: Annotated[bool, typer.Option("--ray", help="Run the trials on Ray: the cluster at RAY_ADDRESS if set, else a local Ray with --jobs workers (all cores if --jobs is 1). Needs the 'ray' extra.")] = False) -> None:
     """Calibration success rate and press error per keyboard and policy (trial i uses seed + i)."""
     from .bench import PAPER, bench_chart, bench_row, comparison_table, rows_table
     from .policies import LEARNED, SCRIPTED, get_policy
@@ -611,15 +612,15 @@ def bench_cmd(keyboard: Annotated[Optional[list[str]], typer.Option("--keyboard"
             _check_detector(name)
     rows = []
     start = time.perf_counter()
-    import contextlib
     import itertools
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor
+
+    from .scaleout import ScaleOutError, trial_pool
+    try:
+        pool_cm = trial_pool(jobs if jobs > 1 or not ray else (os.cpu_count() or 1), ray)
+    except ScaleOutError as e:
+        raise InputError(str(e)) from None
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                  console=err, transient=True, disable=_quiet(as_json)) as progress, (
-            # Spawned, not forked: a fork of a process whose torch thread pool is running can hang.
-            ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn")) if jobs > 1
-            else contextlib.nullcontext()) as pool:
+                  console=err, transient=True, disable=_quiet(as_json)) as progress, pool_cm as pool:
         task = progress.add_task("bench", total=len(kbs) * len(policies) * len(detectors) * len(cameras)
                                  * len(loops) * trials)
         for label, kb in kbs:
@@ -631,7 +632,7 @@ def bench_cmd(keyboard: Annotated[Optional[list[str]], typer.Option("--keyboard"
                                       faults=tuple(fault or ())))
     total = time.perf_counter() - start
     payload = {"rows": [r.as_dict() for r in rows], "seed": seed, "trials": trials, "yaw_range_deg": yaw_range,
-               "randomize": randomize, "faults": list(fault or []), "jobs": jobs, "seconds": round(total, 2),
+               "randomize": randomize, "faults": list(fault or []), "jobs": jobs, "ray": ray, "seconds": round(total, 2),
                "paper": PAPER}
     if chart is not None:
         bench_chart(payload["rows"], chart, title=f"{trials} trials per bar, seeds {seed}..{seed + trials - 1}"

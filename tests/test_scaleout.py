@@ -1,0 +1,23 @@
+"""Trials fanned out over Ray give the rows one process gives (issue: runs that scale out)."""
+import pytest
+
+from typist.bench import bench_row
+from typist.keyboard import builtin_keyboard
+from typist.scaleout import RayPool
+
+ray = pytest.importorskip("ray")
+
+
+def _same(a, b):
+    skip = {"seconds"}
+    return {k: v for k, v in a.as_dict().items() if k not in skip} == {k: v for k, v in b.as_dict().items() if k not in skip}
+
+
+def test_a_bench_row_on_a_local_ray_is_the_row_of_one_process():
+    kb = builtin_keyboard("E")
+    local = bench_row(kb, "E", "scripted", 2, 5, randomize=True)         # --jobs 1: in this process
+    with RayPool(2) as pool:
+        assert pool.workers == 2
+        on_ray = bench_row(kb, "E", "scripted", 2, 5, pool=pool, randomize=True)
+    assert not ray.is_initialized()         # the pool started it, the pool stopped it
+    assert _same(local, on_ray) and local.successes == 2
