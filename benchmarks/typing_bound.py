@@ -1,0 +1,121 @@
+"""How fast could this typing be under the same limits? A lower bound on a text's typing time, beside
+what typist achieves on the same scene.
+
+    python benchmarks/typing_bound.py --keyboards A E laptop-a --seeds 0 1 --randomize
+
+For each scene: `typist type`'s path (calibration with the defaults, then the text), timed in
+simulated seconds, and a bound from the same key frame, the same IK and the same limits:
+- a press: the finger from its hover height to actuation at the actuator's speed, then back out of the
+  key tops before its arm may move (`motion.press_once`: HOVER_M + actuation down, to CLEAR_M up);
+- an arm's move between its consecutive keys: from rest to rest, no faster than its largest joint
+  change allows at the joints' speed and acceleration limits (bang-bang on that joint; the IK's
+  solutions for the two hover points, torso held);
+- key-downs in the text's order, one at a time; otherwise the arms are independent: the torso they
+  share, Shift, the hands' spacing and settling are left out, and each can only add time.
+The bound is the longest path through those constraints. Prints a row per scene and the means.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+
+PANGRAM = "The quick brown fox jumps over the lazy dog."
+
+
+def rest_to_rest(dq: float, vmax: float, amax: float) -> float:
+    """The shortest time to move a joint by `dq` from rest to rest."""
+    dq = abs(dq)
+    if dq <= vmax * vmax / amax:
+        return 2.0 * np.sqrt(dq / amax)
+    return vmax / amax + dq / vmax
+
+
+def bound_seconds(driver, typewriter, strokes) -> float:
+    from typist.motion import CLEAR_M, HOVER_M
+    model = driver.model
+    act = typewriter.act
+    press_down = (HOVER_M + act) / model.press_speed             # hover -> actuation
+    press_up = (act + CLEAR_M) / model.press_speed               # actuation -> clear of the key tops (above them)
+    q0 = driver.joint_positions()
+    q0 = {n: q0[n] for n in model.arm_joints}
+    poses: dict[tuple[str, int], np.ndarray] = {}
+
+    def pose(arm, key):
+        if (arm, key.index) not in poses:
+            sol = driver.ik.solve_or_raise({arm: typewriter.hover(key)}, q0, lock_torso=True)
+            poses[(arm, key.index)] = np.array([sol.q[j] for j in model.arms[arm].joints])
+        return poses[(arm, key.index)]
+
+    free_at = {}            # arm -> (time its finger is clear, the pose it is at)
+    last_down = -np.inf
+    for s in strokes:
+        here = pose(s.arm, s.key)
+        if s.arm in free_at:
+            clear, before = free_at[s.arm]
+            move = max(rest_to_rest(d, model.velocity_limit, model.acceleration_limit) for d in here - before)
+            ready = clear + move
+        else:
+            ready = 0.0      # the first key of each arm: where it starts is left out
+        down = max(ready + press_down, last_down + 1e-3)
+        free_at[s.arm] = (down + press_up, here)
+        last_down = down
+    return float(last_down - press_down)      # from the first press's start, as typing time is counted
+
+
+def one(keyboard: str, seed: int, randomize: bool, text: str) -> dict:
+    from typist.calibrate import calibrate
+    from typist.drivers.robot_view import robot_view
+    from typist.drivers.sim import open_sim
+    from typist.keyboard import builtin_keyboard
+    from typist.policies import get_policy
+    from typist.typewriter import Typewriter, plan_strokes
+    kb = builtin_keyboard(keyboard)
+    driver, _ = open_sim(kb, seed, randomize=randomize)
+    try:
+        robot = robot_view(driver)
+        cal = calibrate(robot, kb, get_policy("scripted"), save_camera=False)
+        writer = Typewriter(robot, kb, cal.frame)
+        strokes = plan_strokes(kb, text)
+        bound = bound_seconds(robot, writer, strokes)
+        report = writer.type_text(text)
+        wpm = lambda s: len(text) / 5 / (s / 60)
+        return {"keyboard": keyboard, "seed": seed, "exact": report.exact, "seconds": round(report.sim_seconds, 3),
+                "wpm": round(wpm(report.sim_seconds), 1), "bound_seconds": round(bound, 3),
+                "bound_wpm": round(wpm(bound), 1), "ratio": round(report.sim_seconds / bound, 3),
+                **{k: v for k, v in driver.safety.summary().items() if k.startswith("peak_joint")}}
+    finally:
+        driver.close()
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--keyboards", nargs="+", default=["A", "B", "C", "D", "E", "laptop-a", "laptop-b"])
+    ap.add_argument("--seeds", nargs="+", type=int, default=[0])
+    ap.add_argument("--randomize", action="store_true")
+    ap.add_argument("--text", default=PANGRAM)
+    ap.add_argument("--out", help="write the rows as JSON")
+    args = ap.parse_args()
+    start = time.perf_counter()
+    rows = []
+    for kb in args.keyboards:
+        for seed in args.seeds:
+            r = one(kb, seed, args.randomize, args.text)
+            rows.append(r)
+            print(f"{kb:9s} seed {seed}: {'exact' if r['exact'] else 'NOT exact'}, {r['wpm']:5.1f} WPM "
+                  f"({r['seconds']:.2f} s); bound {r['bound_wpm']:5.1f} WPM ({r['bound_seconds']:.2f} s); "
+                  f"{r['ratio']:.2f}x the bound; peaks {r['peak_joint_speed']:.2f} / {r['peak_joint_accel']:.2f}",
+                  flush=True)
+    mean = lambda k: float(np.mean([r[k] for r in rows]))
+    print(f"mean: {mean('wpm'):.1f} WPM against a bound of {mean('bound_wpm'):.1f} WPM "
+          f"({mean('ratio'):.2f}x its time); {sum(r['exact'] for r in rows)}/{len(rows)} exact; "
+          f"{time.perf_counter() - start:.0f} s")
+    if args.out:
+        with open(args.out, "w") as f:
+            json.dump({"rows": rows, "randomize": args.randomize, "text": args.text}, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()
