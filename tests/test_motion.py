@@ -86,3 +86,23 @@ def test_a_commanded_fingertip_outside_the_workspace_counts_as_a_violation():
     with pytest.raises(SafetyError, match="outside the workspace"):
         monitor.check_pose({"left": np.array([0.3, 0.2, 0.31]), "right": np.array([0.3, -0.2, 0.0])}, hands)
     assert monitor.summary()["violations"] == 1 and monitor.summary()["min_arm_gap_mm"] == 400.0
+
+
+def test_a_motion_may_begin_outside_the_box_and_come_in_but_never_go_further_out():
+    """The real robot starts in the framework's ini_pose, its hands below the workspace box: the first
+    motion (home) must be allowed to bring them in; once inside, leaving again is a violation."""
+    from typist.drivers.base import SafetyMonitor
+    monitor = SafetyMonitor(3.0, 20.0, 1 / 240, (np.array([0.05, -0.55, -0.3]), np.array([0.6, 0.55, 0.3])))
+    right = np.array([0.3, -0.2, 0.0])
+    hands = lambda left: {"left": left[None], "right": right[None]}
+    low = np.array([0.16, 0.3, -0.31])
+    monitor.begin_pose({"left": low, "right": right}, hands(low))
+    for z in (-0.31, -0.305, -0.2):
+        tip = np.array([0.16, 0.3, z])
+        monitor.check_pose({"left": tip, "right": right}, hands(tip))
+    with pytest.raises(SafetyError, match="outside the workspace"):
+        monitor.check_pose({"left": low, "right": right}, hands(low))
+    monitor.begin_pose({"left": low, "right": right}, hands(low))
+    lower = np.array([0.16, 0.3, -0.32])
+    with pytest.raises(SafetyError, match="outside the workspace"):       # further out than it began
+        monitor.check_pose({"left": lower, "right": right}, hands(lower))

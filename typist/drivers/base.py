@@ -219,24 +219,47 @@ class SafetyMonitor:
         self.peak_force = 0.0
         self.min_arm_gap = float("inf")     # m, over every pose checked
         self._last: dict[str, tuple] = {}     # joint -> (time, position, speed, interval) at its last command
+        # A motion may begin where a limit is not met (the robot's start-up pose is below the box) and
+        # come back within it, never go further out: arms still on their way in, the gap it began at.
+        self._coming_in: dict[str, float] = {}     # arm -> how far outside the box its motion began (m)
+        self._start_gap = float("inf")
 
     def _violation(self, why: str):
         self.violations += 1
         raise SafetyError(why)
 
+    def _outside(self, tip: np.ndarray) -> float:
+        """How far (m) `tip` is outside the workspace box, beyond the tolerance; 0 inside."""
+        lo, hi = self.workspace
+        return float(max(0.0, np.max(lo - tip), np.max(tip - hi)) - WORKSPACE_TOLERANCE_M) if self.workspace else 0.0
+
+    @staticmethod
+    def _gap(hands: dict[str, np.ndarray]) -> float:
+        a, b = hands.values()
+        return float(np.min(np.linalg.norm(a[:, None, :] - b[None, :, :], axis=2)))
+
+    def begin_pose(self, tips: dict[str, np.ndarray], hands: dict[str, np.ndarray]) -> None:
+        """A motion starts from this pose (same arguments as `check_pose`)."""
+        self._coming_in = {arm: self._outside(tip) for arm, tip in tips.items() if self._outside(tip) > 0}
+        gap = self._gap(hands) if len(hands) == 2 else float("inf")
+        self._start_gap = gap if gap < MIN_ARM_GAP_M else float("inf")
+
     def check_pose(self, tips: dict[str, np.ndarray], hands: dict[str, np.ndarray]) -> None:
         """One tick's commanded pose: `tips` per arm (fingertips), `hands` per arm (N x 3 points along
         the hand, the fingertip included)."""
         if self.workspace is not None:
-            lo, hi = self.workspace
             for arm, tip in tips.items():
-                if np.any(tip < lo - WORKSPACE_TOLERANCE_M) or np.any(tip > hi + WORKSPACE_TOLERANCE_M):
+                out = self._outside(tip)
+                if out <= 0:
+                    self._coming_in.pop(arm, None)
+                elif out > self._coming_in.get(arm, 0.0) + 1e-3:
                     self._violation(f"the {arm} fingertip was commanded to {np.round(tip, 3).tolist()} m, outside "
                                     "the workspace box; motion stopped")
         if len(hands) == 2:
-            a, b = hands.values()
-            gap = float(np.min(np.linalg.norm(a[:, None, :] - b[None, :, :], axis=2)))
-            if gap < MIN_ARM_GAP_M:
+            gap = self._gap(hands)
+            if gap >= MIN_ARM_GAP_M:
+                self._start_gap = float("inf")      # apart now: from here on the limit holds
+            elif gap < self._start_gap - 1e-3:
                 self._violation(f"the hands were commanded {gap * 1000:.0f} mm apart (at least "
                                 f"{MIN_ARM_GAP_M * 1000:.0f}); motion stopped")
             self.min_arm_gap = min(self.min_arm_gap, gap)
@@ -514,6 +537,7 @@ class Driver(abc.ABC):
             self.check_joint_target(q, current)
         names = set(waypoints[-1])
         self._pose_seed = {n: current[n] for n in self.model.arm_joints}
+        self.safety.begin_pose(*self._pose_points({**self._pose_seed, **self._commanded}))
         # From where each joint is commanded (an arm that lags its commands is not where it was told).
         start = {n: self._limiter.position(n, self._commanded.get(n, current[n])) for n in names}
         self._limiter.scale = self.speed_scale
@@ -596,11 +620,15 @@ class Driver(abc.ABC):
             for hook in self._tick_hooks:
                 hook(self)
 
-    def _check_pose(self, q: dict[str, float]) -> None:
+    def _pose_points(self, q: dict[str, float]) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+        """The fingertips and the hands' watched points for joint positions `q` (FK)."""
         frames = [f for arm in ARMS for f in self._hand_frames[arm]]
         at = self.ik.frame_positions({n: q[n] for n in self.model.arm_joints if n in q}, frames)
-        self.safety.check_pose({arm: at[self._hand_frames[arm][0]] for arm in ARMS},
-                               {arm: np.array([at[f] for f in self._hand_frames[arm]]) for arm in ARMS})
+        return ({arm: at[self._hand_frames[arm][0]] for arm in ARMS},
+                {arm: np.array([at[f] for f in self._hand_frames[arm]]) for arm in ARMS})
+
+    def _check_pose(self, q: dict[str, float]) -> None:
+        self.safety.check_pose(*self._pose_points(q))
 
     def _hw_finger_forces(self) -> dict[str, float]:
         """Each finger's force this tick (N), where `senses_finger_force`."""
