@@ -7,11 +7,19 @@ finds each ball in the frame (perception.markers) and pairs it with where forwar
 encoders puts the ball's centre. The torso turns the head with it, so each centre is taken into the
 camera's nominal frame at that moment (which moves with the head); the camera mounting that best
 reprojects those points onto their sightings (`cv2.solvePnPRansac` seeded with the nominal mounting,
-then Levenberg-Marquardt on the inliers) is the camera as the arms see it, so vision and arm agree
-where it matters: on the table, in the arms' own frame (joint zero errors included, as far as they
-are consistent).
+then Levenberg-Marquardt on the inliers) is a first estimate. The arms' forward kinematics is not exact
+either: every joint's zero is off by a little that the encoders do not show (a few tenths of a degree
+move a ball by a millimetre or two), and a camera fitted to those points takes their error in. So the
+final fit is a kinematic calibration: the camera's mounting and the zero offsets of the fourteen arm
+joints together (`fit_mounting_and_zeros`: Gauss-Newton over the sightings' reprojection errors, the
+balls' FK recomputed for the offset joints, and a Gaussian prior holding each offset near zero, since
+an arm joint's offset is tenths of a degree and some of their combinations, such as both shoulders'
+pitch turning both arms alike, no camera can tell from a moved camera). What the arms' kinematics
+cannot show stays in the camera: the torso's zero (it turns the camera and both arms alike) and the
+head joints' zeros (the head holds one pose, so they are part of the mounting).
 
-The result is the camera's optical frame in the nominal one (`correction`), kept in a calibration file
+The result is the camera's optical frame in the nominal one (`correction`) and the arm joints'
+estimated zero offsets (`zero_offsets`, which nothing else uses yet), kept in a calibration file
 per robot setup (`setup_path`): the real robot's survives restarts; a simulated scene's is its own.
 A calibration is reused while it is valid (same setup, same head pose, good quality).
 """
@@ -21,7 +29,7 @@ import json
 import math
 import os
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import cv2
@@ -34,13 +42,16 @@ from .perception.frames import project
 from .perception.markers import find_marker, hue_of
 from .robot_model import ARMS
 
-FORMAT = 1
+FORMAT = 2                   # 2: the arm joints' zero offsets are fitted with the mounting (`zero_offsets`)
 MIN_POINTS = 12              # sightings needed for a calibration (each pose gives up to two)
 MAX_RMS_PX = 1.5             # the fit's reprojection error: above this the sightings or the model are bad
 RANSAC_PX = 3.0
 MAX_CORRECTION_M = 0.05      # a camera further than this from its drawing is not mis-mounted, it is elsewhere
 MAX_CORRECTION_DEG = 5.0
 HEAD_TOLERANCE_RAD = 1e-3    # the head must look where it looked during calibration
+SIGHTING_SIGMA_PX = 0.12     # a ball centre's noise per image axis: what the fit leaves when the joints are exact
+ZERO_OFFSET_SIGMA_DEG = 0.12  # the prior on an arm joint's zero offset: a uniform +-0.2 deg's standard deviation
+FK_STEP_RAD = 1e-5           # finite-difference step of the balls' FK Jacobians
 
 
 class CameraCalibrationError(RuntimeError):
@@ -60,6 +71,7 @@ class CameraCalibration:
     sim_seconds: float              # the robot's time it took
     created: str = ""
     format: int = FORMAT
+    zero_offsets: dict[str, float] = field(default_factory=dict)   # rad per arm joint: true angle = encoder + this
 
     @property
     def matrix(self) -> np.ndarray:
@@ -75,9 +87,11 @@ class CameraCalibration:
         return rotation_angle_deg(self.matrix[:3, :3])
 
     def quality(self) -> dict:
+        zeros = np.degrees(list(self.zero_offsets.values())) if self.zero_offsets else np.zeros(1)
         return {"rms_px": round(self.rms_px, 3), "max_px": round(self.max_px, 3), "points": self.points,
                 "sightings": self.sightings, "poses": self.poses, "offset_mm": round(self.offset_mm, 2),
-                "rotation_deg": round(self.rotation_deg, 3), "sim_seconds": round(self.sim_seconds, 2)}
+                "rotation_deg": round(self.rotation_deg, 3), "sim_seconds": round(self.sim_seconds, 2),
+                "zero_offsets_max_deg": round(float(np.abs(zeros).max()), 3)}
 
     def save(self, path: Path) -> None:
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -180,6 +194,89 @@ def solve_camera_pose(points: np.ndarray, pixels: np.ndarray, k: np.ndarray, gue
     return _pose_from_pnp(rvec, tvec), mask
 
 
+@dataclass
+class Sighting:
+    """One ball seen: which arm's, the encoders' joint positions then, its centroid in the image (px)."""
+    arm: str
+    q: dict[str, float]
+    uv: np.ndarray
+
+
+def _small_pose(x: np.ndarray) -> np.ndarray:
+    """4x4 from a rotation vector and a translation (6,)."""
+    out = np.eye(4)
+    out[:3, :3] = cv2.Rodrigues(np.asarray(x[:3], float).reshape(3, 1))[0]
+    out[:3, 3] = x[3:6]
+    return out
+
+
+def _balls_linearised(driver: Driver, sightings: list[Sighting], joints: list[str], zeros: np.ndarray
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """Each ball's centre in the nominal camera frame of its moment with the arm joints at encoder +
+    `zeros` (Nx3), and its Jacobian over all of `joints` (Nx3xJ, zero for the other arm's), by the
+    robot's own model."""
+    ik, model = driver.ik, driver.model
+    col = {name: i for i, name in enumerate(joints)}
+    centres, jac = np.zeros((len(sightings), 3)), np.zeros((len(sightings), 3, len(joints)))
+    for n, s in enumerate(sightings):
+        q = dict(s.q)
+        arm_joints = model.arms[s.arm].joints
+        for name in arm_joints:
+            q[name] += zeros[col[name]]
+        inv = np.linalg.inv(ik.frame_pose(q, model.camera.frame))     # the arms do not move the head
+        frame = model.markers[s.arm].frame
+        centres[n] = inv[:3, :3] @ ik.frame_position(q, frame) + inv[:3, 3]
+        for name in arm_joints:
+            nudged = {**q, name: q[name] + FK_STEP_RAD}
+            jac[n, :, col[name]] = (inv[:3, :3] @ ik.frame_position(nudged, frame) + inv[:3, 3] - centres[n]) / FK_STEP_RAD
+    return centres, jac
+
+
+def fit_mounting_and_zeros(driver: Driver, sightings: list[Sighting], correction: np.ndarray,
+                           sigma_px: float = SIGHTING_SIGMA_PX, sigma_deg: float = ZERO_OFFSET_SIGMA_DEG
+                           ) -> tuple[np.ndarray, dict[str, float], np.ndarray]:
+    """The camera mounting (from `correction`, the camera-only fit) and the arm joints' zero offsets that
+    together best reproject the balls onto their sightings, with each offset held near zero by a
+    Gaussian prior (`sigma_deg`, against the sightings' `sigma_px`). Gauss-Newton; the balls' FK is
+    linearised in the offsets and linearised again where they end. Returns the correction, the offsets
+    (rad per arm joint) and each sighting's reprojection error (Nx2 px)."""
+    model = driver.model
+    k = model.camera.intrinsics()
+    joints = list(model.arms["left"].joints) + list(model.arms["right"].joints)
+    uv = np.array([s.uv for s in sightings], float)
+    prior = sigma_px / math.radians(sigma_deg)      # a prior residual of 1 px per sigma_px
+    zeros, correction = np.zeros(len(joints)), np.array(correction, float)
+
+    for _ in range(4):
+        centres, jac = _balls_linearised(driver, sightings, joints, zeros)
+        at = zeros.copy()
+
+        def residuals(x: np.ndarray) -> np.ndarray:
+            inv = np.linalg.inv(correction @ _small_pose(x[:6]))
+            pts = centres + jac @ (zeros + x[6:] - at)
+            cam = pts @ inv[:3, :3].T + inv[:3, 3]
+            pix = cam @ k.T
+            return np.concatenate([(pix[:, :2] / pix[:, 2:3] - uv).ravel(), prior * (zeros + x[6:])])
+
+        for _ in range(20):
+            x0 = np.zeros(6 + len(joints))
+            r0 = residuals(x0)
+            jm = np.empty((len(r0), len(x0)))
+            for i in range(len(x0)):
+                step = np.zeros(len(x0))
+                step[i] = 1e-7
+                jm[:, i] = (residuals(step) - residuals(-step)) / 2e-7
+            dx = np.linalg.lstsq(jm, -r0, rcond=None)[0]
+            correction = correction @ _small_pose(dx[:6])
+            zeros = zeros + dx[6:]
+            if np.abs(dx).max() < 1e-10:
+                break
+        if np.abs(zeros - at).max() < 1e-7:       # linearised where it ended
+            break
+    error = residuals(np.zeros(6 + len(joints)))[:2 * len(sightings)].reshape(-1, 2)
+    return correction, {name: float(v) for name, v in zip(joints, zeros)}, error
+
+
 def self_calibrate(driver: Driver, progress=None) -> CameraCalibration:
     """Show the markers at every calibration pose, fit the camera's mounting, go home. Raises
     CameraCalibrationError when the result would not be trustworthy. `progress(done, total)`."""
@@ -187,6 +284,7 @@ def self_calibrate(driver: Driver, progress=None) -> CameraCalibration:
     k = driver.model.camera.intrinsics()
     go_home(driver)
     points, pixels, poses = [], [], 0          # marker centres in the nominal camera frame; sightings
+    seen: list[Sighting] = []
     targets = calibration_tips(driver)
     for i, tips in enumerate(targets):
         try:
@@ -194,9 +292,11 @@ def self_calibrate(driver: Driver, progress=None) -> CameraCalibration:
         except IKError:
             continue                            # out of reach on this robot: the others suffice
         poses += 1
-        for centre, uv in sight_markers(driver).values():
+        q = driver.joint_positions()
+        for arm, (centre, uv) in sight_markers(driver).items():
             points.append(centre)
             pixels.append(uv)
+            seen.append(Sighting(arm, q, uv))
         if progress:
             progress(i + 1, len(targets))
     go_home(driver)
@@ -205,13 +305,14 @@ def self_calibrate(driver: Driver, progress=None) -> CameraCalibration:
                                      f"(need {MIN_POINTS}): are they on the hands and in the camera's view?")
     points, pixels = np.array(points), np.array(pixels)
     correction, inliers = solve_camera_pose(points, pixels, k)
-    residual = np.linalg.norm(project(points[inliers], correction, k) - pixels[inliers], axis=1)
+    correction, zeros, error = fit_mounting_and_zeros(driver, [s for s, ok in zip(seen, inliers) if ok], correction)
+    residual = np.linalg.norm(error, axis=1)
     q = driver.joint_positions()
     cal = CameraCalibration(
         correction=correction.tolist(), rms_px=float(np.sqrt(np.mean(residual ** 2))),
         max_px=float(residual.max()), points=int(inliers.sum()), sightings=len(points), poses=poses,
         head={name: float(q[name]) for name in driver.model.head_joints}, setup=driver.setup_id,
-        sim_seconds=driver.time() - start, created=time.strftime("%Y-%m-%dT%H:%M:%S"))
+        sim_seconds=driver.time() - start, created=time.strftime("%Y-%m-%dT%H:%M:%S"), zero_offsets=zeros)
     if cal.points < MIN_POINTS:
         raise CameraCalibrationError(f"only {cal.points} of {len(points)} marker sightings agree on a camera pose "
                                      f"(need {MIN_POINTS})")

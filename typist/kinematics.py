@@ -67,6 +67,11 @@ class DualArmIK:
         self._set_state(q)
         return np.array(self.robot.get_T_world_frame(frame)[:3, 3])
 
+    def frame_pose(self, q: dict[str, float], frame: str) -> np.ndarray:
+        """4x4 pose of `frame` in the base frame at joint positions `q` (others as last set)."""
+        self._set_state(q)
+        return np.array(self.robot.get_T_world_frame(frame))
+
     def tip_positions(self, q: dict[str, float]) -> dict[str, np.ndarray]:
         self._set_state(q)
         return {arm: np.array(self.robot.get_T_world_frame(self.model.arms[arm].tip_frame)[:3, 3]) for arm in ARMS}
