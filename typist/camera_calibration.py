@@ -39,7 +39,7 @@ from .drivers.base import Driver
 from .kinematics import IKError
 from .motion import go_home, move_tips_and_wait
 from .perception.frames import project
-from .perception.markers import find_marker, hue_of
+from .perception.markers import centre_pixel, find_marker, hue_of
 from .robot_model import ARMS
 
 FORMAT = 2                   # 2: the arm joints' zero offsets are fitted with the mounting (`zero_offsets`)
@@ -148,7 +148,8 @@ def calibration_tips(driver: Driver) -> list[dict[str, np.ndarray]]:
 
 def sight_markers(driver: Driver, camera_pose: np.ndarray | None = None) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """Per arm whose ball is wholly in view: (its centre by FK in the frame of `camera_pose`, by default
-    the nominal camera; its centroid in the image, px)."""
+    the nominal camera; where the image shows its centre, px: the blob's centroid less the perspective
+    shift of a ball's image, at the depth FK gives)."""
     frame = driver.camera_frame()
     k = driver.model.camera.intrinsics()
     camera_pose = driver.nominal_camera_pose() if camera_pose is None else camera_pose
@@ -162,7 +163,7 @@ def sight_markers(driver: Driver, camera_pose: np.ndarray | None = None) -> dict
         expected = project(local, np.eye(4), k)[0]
         seen = find_marker(frame, hue_of(spec.rgb), expected, k[0, 0] * spec.radius / local[2])
         if seen is not None:
-            out[arm] = (local, seen.uv)
+            out[arm] = (local, centre_pixel(seen.uv, local[2], spec.radius, k))
     return out
 
 

@@ -6,6 +6,12 @@ connected blob nearest to where the robot expects the ball (its forward kinemati
 model it has) is taken, and its centroid is the measurement. A blob much smaller than a whole ball
 at that distance is partly hidden (by the other arm, by the hand itself), and its centroid would be
 biased: it is rejected rather than used.
+
+A ball's image is not centred on the image of its centre: the cone of sight lines grazing a sphere
+meets the image plane in an ellipse stretched away from the principal point, whose centre lies
+1 / (1 - r^2 / z^2) times as far out (r the radius, z the centre's depth along the optical axis). For
+the 10 mm balls 0.2-0.4 m away and up to 250 px off-centre that is up to half a pixel, more than the
+centroid's own noise (about 0.1 px); `centre_pixel` takes it out.
 """
 from __future__ import annotations
 
@@ -42,6 +48,13 @@ def colour_mask(frame: np.ndarray, hue: float) -> np.ndarray:
     diff = np.minimum(diff, 180 - diff)
     ok = (diff <= HUE_TOLERANCE) & (hsv[:, :, 1] >= MIN_SATURATION) & (hsv[:, :, 2] >= MIN_VALUE)
     return ok.astype(np.uint8) * 255
+
+
+def centre_pixel(centroid: np.ndarray, depth_m: float, radius_m: float, k: np.ndarray) -> np.ndarray:
+    """Where the centre of a ball (radius `radius_m`, its centre `depth_m` along the optical axis) projects,
+    from its image's centroid (px) and the camera's intrinsics `k`."""
+    principal = np.array([k[0, 2], k[1, 2]])
+    return principal + (np.asarray(centroid, float) - principal) * (1.0 - (radius_m / depth_m) ** 2)
 
 
 def find_marker(frame: np.ndarray, hue: float, expected_uv: np.ndarray, expected_radius_px: float,
