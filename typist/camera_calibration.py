@@ -40,7 +40,6 @@ from .kinematics import IKError
 from .motion import go_home, move_tips_and_wait
 from .perception.frames import project
 from .perception.markers import centre_pixel, find_marker, hue_of
-from .robot_model import ARMS
 
 FORMAT = 2                   # 2: the arm joints' zero offsets are fitted with the mounting (`zero_offsets`)
 MIN_POINTS = 12              # sightings needed for a calibration (each pose gives up to two)
@@ -229,8 +228,20 @@ def _balls_linearised(driver: Driver, sightings: list[Sighting], joints: list[st
         centres[n] = inv[:3, :3] @ ik.frame_position(q, frame) + inv[:3, 3]
         for name in arm_joints:
             nudged = {**q, name: q[name] + FK_STEP_RAD}
-            jac[n, :, col[name]] = (inv[:3, :3] @ ik.frame_position(nudged, frame) + inv[:3, 3] - centres[n]) / FK_STEP_RAD
+            moved = inv[:3, :3] @ ik.frame_position(nudged, frame) + inv[:3, 3]
+            jac[n, :, col[name]] = (moved - centres[n]) / FK_STEP_RAD
     return centres, jac
+
+
+def _residuals(x: np.ndarray, correction: np.ndarray, zeros: np.ndarray, centres: np.ndarray, jac: np.ndarray,
+               at: np.ndarray, uv: np.ndarray, k: np.ndarray, prior: float) -> np.ndarray:
+    """The sightings' reprojection errors (px, flattened) and the offsets' prior residuals, for the
+    mounting `correction` moved by x[:6] and the offsets `zeros` + x[6:] (the balls' FK linearised at `at`)."""
+    inv = np.linalg.inv(correction @ _small_pose(x[:6]))
+    offsets = zeros + x[6:]
+    cam = (centres + jac @ (offsets - at)) @ inv[:3, :3].T + inv[:3, 3]
+    pix = cam @ k.T
+    return np.concatenate([(pix[:, :2] / pix[:, 2:3] - uv).ravel(), prior * offsets])
 
 
 def fit_mounting_and_zeros(driver: Driver, sightings: list[Sighting], correction: np.ndarray,
@@ -245,36 +256,28 @@ def fit_mounting_and_zeros(driver: Driver, sightings: list[Sighting], correction
     k = model.camera.intrinsics()
     joints = list(model.arms["left"].joints) + list(model.arms["right"].joints)
     uv = np.array([s.uv for s in sightings], float)
-    prior = sigma_px / math.radians(sigma_deg)      # a prior residual of 1 px per sigma_px
+    prior = sigma_px / math.radians(sigma_deg)      # an offset of sigma_deg weighs as much as sigma_px
     zeros, correction = np.zeros(len(joints)), np.array(correction, float)
-
+    n = 6 + len(joints)
     for _ in range(4):
         centres, jac = _balls_linearised(driver, sightings, joints, zeros)
-        at = zeros.copy()
-
-        def residuals(x: np.ndarray) -> np.ndarray:
-            inv = np.linalg.inv(correction @ _small_pose(x[:6]))
-            pts = centres + jac @ (zeros + x[6:] - at)
-            cam = pts @ inv[:3, :3].T + inv[:3, 3]
-            pix = cam @ k.T
-            return np.concatenate([(pix[:, :2] / pix[:, 2:3] - uv).ravel(), prior * (zeros + x[6:])])
-
+        args = (centres, jac, zeros.copy(), uv, k, prior)
         for _ in range(20):
-            x0 = np.zeros(6 + len(joints))
-            r0 = residuals(x0)
-            jm = np.empty((len(r0), len(x0)))
-            for i in range(len(x0)):
-                step = np.zeros(len(x0))
+            r0 = _residuals(np.zeros(n), correction, zeros, *args)
+            jm = np.empty((len(r0), n))
+            for i in range(n):                      # central differences of the (cheap) linearised model
+                step = np.zeros(n)
                 step[i] = 1e-7
-                jm[:, i] = (residuals(step) - residuals(-step)) / 2e-7
+                jm[:, i] = (_residuals(step, correction, zeros, *args)
+                            - _residuals(-step, correction, zeros, *args)) / 2e-7
             dx = np.linalg.lstsq(jm, -r0, rcond=None)[0]
             correction = correction @ _small_pose(dx[:6])
             zeros = zeros + dx[6:]
             if np.abs(dx).max() < 1e-10:
                 break
-        if np.abs(zeros - at).max() < 1e-7:       # linearised where it ended
+        if np.abs(zeros - args[2]).max() < 1e-7:    # the FK was linearised where the offsets ended
             break
-    error = residuals(np.zeros(6 + len(joints)))[:2 * len(sightings)].reshape(-1, 2)
+    error = _residuals(np.zeros(n), correction, zeros, *args)[:2 * len(sightings)].reshape(-1, 2)
     return correction, {name: float(v) for name, v in zip(joints, zeros)}, error
 
 
