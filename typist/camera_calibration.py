@@ -2,9 +2,9 @@
 
 No camera is mounted exactly as drawn: a centimetre and a degree off move every vision estimate on the
 table by about half a key. So the robot shows the calibration balls on the backs of its hands to the
-head camera at a spread of poses (robot.yaml, `camera_calibration_tips`: both arms, three heights),
-finds each ball in the frame (perception.markers) and pairs it with where forward kinematics of the
-encoders puts the ball's centre. The torso turns the head with it, so each centre is taken into the
+head camera at a spread of poses (robot.yaml, `camera_calibration_tips`: both arms, 60-180 mm over
+the table), finds each ball in the frame (perception.markers) and pairs it with where forward
+kinematics of the encoders puts the ball's centre. The torso turns the head with it, so each centre is taken into the
 camera's nominal frame at that moment (which moves with the head); the camera mounting that best
 reprojects those points onto their sightings (`cv2.solvePnPRansac` seeded with the nominal mounting,
 then Levenberg-Marquardt on the inliers) is a first estimate. The arms' forward kinematics is not exact

@@ -52,6 +52,10 @@ camera_calibration_tips:
   - [0.26, 0.16, 0.14]
   - [0.30, 0.07, 0.14]
   - [0.22, 0.10, 0.12]
+  - [0.26, 0.12, 0.18]       # four more, higher and wider: depths 0.22-0.38 m, separating the
+  - [0.38, 0.14, 0.10]       # joints' zero offsets from the camera's mounting a little better
+  - [0.24, 0.04, 0.16]
+  - [0.36, 0.20, 0.06]
 
 camera:                      # Logitech C920 head camera, cam_link (optical: z forward, x right, y down)
   frame: cam_link
