@@ -7,6 +7,9 @@ robot now uses against the true one: the optical centre's distance (mm), the rot
 over the keyboard area (mm), before and after. Prints one row per seed and a summary; --out writes JSON.
 --no-joint-offsets keeps everything else random but the joints exact: what is left then is the fit's
 own error, and the difference is the arms' forward-kinematics error the fit takes into the camera.
+The fit also estimates the arm joints' zero offsets: each row has their RMS before (the true offsets)
+and after (true less estimated), and the torso's true offset, which turns the camera and both arms
+alike, so that no fit to the arms can see it: it stays in the camera's rotation against the truth.
 
     python benchmarks/camera_calibration.py --seeds 60 --jobs 2 --out camera.json
 """
@@ -31,6 +34,10 @@ def plane_error_mm(driver, truth) -> float:
     return float(np.mean(np.linalg.norm(back - pts, axis=1)) * 1000)
 
 
+def rms_deg(values: np.ndarray) -> float:
+    return round(float(np.degrees(np.sqrt(np.mean(values ** 2)))), 4) if len(values) else 0.0
+
+
 def one(seed: int, keyboard: str, joint_offsets: bool = True) -> dict:
     import dataclasses
 
@@ -53,7 +60,13 @@ def one(seed: int, keyboard: str, joint_offsets: bool = True) -> dict:
         wall = time.perf_counter() - start
         apply(driver, cal)
         after = {**camera_error(driver, truth), "plane_mm": round(plane_error_mm(driver, truth), 3)}
-        return {"seed": seed, "before": before, "after": after, **cal.quality(), "wall_seconds": round(wall, 2)}
+        true_zeros = truth.unknowns.offsets
+        zeros = np.array([true_zeros.get(name, 0.0) for name in cal.zero_offsets])
+        left = zeros - np.array(list(cal.zero_offsets.values()))
+        zero_offsets = {"before_deg": rms_deg(zeros), "after_deg": rms_deg(left),
+                        "torso_deg": round(float(np.degrees(true_zeros.get(driver.model.torso_joint, 0.0))), 4)}
+        return {"seed": seed, "before": before, "after": after, **cal.quality(), "wall_seconds": round(wall, 2),
+                "zero_offsets": zero_offsets}
     finally:
         driver.close()
 
@@ -76,7 +89,9 @@ def main() -> None:
         b, a = r["before"], r["after"]
         print(f"seed {r['seed']:3d}: before {b['mm']:6.2f} mm {b['deg']:5.2f} deg, plane {b['plane_mm']:5.1f} mm | "
               f"after {a['mm']:5.2f} mm {a['deg']:5.3f} deg, plane {a['plane_mm']:4.2f} mm | "
-              f"{r['points']}/{r['sightings']} sightings, {r['rms_px']:.2f} px RMS, {r['sim_seconds']:.1f} s sim")
+              f"{r['points']}/{r['sightings']} sightings, {r['rms_px']:.2f} px RMS, {r['sim_seconds']:.1f} s sim | "
+              f"zeros {r['zero_offsets']['before_deg']:.3f} -> {r['zero_offsets']['after_deg']:.3f} deg RMS, "
+              f"torso {r['zero_offsets']['torso_deg']:+.3f} deg")
     ok = [r for r in rows if "failed" not in r]
 
     def stat(key, part):
@@ -86,6 +101,11 @@ def main() -> None:
           f"key-plane {stat('plane_mm', 'after')} mm (before: {stat('mm', 'before')} mm; {stat('deg', 'before')} deg; "
           f"key-plane {stat('plane_mm', 'before')} mm). Simulated time {ok[0]['sim_seconds'] if ok else 0:.2f} s each, "
           f"wall {np.mean([r['wall_seconds'] for r in ok]):.2f} s each.")
+    if ok:
+        zeros = {key: np.array([r["zero_offsets"][key] for r in ok]) for key in ok[0]["zero_offsets"]}
+        print(f"Arm joints' zero offsets: {zeros['after_deg'].mean():.3f} deg RMS left of "
+              f"{zeros['before_deg'].mean():.3f} (mean over seeds); the torso's, which no fit to the arms sees: "
+              f"{np.abs(zeros['torso_deg']).mean():.3f} deg mean.")
     if args.out:
         args.out.write_text(json.dumps({"keyboard": args.keyboard, "joint_offsets": not args.no_joint_offsets,
                                         "rows": rows}, indent=1))
