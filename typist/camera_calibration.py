@@ -2,9 +2,9 @@
 
 No camera is mounted exactly as drawn: a centimetre and a degree off move every vision estimate on the
 table by about half a key. So the robot shows the calibration balls on the backs of its hands to the
-head camera at a spread of poses (robot.yaml, `camera_calibration_tips`: both arms, 60-180 mm over
-the table), finds each ball in the frame (perception.markers) and pairs it with where forward
-kinematics of the encoders puts the ball's centre. The torso turns the head with it, so each centre is taken into the
+head camera at a spread of poses (robot.yaml, `camera_calibration_tips`: both arms, 60-180 mm over the
+table), finds each ball in the frame (perception.markers) and pairs it with where forward kinematics of
+the encoders puts the ball's centre. The torso turns the head with it, so each centre is taken into the
 camera's nominal frame at that moment (which moves with the head); the camera mounting that best
 reprojects those points onto their sightings (`cv2.solvePnPRansac` seeded with the nominal mounting,
 then Levenberg-Marquardt on the inliers) is a first estimate. The arms' forward kinematics is not exact
@@ -13,10 +13,11 @@ move a ball by a millimetre or two), and a camera fitted to those points takes t
 final fit is a kinematic calibration: the camera's mounting and the zero offsets of the fourteen arm
 joints together (`fit_mounting_and_zeros`: Gauss-Newton over the sightings' reprojection errors, the
 balls' FK recomputed for the offset joints, and a Gaussian prior holding each offset near zero, since
-an arm joint's offset is tenths of a degree and some of their combinations, such as both shoulders'
-pitch turning both arms alike, no camera can tell from a moved camera). What the arms' kinematics
-cannot show stays in the camera: the torso's zero (it turns the camera and both arms alike) and the
-head joints' zeros (the head holds one pose, so they are part of the mounting).
+an arm joint's offset is tenths of a degree and some of their combinations, such as the two first
+shoulder pitches turning both arms alike about their common axis, no camera can tell from a moved
+camera). What the arms' kinematics cannot show stays in the camera: the torso's zero (it turns the
+camera and both arms alike) and the head joints' zeros (the head holds one pose, so they are part of
+the mounting).
 
 The result is the camera's optical frame in the nominal one (`correction`) and the arm joints'
 estimated zero offsets (`zero_offsets`, which nothing else uses yet), kept in a calibration file
@@ -196,7 +197,7 @@ def solve_camera_pose(points: np.ndarray, pixels: np.ndarray, k: np.ndarray, gue
 
 @dataclass
 class Sighting:
-    """One ball seen: which arm's, the encoders' joint positions then, its centroid in the image (px)."""
+    """One ball seen: which arm's, the encoders' joint positions then, where the image shows its centre (px)."""
     arm: str
     q: dict[str, float]
     uv: np.ndarray
