@@ -2,16 +2,25 @@
 
 No camera is mounted exactly as drawn: a centimetre and a degree off move every vision estimate on the
 table by about half a key. So the robot shows the calibration balls on the backs of its hands to the
-head camera at a spread of poses (robot.yaml, `camera_calibration_tips`: both arms, three heights),
-finds each ball in the frame (perception.markers) and pairs it with where forward kinematics of the
-encoders puts the ball's centre. The torso turns the head with it, so each centre is taken into the
+head camera at a spread of poses (robot.yaml, `camera_calibration_tips`: both arms, 60-180 mm over the
+table), finds each ball in the frame (perception.markers) and pairs it with where forward kinematics of
+the encoders puts the ball's centre. The torso turns the head with it, so each centre is taken into the
 camera's nominal frame at that moment (which moves with the head); the camera mounting that best
 reprojects those points onto their sightings (`cv2.solvePnPRansac` seeded with the nominal mounting,
-then Levenberg-Marquardt on the inliers) is the camera as the arms see it, so vision and arm agree
-where it matters: on the table, in the arms' own frame (joint zero errors included, as far as they
-are consistent).
+then Levenberg-Marquardt on the inliers) is a first estimate. The arms' forward kinematics is not exact
+either: every joint's zero is off by a little that the encoders do not show (a few tenths of a degree
+move a ball by a millimetre or two), and a camera fitted to those points takes their error in. So the
+final fit is a kinematic calibration: the camera's mounting and the zero offsets of the fourteen arm
+joints together (`fit_mounting_and_zeros`: Gauss-Newton over the sightings' reprojection errors, the
+balls' FK recomputed for the offset joints, and a Gaussian prior holding each offset near zero, since
+an arm joint's offset is tenths of a degree and some of their combinations, such as the two first
+shoulder pitches turning both arms alike about their common axis, no camera can tell from a moved
+camera). What the arms' kinematics cannot show stays in the camera: the torso's zero (it turns the
+camera and both arms alike) and the head joints' zeros (the head holds one pose, so they are part of
+the mounting).
 
-The result is the camera's optical frame in the nominal one (`correction`), kept in a calibration file
+The result is the camera's optical frame in the nominal one (`correction`) and the arm joints'
+estimated zero offsets (`zero_offsets`, which nothing else uses yet), kept in a calibration file
 per robot setup (`setup_path`): the real robot's survives restarts; a simulated scene's is its own.
 A calibration is reused while it is valid (same setup, same head pose, good quality).
 """
@@ -21,7 +30,7 @@ import json
 import math
 import os
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import cv2
@@ -31,16 +40,18 @@ from .drivers.base import Driver
 from .kinematics import IKError
 from .motion import go_home, move_tips_and_wait
 from .perception.frames import project
-from .perception.markers import find_marker, hue_of
-from .robot_model import ARMS
+from .perception.markers import centre_pixel, find_marker, hue_of
 
-FORMAT = 1
+FORMAT = 2                   # 2: the arm joints' zero offsets are fitted with the mounting (`zero_offsets`)
 MIN_POINTS = 12              # sightings needed for a calibration (each pose gives up to two)
 MAX_RMS_PX = 1.5             # the fit's reprojection error: above this the sightings or the model are bad
 RANSAC_PX = 3.0
 MAX_CORRECTION_M = 0.05      # a camera further than this from its drawing is not mis-mounted, it is elsewhere
 MAX_CORRECTION_DEG = 5.0
 HEAD_TOLERANCE_RAD = 1e-3    # the head must look where it looked during calibration
+SIGHTING_SIGMA_PX = 0.12     # a ball centre's noise per image axis: what the fit leaves when the joints are exact
+ZERO_OFFSET_SIGMA_DEG = 0.12  # the prior on an arm joint's zero offset: a uniform +-0.2 deg's standard deviation
+FK_STEP_RAD = 1e-5           # finite-difference step of the balls' FK Jacobians
 
 
 class CameraCalibrationError(RuntimeError):
@@ -60,6 +71,7 @@ class CameraCalibration:
     sim_seconds: float              # the robot's time it took
     created: str = ""
     format: int = FORMAT
+    zero_offsets: dict[str, float] = field(default_factory=dict)   # rad per arm joint: true angle = encoder + this
 
     @property
     def matrix(self) -> np.ndarray:
@@ -75,9 +87,11 @@ class CameraCalibration:
         return rotation_angle_deg(self.matrix[:3, :3])
 
     def quality(self) -> dict:
+        zeros = np.degrees(list(self.zero_offsets.values())) if self.zero_offsets else np.zeros(1)
         return {"rms_px": round(self.rms_px, 3), "max_px": round(self.max_px, 3), "points": self.points,
                 "sightings": self.sightings, "poses": self.poses, "offset_mm": round(self.offset_mm, 2),
-                "rotation_deg": round(self.rotation_deg, 3), "sim_seconds": round(self.sim_seconds, 2)}
+                "rotation_deg": round(self.rotation_deg, 3), "sim_seconds": round(self.sim_seconds, 2),
+                "zero_offsets_max_deg": round(float(np.abs(zeros).max()), 3)}
 
     def save(self, path: Path) -> None:
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -134,7 +148,8 @@ def calibration_tips(driver: Driver) -> list[dict[str, np.ndarray]]:
 
 def sight_markers(driver: Driver, camera_pose: np.ndarray | None = None) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """Per arm whose ball is wholly in view: (its centre by FK in the frame of `camera_pose`, by default
-    the nominal camera; its centroid in the image, px)."""
+    the nominal camera; where the image shows its centre, px: the blob's centroid less the perspective
+    shift of a ball's image, at the depth FK gives)."""
     frame = driver.camera_frame()
     k = driver.model.camera.intrinsics()
     camera_pose = driver.nominal_camera_pose() if camera_pose is None else camera_pose
@@ -148,7 +163,7 @@ def sight_markers(driver: Driver, camera_pose: np.ndarray | None = None) -> dict
         expected = project(local, np.eye(4), k)[0]
         seen = find_marker(frame, hue_of(spec.rgb), expected, k[0, 0] * spec.radius / local[2])
         if seen is not None:
-            out[arm] = (local, seen.uv)
+            out[arm] = (local, centre_pixel(seen.uv, local[2], spec.radius, k))
     return out
 
 
@@ -180,6 +195,93 @@ def solve_camera_pose(points: np.ndarray, pixels: np.ndarray, k: np.ndarray, gue
     return _pose_from_pnp(rvec, tvec), mask
 
 
+@dataclass
+class Sighting:
+    """One ball seen: which arm's, the encoders' joint positions then, where the image shows its centre (px)."""
+    arm: str
+    q: dict[str, float]
+    uv: np.ndarray
+
+
+def _small_pose(x: np.ndarray) -> np.ndarray:
+    """4x4 from a rotation vector and a translation (6,)."""
+    out = np.eye(4)
+    out[:3, :3] = cv2.Rodrigues(np.asarray(x[:3], float).reshape(3, 1))[0]
+    out[:3, 3] = x[3:6]
+    return out
+
+
+def _balls_linearised(driver: Driver, sightings: list[Sighting], joints: list[str], zeros: np.ndarray
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """Each ball's centre in the nominal camera frame of its moment with the arm joints at encoder +
+    `zeros` (Nx3), and its Jacobian over all of `joints` (Nx3xJ, zero for the other arm's), by the
+    robot's own model."""
+    ik, model = driver.ik, driver.model
+    col = {name: i for i, name in enumerate(joints)}
+    centres, jac = np.zeros((len(sightings), 3)), np.zeros((len(sightings), 3, len(joints)))
+    for n, s in enumerate(sightings):
+        q = dict(s.q)
+        arm_joints = model.arms[s.arm].joints
+        for name in arm_joints:
+            q[name] += zeros[col[name]]
+        inv = np.linalg.inv(ik.frame_pose(q, model.camera.frame))     # the arms do not move the head
+        frame = model.markers[s.arm].frame
+        centres[n] = inv[:3, :3] @ ik.frame_position(q, frame) + inv[:3, 3]
+        for name in arm_joints:
+            nudged = {**q, name: q[name] + FK_STEP_RAD}
+            moved = inv[:3, :3] @ ik.frame_position(nudged, frame) + inv[:3, 3]
+            jac[n, :, col[name]] = (moved - centres[n]) / FK_STEP_RAD
+    return centres, jac
+
+
+def _residuals(x: np.ndarray, correction: np.ndarray, zeros: np.ndarray, centres: np.ndarray, jac: np.ndarray,
+               at: np.ndarray, uv: np.ndarray, k: np.ndarray, prior: float) -> np.ndarray:
+    """The sightings' reprojection errors (px, flattened) and the offsets' prior residuals, for the
+    mounting `correction` moved by x[:6] and the offsets `zeros` + x[6:] (the balls' FK linearised at `at`)."""
+    inv = np.linalg.inv(correction @ _small_pose(x[:6]))
+    offsets = zeros + x[6:]
+    cam = (centres + jac @ (offsets - at)) @ inv[:3, :3].T + inv[:3, 3]
+    pix = cam @ k.T
+    return np.concatenate([(pix[:, :2] / pix[:, 2:3] - uv).ravel(), prior * offsets])
+
+
+def fit_mounting_and_zeros(driver: Driver, sightings: list[Sighting], correction: np.ndarray,
+                           sigma_px: float = SIGHTING_SIGMA_PX, sigma_deg: float = ZERO_OFFSET_SIGMA_DEG
+                           ) -> tuple[np.ndarray, dict[str, float], np.ndarray]:
+    """The camera mounting (from `correction`, the camera-only fit) and the arm joints' zero offsets that
+    together best reproject the balls onto their sightings, with each offset held near zero by a
+    Gaussian prior (`sigma_deg`, against the sightings' `sigma_px`). Gauss-Newton; the balls' FK is
+    linearised in the offsets and linearised again where they end. Returns the correction, the offsets
+    (rad per arm joint) and each sighting's reprojection error (Nx2 px)."""
+    model = driver.model
+    k = model.camera.intrinsics()
+    joints = list(model.arms["left"].joints) + list(model.arms["right"].joints)
+    uv = np.array([s.uv for s in sightings], float)
+    prior = sigma_px / math.radians(sigma_deg)      # an offset of sigma_deg weighs as much as sigma_px
+    zeros, correction = np.zeros(len(joints)), np.array(correction, float)
+    n = 6 + len(joints)
+    for _ in range(4):
+        centres, jac = _balls_linearised(driver, sightings, joints, zeros)
+        args = (centres, jac, zeros.copy(), uv, k, prior)
+        for _ in range(20):
+            r0 = _residuals(np.zeros(n), correction, zeros, *args)
+            jm = np.empty((len(r0), n))
+            for i in range(n):                      # central differences of the (cheap) linearised model
+                step = np.zeros(n)
+                step[i] = 1e-7
+                jm[:, i] = (_residuals(step, correction, zeros, *args)
+                            - _residuals(-step, correction, zeros, *args)) / 2e-7
+            dx = np.linalg.lstsq(jm, -r0, rcond=None)[0]
+            correction = correction @ _small_pose(dx[:6])
+            zeros = zeros + dx[6:]
+            if np.abs(dx).max() < 1e-10:
+                break
+        if np.abs(zeros - args[2]).max() < 1e-7:    # the FK was linearised where the offsets ended
+            break
+    error = _residuals(np.zeros(n), correction, zeros, *args)[:2 * len(sightings)].reshape(-1, 2)
+    return correction, {name: float(v) for name, v in zip(joints, zeros)}, error
+
+
 def self_calibrate(driver: Driver, progress=None, move=move_tips_and_wait) -> CameraCalibration:
     """Show the markers at every calibration pose, fit the camera's mounting, go home. Raises
     CameraCalibrationError when the result would not be trustworthy. `progress(done, total)`;
@@ -188,6 +290,7 @@ def self_calibrate(driver: Driver, progress=None, move=move_tips_and_wait) -> Ca
     k = driver.model.camera.intrinsics()
     go_home(driver)
     points, pixels, poses = [], [], 0          # marker centres in the nominal camera frame; sightings
+    seen: list[Sighting] = []
     targets = calibration_tips(driver)
     for i, tips in enumerate(targets):
         try:
@@ -195,9 +298,11 @@ def self_calibrate(driver: Driver, progress=None, move=move_tips_and_wait) -> Ca
         except IKError:
             continue                            # out of reach on this robot: the others suffice
         poses += 1
-        for centre, uv in sight_markers(driver).values():
+        q = driver.joint_positions()
+        for arm, (centre, uv) in sight_markers(driver).items():
             points.append(centre)
             pixels.append(uv)
+            seen.append(Sighting(arm, q, uv))
         if progress:
             progress(i + 1, len(targets))
     go_home(driver)
@@ -206,13 +311,14 @@ def self_calibrate(driver: Driver, progress=None, move=move_tips_and_wait) -> Ca
                                      f"(need {MIN_POINTS}): are they on the hands and in the camera's view?")
     points, pixels = np.array(points), np.array(pixels)
     correction, inliers = solve_camera_pose(points, pixels, k)
-    residual = np.linalg.norm(project(points[inliers], correction, k) - pixels[inliers], axis=1)
+    correction, zeros, error = fit_mounting_and_zeros(driver, [s for s, ok in zip(seen, inliers) if ok], correction)
+    residual = np.linalg.norm(error, axis=1)
     q = driver.joint_positions()
     cal = CameraCalibration(
         correction=correction.tolist(), rms_px=float(np.sqrt(np.mean(residual ** 2))),
         max_px=float(residual.max()), points=int(inliers.sum()), sightings=len(points), poses=poses,
         head={name: float(q[name]) for name in driver.model.head_joints}, setup=driver.setup_id,
-        sim_seconds=driver.time() - start, created=time.strftime("%Y-%m-%dT%H:%M:%S"))
+        sim_seconds=driver.time() - start, created=time.strftime("%Y-%m-%dT%H:%M:%S"), zero_offsets=zeros)
     if cal.points < MIN_POINTS:
         raise CameraCalibrationError(f"only {cal.points} of {len(points)} marker sightings agree on a camera pose "
                                      f"(need {MIN_POINTS})")
