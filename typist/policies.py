@@ -68,10 +68,11 @@ class ScriptedPolicy:
 class LearnedPolicy:
     """A trained agent from models/NAME.pt run closed-loop on the camera (see the module's text)."""
     # Their detector: the learned box refined by the OpenCV outline inside it (calibrate.locate_keyboard).
-    # They trained from the learned box's starts, but they press where they start or servo from there,
-    # so a better start helps them, and the outline measures the keyboard's yaw, which a box cannot.
-    # typist bench, seeds 0-59 x 7 keyboards, hddpg: 100% plain / 19.8% randomised with it, against
-    # 82.1% / 15.2% with the learned box alone.
+    # hddpg trains from the start calibration gives it (the environment's `calibrated` start, this
+    # detector included); the others trained from the learned box's starts, but they press where they
+    # start or servo from there, so a better start helps them, and the outline measures the keyboard's
+    # yaw, which a box cannot (their previous hddpg, seeds 0-59 x 7 keyboards: 100% plain / 19.8%
+    # randomised with it before the camera calibration, against 82.1% / 15.2% with the box alone).
     detector = "hybrid"
 
     def __init__(self, name: str, path: str | Path | None = None):

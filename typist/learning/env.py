@@ -2,7 +2,9 @@
 
 An episode: a seeded keyboard at a seeded pose (and, with randomisation, a seeded look); the detector
 finds it in the head camera's frame with the arms at home, and Eq. 7 puts each fingertip 10 mm above
-its start point ('A' for the left arm, 'L' for the right). Each step moves each arm up to 2 mm in x/y
+its start point ('A' for the left arm, 'L' for the right; `start="fit"`: typist's fit of the box;
+`start="calibrated"`: the start `typist calibrate` gives its policy, camera self-calibration and
+closed-loop correction included). Each step moves each arm up to 2 mm in x/y
 and may press; a press is physical (the finger's force-limited actuator against spring-loaded keys),
 and ends that arm's attempt whether or not a key registered. The episode terminates when both arms
 have pressed and is truncated after 30 steps.

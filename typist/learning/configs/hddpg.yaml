@@ -2,10 +2,11 @@
 # ROI x CAE state. Values the paper gives are marked "paper"; the rest are typist's choices.
 agent: ddpg
 observation: hddpg          # paper: CAE code x ROI mask
-start: fit                  # typist: Eq. 7 ("eq7") leaves laptops 50-70 mm off, out of 30 x 2 mm reach
+start: calibrated           # typist: the start `typist calibrate` gives it (camera self-calibrated, closed loop);
+                            # Eq. 7 ("eq7") leaves laptops 50-70 mm off, out of 30 x 2 mm reach
 randomize: true             # looks, light, camera mounting, noise (perception issue)
 yaw_range_deg: 5.0          # paper
-episodes: 1000              # paper: 14,000 (see the model cards for what 1000 reached)
+episodes: 400               # paper: 14,000 (see the model card for what 400 reached)
 max_steps: 30               # paper
 replay_size: 10000          # paper
 batch_size: 64              # paper
@@ -28,6 +29,6 @@ target_noise_clip: 0.5
 augment_shift: 0            # DrQ random shift in cells (off: the paper's)
 n_step: 1                   # one-step targets (the paper's)
 asymmetric_critic: false    # critic on the simulator's truth (off: the paper's)
-eval_every: 250             # greedy evaluation on held-out scenes every this many episodes
+eval_every: 100             # greedy evaluation on held-out scenes every this many episodes
 eval_per_keyboard: 8
 checkpoint_every: 100
