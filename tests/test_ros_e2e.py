@@ -192,6 +192,7 @@ def fault(uri, words: str) -> None:
     bus = RospyBus(uri)
     try:
         bus.publish(FAULT_TOPIC, "std_msgs/String", {"data": words}, wait=True)
+        time.sleep(0.5)         # rospy sends from its own thread: closing at once can drop the message
     finally:
         bus.close()
 
