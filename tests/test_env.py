@@ -11,6 +11,16 @@ from typist.learning.reward import eq8
 from typist.learning.wrappers import DiscreteActions
 
 
+class Tripwire:
+    """Stands in for the simulator's ground truth: any use of it fails the test."""
+
+    def __init__(self, who: str):
+        self.who = who
+
+    def __getattr__(self, name):
+        raise AssertionError(f"{self.who} read the simulator's ground truth ({name})")
+
+
 @pytest.fixture(scope="module")
 def env():
     e = gym.make("typist/ReferenceKeys-v0", keyboards=["E", "A"], observation="hddpg")
@@ -91,12 +101,7 @@ def test_a_press_ends_that_arms_attempt_even_off_the_keys(env):
 def test_observation_never_touches_the_ground_truth(env):
     env.reset(seed=4)
     inner = env.unwrapped
-
-    class Tripwire:
-        def __getattr__(self, name):
-            raise AssertionError(f"the observation read the simulator's ground truth ({name})")
-
-    saved, inner._truth = inner._truth, Tripwire()
+    saved, inner._truth = inner._truth, Tripwire("the observation")
     try:
         obs = inner._observe()
     finally:
@@ -138,15 +143,11 @@ def test_the_calibrated_start_is_the_one_typist_calibrate_gives():
     env = ReferenceKeysEnv(keyboards="E", start="calibrated", randomize=True)
     try:
         env.reset(seed=1)           # builds the scene
-        world, driver, truth = env._worlds["E"]
-
-        class Tripwire:
-            def __getattr__(self, name):
-                raise AssertionError(f"the start read the simulator's ground truth ({name})")
-
+        world, driver, _ = env._worlds["E"]
         aimed = env._calibrated_start
+
         def guarded():
-            saved, env._truth = env._truth, Tripwire()
+            saved, env._truth = env._truth, Tripwire("the start")
             try:
                 aimed()
             finally:

@@ -224,9 +224,10 @@ def _balls_linearised(driver: Driver, sightings: list[Sighting], joints: list[st
         arm_joints = model.arms[s.arm].joints
         for name in arm_joints:
             q[name] += zeros[col[name]]
-        inv = np.linalg.inv(ik.frame_pose(q, model.camera.frame))     # the arms do not move the head
         frame = model.markers[s.arm].frame
-        centres[n] = inv[:3, :3] @ ik.frame_position(q, frame) + inv[:3, 3]
+        at = ik.frame_poses(q, [model.camera.frame, frame])
+        inv = np.linalg.inv(at[model.camera.frame])     # the arms do not move the head
+        centres[n] = inv[:3, :3] @ at[frame][:3, 3] + inv[:3, 3]
         for name in arm_joints:
             nudged = {**q, name: q[name] + FK_STEP_RAD}
             moved = inv[:3, :3] @ ik.frame_position(nudged, frame) + inv[:3, 3]

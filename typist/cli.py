@@ -616,7 +616,7 @@ def bench_cmd(keyboard: Annotated[Optional[list[str]], typer.Option("--keyboard"
 
     from .scaleout import ScaleOutError, trial_pool
     try:
-        pool_cm = trial_pool(jobs if jobs > 1 or not ray else (os.cpu_count() or 1), ray)
+        pool_cm = trial_pool(jobs, ray)
     except ScaleOutError as e:
         raise InputError(str(e)) from None
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),

@@ -63,22 +63,21 @@ class DualArmIK:
             self.robot.set_joint(name, float(value))
         self.robot.update_kinematics()
 
-    def frame_position(self, q: dict[str, float], frame: str) -> np.ndarray:
+    def frame_poses(self, q: dict[str, float], frames: list[str]) -> dict[str, np.ndarray]:
+        """4x4 poses of `frames` in the base frame at joint positions `q` (joints not in `q` as last
+        set), from one kinematics update."""
         self._set_state(q)
-        return np.array(self.robot.get_T_world_frame(frame)[:3, 3])
+        return {f: np.array(self.robot.get_T_world_frame(f)) for f in frames}
 
     def frame_positions(self, q: dict[str, float], frames: list[str]) -> dict[str, np.ndarray]:
-        self._set_state(q)
-        return {f: np.array(self.robot.get_T_world_frame(f)[:3, 3]) for f in frames}
+        return {f: pose[:3, 3] for f, pose in self.frame_poses(q, frames).items()}
 
-    def frame_pose(self, q: dict[str, float], frame: str) -> np.ndarray:
-        """4x4 pose of `frame` in the base frame at joint positions `q` (others as last set)."""
-        self._set_state(q)
-        return np.array(self.robot.get_T_world_frame(frame))
+    def frame_position(self, q: dict[str, float], frame: str) -> np.ndarray:
+        return self.frame_positions(q, [frame])[frame]
 
     def tip_positions(self, q: dict[str, float]) -> dict[str, np.ndarray]:
-        self._set_state(q)
-        return {arm: np.array(self.robot.get_T_world_frame(self.model.arms[arm].tip_frame)[:3, 3]) for arm in ARMS}
+        at = self.frame_positions(q, [self.model.arms[arm].tip_frame for arm in ARMS])
+        return {arm: at[self.model.arms[arm].tip_frame] for arm in ARMS}
 
     # -- inverse kinematics ------------------------------------------------------------------
     def _mask(self, names: set[str]) -> None:

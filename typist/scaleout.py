@@ -57,9 +57,10 @@ class RayPool:
 
 
 def trial_pool(jobs: int, ray: bool = False):
-    """A context manager giving the pool for `jobs` workers, or None (run in this process)."""
+    """A context manager giving the pool for `jobs` workers, or None (run in this process). On Ray,
+    `jobs` 1 asks for no particular number: a local Ray gets every core."""
     if ray:
-        return RayPool(jobs)
+        return RayPool(jobs if jobs > 1 else os.cpu_count() or 1)
     if jobs > 1:
         # Spawned, not forked: a fork of a process whose torch thread pool is running can hang.
         return ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn"))

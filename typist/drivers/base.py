@@ -240,7 +240,8 @@ class SafetyMonitor:
 
     def begin_pose(self, tips: dict[str, np.ndarray], hands: dict[str, np.ndarray]) -> None:
         """A motion starts from this pose (same arguments as `check_pose`)."""
-        self._coming_in = {arm: self._outside(tip) for arm, tip in tips.items() if self._outside(tip) > 0}
+        outside = {arm: self._outside(tip) for arm, tip in tips.items()}
+        self._coming_in = {arm: out for arm, out in outside.items() if out > 0}
         gap = self._gap(hands) if len(hands) == 2 else float("inf")
         self._start_gap = gap if gap < MIN_ARM_GAP_M else float("inf")
 
@@ -493,14 +494,13 @@ class Driver(abc.ABC):
 
     def nominal_camera_pose(self) -> np.ndarray:
         """The camera pose by FK alone, as if it were mounted exactly as designed."""
-        q = self.joint_positions()
-        self.ik._set_state(q)
-        return np.array(self.ik.robot.get_T_world_frame(self.model.camera.frame))
+        frame = self.model.camera.frame
+        return self.ik.frame_poses(self.joint_positions(), [frame])[frame]
 
     def marker_positions(self) -> dict[str, np.ndarray]:
         """Base-frame centres of the hands' calibration markers, by FK of the encoders."""
-        q = self.joint_positions()
-        return {arm: self.ik.frame_position(q, self.model.markers[arm].frame) for arm in ARMS}
+        at = self.ik.frame_positions(self.joint_positions(), [self.model.markers[arm].frame for arm in ARMS])
+        return {arm: at[self.model.markers[arm].frame] for arm in ARMS}
 
     # -- safe commands -----------------------------------------------------------------------
     def check_tip(self, arm: str, tip: np.ndarray) -> None:
@@ -600,7 +600,7 @@ class Driver(abc.ABC):
                 q = self._limiter.step(ref, self.control_dt)
                 try:
                     self.safety.check(q, t_next)
-                    self._check_pose({**self._pose_seed, **self._commanded, **q})
+                    self.safety.check_pose(*self._pose_points({**self._pose_seed, **self._commanded, **q}))
                 except SafetyError:
                     self._stop_motion()
                     raise
@@ -626,9 +626,6 @@ class Driver(abc.ABC):
         at = self.ik.frame_positions({n: q[n] for n in self.model.arm_joints if n in q}, frames)
         return ({arm: at[self._hand_frames[arm][0]] for arm in ARMS},
                 {arm: np.array([at[f] for f in self._hand_frames[arm]]) for arm in ARMS})
-
-    def _check_pose(self, q: dict[str, float]) -> None:
-        self.safety.check_pose(*self._pose_points(q))
 
     def _hw_finger_forces(self) -> dict[str, float]:
         """Each finger's force this tick (N), where `senses_finger_force`."""
