@@ -9,7 +9,7 @@ import torch
 
 from typist.learning.config import ALGOS, ConfigError, load_config
 from typist.learning.distill import teacher_action
-from typist.learning.networks import Actor, Critic, QNetwork, to_batch
+from typist.learning.networks import Actor, Critic, QNetwork, controller_inputs, to_batch
 from typist.learning.observation import FOVEA_PX, fovea_regions, observation_shape
 from typist.learning.replay import ReplayBuffer
 from typist.learning.train import POLICY_KIND, train
@@ -47,6 +47,34 @@ def test_actor_layers_match_table_2():
     assert out[..., :2].abs().max() <= 1 and out[..., 2].min() >= 0 and out[..., 2].max() <= 1
     assert Critic()(to_batch(np.zeros((3, 40, 68))), torch.zeros(3, 6)).shape == (3,)
     assert QNetwork()(x).shape == (2, 36)
+
+
+def test_dql_tells_a_state_after_a_press_from_the_one_before():
+    """DQL's defect (models/dql.md): the image after one arm's press looks like the image before it, so a
+    Q-network on the image alone keeps choosing the joint action that pressed with that arm, and the
+    other arm never presses. With the press state, the same image gives the other arm's press."""
+    from typist.learning.dql import DQLAgent
+    from typist.learning.wrappers import ARM_MOVES
+    press = ARM_MOVES.index("press")
+    left_press, right_press = press * len(ARM_MOVES), press          # (left press, right stay), (stay, press)
+    obs = np.full((64, 40, 68), 0.5, np.float32)                     # one image, whatever has been pressed
+    results = {}
+    for press_state in (False, True):
+        cfg = {**load_config("dql"), "press_state": press_state, "time_state": False, "tau": 1.0, "critic_lr": 0.003}
+        agent = DQLAgent(cfg, seed=0)
+        rng = np.random.default_rng(0)
+        for _ in range(300):
+            flags = rng.integers(0, 2, 64).astype(np.float32)        # left done or not; right not yet
+            extra = np.stack([flags, np.zeros(64, np.float32), np.full(64, 0.1, np.float32)], 1)
+            best = np.where(flags == 1.0, right_press, left_press)
+            actions = np.where(rng.random(64) < 0.5, best, rng.integers(0, 36, 64))
+            batch = {"obs": obs, "next_obs": obs, "actions": actions, "extra": extra, "next_extra": extra,
+                     "rewards": np.where(actions == best, 10.0, 0.0).astype(np.float32),
+                     "discounts": np.zeros(64, np.float32)}
+            agent.update(batch)
+        results[press_state] = [agent.act(obs[0], False, f) for f in ([0, 0, 0.1], [1, 0, 0.1])]
+    assert results[True] == [left_press, right_press]
+    assert results[False][0] == results[False][1]       # the image alone cannot tell them apart
 
 
 def test_paper_hyperparameters_are_the_defaults():
@@ -93,15 +121,17 @@ def test_smoke_training_saves_a_loadable_policy(algo, tmp_path):
     assert data["kind"] == POLICY_KIND and data["meta"]["episodes"] == 3 and data["meta"]["seed"] == 0
     policy = LearnedPolicy(algo, out)
     obs = np.random.default_rng(0).random(observation_shape(policy.observation), dtype=np.float32)
-    action = policy.act(obs)
+    start = np.zeros(3, np.float32)                     # the controller's state: nothing pressed, no step used
+    action = policy.act(obs, start)
     assert action.shape == (6,) and np.all(action >= [-1, -1, 0] * 2) and np.all(action <= [1, 1, 1] * 2)
     # The saved weights are the trained network's own: reload them into a fresh one.
     net = type(policy.net)(**{k: v for k, v in data["config"].items()
                               if k not in ("agent", "observation", "start", "max_steps", "full_press")})
     net.load_state_dict(data["state_dict"])
-    channels = getattr(net, "in_channels", 1)
+    x = to_batch(obs, getattr(net, "in_channels", 1))
+    state = () if controller_inputs(net, start) is None else (controller_inputs(net, start),)
     with torch.no_grad():
-        assert torch.equal(net(to_batch(obs, channels)), policy.net(to_batch(obs, channels)))
+        assert torch.equal(net(x, *state), policy.net(x, *state))
 
 
 def test_resume_continues_exactly(tmp_path, smoke_config):

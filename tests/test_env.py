@@ -96,6 +96,7 @@ def test_a_press_ends_that_arms_attempt_even_off_the_keys(env):
     assert inner._tips["left"][0] < front[:, 0].max() + 0.005, "precondition: the finger is off the keys"
     assert info["pressed"]["left"] is None and reward == 0 and info["keys"] == []
     assert env.unwrapped._done["left"] and not env.unwrapped._done["right"]
+    assert info["controller_state"].tolist() == [1.0, 0.0, 1.0]   # what the controller knows: left pressed, 30/30 steps
 
 
 def test_observation_never_touches_the_ground_truth(env):
@@ -128,7 +129,8 @@ def test_same_seed_same_episode():
     try:
         oa, ia = a.reset(seed=11)
         ob, ib = b.reset(seed=11)
-        assert np.array_equal(oa, ob) and np.array_equal(ia.pop("critic_state"), ib.pop("critic_state")) and ia == ib
+        assert np.array_equal(oa, ob) and all(np.array_equal(ia.pop(k), ib.pop(k)) for k in ("critic_state", "controller_state"))
+        assert ia == ib
         act = np.array([0.3, -0.2, 0, 0.1, 0.5, 0], np.float32)
         assert np.array_equal(a.step(act)[0], b.step(act)[0])
     finally:

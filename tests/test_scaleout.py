@@ -21,3 +21,18 @@ def test_a_bench_row_on_a_local_ray_is_the_row_of_one_process():
         on_ray = bench_row(kb, "E", "scripted", 2, 5, pool=pool, randomize=True)
     assert not ray.is_initialized()         # the pool started it, the pool stopped it
     assert _same(local, on_ray) and local.successes == 2
+
+
+def test_training_evaluations_on_a_local_ray_are_the_ones_of_one_process():
+    from typist.learning.config import load_config
+    from typist.learning.train import evaluate, make_agent, make_env
+    cfg = {**load_config("dql"), "max_steps": 4}
+    agent = make_agent(cfg, seed=3)             # untrained: whatever it does, both must see the same
+    env = make_env(cfg)
+    try:
+        local = evaluate(env, agent, per_keyboard=1)
+    finally:
+        env.close()
+    with RayPool(2) as pool:
+        on_ray = evaluate(None, agent, per_keyboard=1, pool=pool, cfg=cfg)
+    assert on_ray == local and len(local["per_keyboard"]) == 7

@@ -694,10 +694,14 @@ def train_cmd(algo: Annotated[str, typer.Option("--algo", help="What to train: d
               resume: Annotated[bool, typer.Option("--resume", help="Agents: go on from the last checkpoint beside --out.")] = False,
               config: Annotated[Optional[Path], typer.Option("--config", help="Agents: a yaml overriding settings of learning/configs/ALGO.yaml.")] = None,
               out_file: Annotated[Optional[Path], typer.Option("--out", help="Model file (default models/ALGO.pt).")] = None,
-              seed: SeedOpt = 0, as_json: JsonOpt = False) -> None:
+              seed: SeedOpt = 0, as_json: JsonOpt = False,
+              jobs: Annotated[int, typer.Option("--jobs", help="Agents: processes running the held-out evaluations' episodes in parallel.")] = 1,
+              ray: Annotated[bool, typer.Option("--ray", help="Agents: run the held-out evaluations' episodes on Ray: the cluster at RAY_ADDRESS if set, else a local Ray with --jobs workers (all cores if --jobs is 1). Needs the 'ray' extra.")] = False) -> None:
     """Train a model: the detector or the CAE on dataset frames, or a reference-key agent in the environment."""
+    if jobs <= 0:
+        raise InputError(f"--jobs must be a positive number, not {jobs}")
     if algo not in PERCEPTION_MODELS:
-        return _train_agent(algo, episodes, resume, config, out_file, seed, as_json)
+        return _train_agent(algo, episodes, resume, config, out_file, seed, as_json, jobs, ray)
     if data is None or val is None:
         raise InputError(f"--algo {algo} needs --data and --val (frames from `typist dataset`)")
     if epochs <= 0:
@@ -754,7 +758,7 @@ def train_cmd(algo: Annotated[str, typer.Option("--algo", help="What to train: d
                       f"PSNR {figures['val']['psnr_db']:.2f} dB")
 
 
-def _train_agent(algo, episodes, resume, config, out_file, seed, as_json) -> None:
+def _train_agent(algo, episodes, resume, config, out_file, seed, as_json, jobs=1, ray=False) -> None:
     """`typist train --algo AGENT` (any config in learning/configs/): episodes in the environment, a progress
     bar, the log, the model."""
     if algo not in _agent_names():
@@ -776,6 +780,11 @@ def _train_agent(algo, episodes, resume, config, out_file, seed, as_json) -> Non
 
     from .learning.plots import plot_training
     from .learning.train import train
+    from .scaleout import ScaleOutError, trial_pool
+    try:
+        pool_cm = trial_pool(jobs, ray)
+    except ScaleOutError as e:
+        raise InputError(str(e)) from None
     command = "typist " + " ".join(sys.argv[1:])
     recent: list[dict] = []
     with Progress(TextColumn(f"training {algo}"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[stats]}"),
@@ -793,7 +802,8 @@ def _train_agent(algo, episodes, resume, config, out_file, seed, as_json) -> Non
                 bar.console.print(f"episode {row['episode']}: held-out success {ev['success_rate']:.1%}, "
                                   f"press error {ev['mean_error_mm'] or float('nan'):.2f} mm", highlight=False)
             bar.update(task, completed=row["episode"], stats=stats)
-        result = train(algo, episodes, seed, out_file, resume, config, command, on_episode)
+        with pool_cm as pool:
+            result = train(algo, episodes, seed, out_file, resume, config, command, on_episode, eval_pool=pool)
     plots = plot_training(out_file.parent)
     payload = {"algo": algo, "out": str(out_file), "seed": seed, "episodes": result.episodes,
                "seconds": round(result.seconds, 1), "best": result.best, "episodes_to_96": result.episodes_to_goal,

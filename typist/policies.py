@@ -97,15 +97,18 @@ class LearnedPolicy:
         self.meta = data["meta"]
         self._perception = None
 
-    def act(self, obs: np.ndarray) -> np.ndarray:
-        """The greedy Box(6) action for a (40, 68) state."""
+    def act(self, obs: np.ndarray, controller_state=None) -> np.ndarray:
+        """The greedy Box(6) action for a (40, 68) state; `controller_state` (left pressed, right pressed,
+        fraction of the steps used) for a network that takes it beside the image."""
         import torch
 
         from .learning.actions import full_force
-        from .learning.networks import to_batch
+        from .learning.networks import controller_inputs, to_batch
         from .learning.wrappers import discrete_to_box
         with torch.no_grad():
-            out = self.net(to_batch(obs, getattr(self.net, "in_channels", 1)))[0]
+            x = to_batch(obs, getattr(self.net, "in_channels", 1))
+            state = controller_inputs(self.net, controller_state)
+            out = (self.net(x) if state is None else self.net(x, state))[0]
         if self.agent == "dql":
             return discrete_to_box(int(out.argmax()))
         return full_force(out.numpy()) if self.full_press else out.numpy().copy()
@@ -122,8 +125,8 @@ class LearnedPolicy:
         move_tips_and_wait(driver, tips)
         act_m = keyboard.actuation_mm / 1000
         pressed: dict[str, PressResult] = {}
-        for _ in range(self.max_steps):
-            a = self.act(self.state(driver))
+        for step in range(self.max_steps):
+            a = self.act(self.state(driver), [*(float(arm in pressed) for arm in ARMS), step / self.max_steps])
             goals = {arm: tips[arm] + base_move(a, i, STEP_MM / 1000) for i, arm in enumerate(ARMS) if arm not in pressed}
             try:
                 move_tips_and_wait(driver, goals)

@@ -132,7 +132,8 @@ class ReferenceKeysEnv(gym.Env):
         ref = reference_keys(self.keyboard)
         self._ref = {arm: self._truth.key_centre(k.index) for arm, k in zip(ARMS, ref)}
         start_err = {arm: float(np.linalg.norm(self._tips[arm][:2] - self._ref[arm][:2]) * 1000) for arm in ARMS}
-        return self._observe(), {"keyboard": self.label, "start_error_mm": start_err, "critic_state": self._critic_state()}
+        return self._observe(), {"keyboard": self.label, "start_error_mm": start_err, "critic_state": self._critic_state(),
+                                 "controller_state": self._controller_state_vector()}
 
     def _calibrated_start(self) -> None:
         from ..calibrate import aim_reference_presses
@@ -215,7 +216,14 @@ class ReferenceKeysEnv(gym.Env):
     def _info(self) -> dict:
         success = self._pressed == {"left": "a", "right": "l"} and sorted(self._keys) == ["a", "l"]
         return {"keyboard": self.label, "pressed": dict(self._pressed), "press_error_mm": dict(self._error_mm),
-                "keys": list(self._keys), "success": success, "steps": self._steps, "critic_state": self._critic_state()}
+                "keys": list(self._keys), "success": success, "steps": self._steps, "critic_state": self._critic_state(),
+                "controller_state": self._controller_state_vector()}
+
+    def _controller_state_vector(self) -> np.ndarray:
+        """The controller's own record, which the robot has too (a state for agents that need it, see
+        learning.dql): per arm (left first), 1.0 once it has made its press; then the fraction of the
+        episode's steps used."""
+        return np.array([*(float(self._done[arm]) for arm in ARMS), self._steps / self.max_steps], np.float32)
 
     def _critic_state(self) -> np.ndarray:
         """Ground truth for a training-time critic only (asymmetric actor-critic): per arm, the fingertip's

@@ -64,7 +64,8 @@ def run_episode(env, agent, seed: int, explore: bool, keyboard: str | None = Non
     while not over:
         if labels:
             agent.observe(obs, info["critic_state"])
-        action = agent.act(obs, explore)
+        action = agent.act(obs, explore, info["controller_state"]) if getattr(agent, "uses_controller_state", False) \
+            else agent.act(obs, explore)
         nxt, reward, terminated, truncated, next_info = env.step(action)
         over = terminated or truncated
         total += reward
@@ -78,14 +79,38 @@ def run_episode(env, agent, seed: int, explore: bool, keyboard: str | None = Non
             "mean_error_mm": float(np.mean(found)) if found else None, "start_error_mm": start_err}
 
 
-def evaluate(env, agent, per_keyboard: int, keyboards=BUILTIN_NAMES) -> dict:
-    """Greedy episodes on the held-out scenes: success rate and mean press error, overall and per keyboard."""
-    rows = [run_episode(env, agent, EVAL_SEED_BASE + k, explore=False, keyboard=kb)
-            for kb in keyboards for k in range(per_keyboard)]
+def evaluate(env, agent, per_keyboard: int, keyboards=BUILTIN_NAMES, pool=None, cfg: dict | None = None) -> dict:
+    """Greedy episodes on the held-out scenes: success rate and mean press error, overall and per keyboard.
+    With a `pool` (scaleout.trial_pool: local processes or Ray), the episodes are fanned out to its
+    workers, each with its own environment for `cfg` and a copy of the agent's policy: greedy episodes
+    on fixed scenes, so the rows are the ones this process would give."""
+    scenes = [(EVAL_SEED_BASE + k, kb) for kb in keyboards for k in range(per_keyboard)]
+    if pool is None:
+        rows = [run_episode(env, agent, seed, explore=False, keyboard=kb) for seed, kb in scenes]
+    else:
+        weights = {k: v.detach().clone() for k, v in agent.policy_module().state_dict().items()}
+        n = len(scenes)
+        rows = list(pool.map(_greedy_episode, [cfg] * n, [weights] * n, *zip(*scenes)))
     errs = [r["mean_error_mm"] for r in rows if r["mean_error_mm"] is not None]
     per = {kb: float(np.mean([r["success"] for r in rows if r["keyboard"] == kb])) for kb in keyboards}
     return {"success_rate": float(np.mean([r["success"] for r in rows])),
             "mean_error_mm": float(np.mean(errs)) if errs else None, "per_keyboard": per}
+
+
+_WORKER: dict[str, tuple] = {}         # per worker process: its environment and agent, per config
+
+
+def _greedy_episode(cfg: dict, weights: dict, seed: int, keyboard: str) -> dict:
+    """One held-out episode in a worker (evaluate's pool): the environment and agent are built once per
+    process and config; the policy's weights are the ones being evaluated."""
+    key = json.dumps(cfg, sort_keys=True)
+    if key not in _WORKER:
+        torch.set_num_threads(1)
+        _WORKER.clear()             # one configuration at a time: an environment holds PyBullet worlds
+        _WORKER[key] = (make_env(cfg), make_agent(cfg, 0))
+    env, agent = _WORKER[key]
+    agent.policy_module().load_state_dict(weights)
+    return run_episode(env, agent, seed, explore=False, keyboard=keyboard)
 
 
 @dataclass
@@ -108,7 +133,8 @@ def _fmt(v):
 
 def train(algo: str, episodes: int, seed: int, out: Path, resume: bool = False, config_file: Path | None = None,
           command: str = "", on_episode: Callable[[dict], None] | None = None,
-          keyboards=BUILTIN_NAMES) -> TrainResult:
+          keyboards=BUILTIN_NAMES, eval_pool=None) -> TrainResult:
+    """`eval_pool`: where the held-out evaluations' episodes run (see `evaluate`); None: here."""
     cfg = load_config(algo, config_file)
     torch.set_num_threads(1)
     paths = _paths(out)
@@ -116,9 +142,12 @@ def train(algo: str, episodes: int, seed: int, out: Path, resume: bool = False, 
     agent = make_agent(cfg, seed)
     discrete = cfg["agent"] == "dql"
     asymmetric = bool(cfg.get("asymmetric_critic"))
+    # The controller's state (arms pressed, steps used) rides in the replay's extra slot.
+    controller_state = bool(cfg.get("press_state") or cfg.get("time_state"))
     distill = cfg["agent"] == "distill"
     buffer = None if distill else ReplayBuffer(cfg["replay_size"], () if discrete else (6,), cfg["gamma"], cfg["n_step"],
-                                               np.int64 if discrete else np.float32, extra_dim=6 if asymmetric else 0,
+                                               np.int64 if discrete else np.float32,
+                                               extra_dim=6 if asymmetric else (3 if controller_state else 0),
                                                obs_shape=observation_shape(cfg["observation"]))
     env = make_env(cfg, keyboards)
     first, elapsed, steps_done = 1, 0.0, 0
@@ -150,8 +179,15 @@ def train(algo: str, episodes: int, seed: int, out: Path, resume: bool = False, 
 
     def on_step(obs, action, reward, nxt, terminated, over, info, next_info):
         nonlocal steps_done
-        buffer.add(obs, action, reward * cfg["reward_scale"], nxt, terminated, over,
-                   *((info["critic_state"], next_info["critic_state"]) if asymmetric else ()))
+        extra = ((info["critic_state"], next_info["critic_state"]) if asymmetric else
+                 (info["controller_state"], next_info["controller_state"]) if controller_state else ())
+        # With the steps used in the state the time limit is part of the task, so its end is a terminal
+        # (Pardo et al. 2018); without, truncation bootstraps, as the paper's agents do.
+        final = terminated or (over and bool(cfg.get("time_state")))
+        reward = reward * cfg["reward_scale"]
+        if cfg.get("reward_clip") is not None:
+            reward = min(reward, cfg["reward_clip"])
+        buffer.add(obs, action, reward, nxt, final, over, *extra)
         steps_done += 1
         if steps_done >= cfg["warmup_steps"] and len(buffer) >= cfg["batch_size"]:
             for _ in range(cfg["updates_per_step"]):
@@ -169,8 +205,8 @@ def train(algo: str, episodes: int, seed: int, out: Path, resume: bool = False, 
             agent.end_iteration()
         _append_csv(paths["log"], LOG_FIELDS, row)
         if ep % cfg["eval_every"] == 0 or ep == episodes:
-            eval_env = eval_env or make_env(cfg)
-            ev = {"episode": ep, **evaluate(eval_env, agent, cfg["eval_per_keyboard"]),
+            eval_env = eval_env or (make_env(cfg) if eval_pool is None else None)
+            ev = {"episode": ep, **evaluate(eval_env, agent, cfg["eval_per_keyboard"], pool=eval_pool, cfg=cfg),
                   "wall_s": time.perf_counter() - started}
             result.evaluations.append(ev)
             _append_csv(paths["eval"], ("episode", "success_rate", "mean_error_mm", "wall_s", *BUILTIN_NAMES),

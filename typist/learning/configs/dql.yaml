@@ -21,6 +21,11 @@ updates_per_step: 1
 channels: 1
 critic_hidden: 64
 n_step: 1
+press_state: true          # typist: the Q-network sees which arm has pressed (models/dql.md: without it, 0%)
+time_state: true           # typist: and the fraction of the 30 steps used
+double_q: true             # typist: Double DQN's target
+reward_clip: 1.0           # Mnih et al. 2015: rewards clipped at 1 (null: Eq. 8 as it is)
+huber: true                # Mnih et al. 2015: the TD error's gradient clipped at 1
 eval_every: 250
 eval_per_keyboard: 8
 checkpoint_every: 100
