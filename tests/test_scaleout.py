@@ -26,7 +26,7 @@ def test_a_bench_row_on_a_local_ray_is_the_row_of_one_process():
 def test_training_evaluations_on_a_local_ray_are_the_ones_of_one_process():
     from typist.learning.config import load_config
     from typist.learning.train import evaluate, make_agent, make_env
-    cfg = {**load_config("dql"), "max_steps": 4}
+    cfg = {**load_config("dql"), "max_steps": 4, "start": "fit"}     # (the calibrated start: tests/test_env.py)
     agent = make_agent(cfg, seed=3)             # untrained: whatever it does, both must see the same
     env = make_env(cfg)
     try:

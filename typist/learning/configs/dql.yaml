@@ -2,10 +2,10 @@
 # (each arm: stay, +-x, +-y, press; 36 joint actions), epsilon-greedy, a target network.
 agent: dql
 observation: pixels         # paper: no CAE for the baselines
-start: fit
+start: calibrated           # typist: the start `typist calibrate` gives it, as hddpg trains (fit: the learned box's)
 randomize: true
 yaw_range_deg: 5.0
-episodes: 1000              # paper: 14,000 (see the model cards for what 1000 reached)
+episodes: 400               # paper: 14,000 (see the model card for what 400 reached)
 max_steps: 30
 replay_size: 10000          # paper
 batch_size: 64              # paper
@@ -13,7 +13,7 @@ critic_lr: 0.0005           # the Q-network's learning rate
 gamma: 0.98                 # paper
 tau: 0.005                  # target network: soft updates
 epsilon: 1.0                # epsilon-greedy, multiplied by epsilon_decay after every episode
-epsilon_decay: 0.998
+epsilon_decay: 0.99         # paper-like 0.998 over 14,000 episodes; 0.99 reaches the floor within 400
 epsilon_min: 0.05
 reward_scale: 1.0           # Eq. 8 as it is (paper); the 1 mm maximum is 100
 warmup_steps: 300
@@ -26,6 +26,6 @@ time_state: true           # typist: and the fraction of the 30 steps used
 double_q: true             # typist: Double DQN's target
 reward_clip: 1.0           # Mnih et al. 2015: rewards clipped at 1 (null: Eq. 8 as it is)
 huber: true                # Mnih et al. 2015: the TD error's gradient clipped at 1
-eval_every: 250
+eval_every: 100
 eval_per_keyboard: 8
 checkpoint_every: 100
