@@ -52,14 +52,11 @@ class DQLAgent:
         self.noise = float(cfg["epsilon"])      # "noise" for the training log: epsilon here
         self.updates = 0
 
-    def act(self, obs: np.ndarray, explore: bool, pressed=None) -> int:
+    def act(self, obs: np.ndarray, explore: bool, controller_state=None) -> int:
         if explore and self.rng.random() < self.noise:
             return int(self.rng.integers(N_ACTIONS))
         with torch.no_grad():
-            return int(self.q(to_batch(obs), self._flags(pressed))[0].argmax())
-
-    def _flags(self, state) -> torch.Tensor | None:
-        return controller_inputs(self.q, state)
+            return int(self.q(to_batch(obs), controller_inputs(self.q, controller_state))[0].argmax())
 
     def end_episode(self) -> None:
         self.noise = max(self.noise * self.cfg["epsilon_decay"], self.cfg["epsilon_min"])
@@ -68,7 +65,7 @@ class DQLAgent:
         obs, nxt = to_batch(batch["obs"]), to_batch(batch["next_obs"])
         act = torch.as_tensor(batch["actions"]).long()
         with torch.no_grad():
-            nxt_state = self._flags(batch["next_extra"])
+            nxt_state = controller_inputs(self.q, batch["next_extra"])
             values = self.q_target(nxt, nxt_state)
             if self.double_q:
                 best = self.q(nxt, nxt_state).argmax(1, keepdim=True)
@@ -76,7 +73,7 @@ class DQLAgent:
             else:
                 next_value = values.max(1).values
             target = torch.as_tensor(batch["rewards"]) + torch.as_tensor(batch["discounts"]) * next_value
-        q = self.q(obs, self._flags(batch["extra"])).gather(1, act[:, None]).squeeze(1)
+        q = self.q(obs, controller_inputs(self.q, batch["extra"])).gather(1, act[:, None]).squeeze(1)
         # Mnih et al. 2015 clip the TD error's gradient at 1: the Huber loss.
         loss = F.smooth_l1_loss(q, target) if self.cfg.get("huber") else F.mse_loss(q, target)
         self.opt.zero_grad()
