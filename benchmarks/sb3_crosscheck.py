@@ -46,18 +46,21 @@ class SB3View(gym.Wrapper):
         self.observation_space = gym.spaces.Dict({"image": image, "state": gym.spaces.Box(0.0, 1.0, (3,), np.float32)}) \
             if with_state else image
 
-    def view(self, obs, info):
-        image = np.asarray(obs, np.float32).reshape(1, *CODE_SHAPE)
-        return {"image": image, "state": np.asarray(info["controller_state"], np.float32)} if self.with_state else image
-
     def reset(self, *, seed=None, options=None):
         self.episode += 1
         obs, info = self.env.reset(seed=self.seed_base + self.episode, options=options)
-        return self.view(obs, info), info
+        return sb3_state(obs, info["controller_state"], self.with_state), info
 
     def step(self, action):
         obs, reward, terminated, truncated, info = self.env.step(action)
-        return self.view(obs, info), reward, terminated, truncated, info
+        return sb3_state(obs, info["controller_state"], self.with_state), reward, terminated, truncated, info
+
+
+def sb3_state(obs, controller_state, with_state: bool):
+    """typist's observation as SB3's policies take it: the image channel first, and for DQN the
+    controller's state beside it."""
+    image = np.asarray(obs, np.float32).reshape(1, *CODE_SHAPE)
+    return {"image": image, "state": np.asarray(controller_state, np.float32)} if with_state else image
 
 
 def table2_extractor():
@@ -82,15 +85,12 @@ def table2_extractor():
 class GreedySB3:
     """An SB3 model as a typist agent for learning.train.evaluate (greedy actions)."""
     uses_controller_state = True
-    noise = 0.0
 
     def __init__(self, model, with_state: bool):
         self.model, self.with_state = model, with_state
 
     def act(self, obs, explore, controller_state):
-        image = np.asarray(obs, np.float32).reshape(1, *CODE_SHAPE)
-        view = {"image": image, "state": np.asarray(controller_state, np.float32)} if self.with_state else image
-        action, _ = self.model.predict(view, deterministic=True)
+        action, _ = self.model.predict(sb3_state(obs, controller_state, self.with_state), deterministic=True)
         return int(action) if np.ndim(action) == 0 else np.asarray(action, np.float32)
 
 
@@ -99,16 +99,17 @@ def run(algo: str, episodes: int, seed: int, per_keyboard: int | None = None) ->
     from stable_baselines3.common.callbacks import StopTrainingOnMaxEpisodes
     torch.set_num_threads(1)
     ours = OURS[algo]
-    cfg = load_config(ours)
+    # The learned box's fit starts, as typist's runs it is compared with (dql.yaml now trains from the
+    # calibrated start).
+    cfg = {**load_config(ours), "start": "fit"}
     with_state = algo == "dqn"
     env = SB3View(make_env(cfg), seed, with_state)
-    common = dict(buffer_size=cfg["replay_size"], batch_size=cfg["batch_size"], gamma=cfg["gamma"],
-                  learning_starts=cfg["warmup_steps"], seed=seed, verbose=0,
-                  policy_kwargs={"features_extractor_class": table2_extractor(), "net_arch": [cfg["critic_hidden"]]})
-    policy = "MultiInputPolicy" if with_state else "CnnPolicy"
+    policy_kwargs = {"features_extractor_class": table2_extractor(), "net_arch": [cfg["critic_hidden"]],
+                     "normalize_images": False}          # the states are in [0, 1] already
     cls = {"dqn": sb3.DQN, "td3": sb3.TD3, "ddpg": sb3.DDPG, "sac": sb3.SAC}[algo]
-    kwargs = {**common, "policy_kwargs": {**common["policy_kwargs"], "normalize_images": False}}
-    model = cls(policy, env, **kwargs)
+    model = cls("MultiInputPolicy" if with_state else "CnnPolicy", env, buffer_size=cfg["replay_size"],
+                batch_size=cfg["batch_size"], gamma=cfg["gamma"], learning_starts=cfg["warmup_steps"], seed=seed,
+                verbose=0, policy_kwargs=policy_kwargs)
     start = time.perf_counter()
     model.learn(total_timesteps=episodes * cfg["max_steps"], callback=StopTrainingOnMaxEpisodes(episodes))
     train_s = time.perf_counter() - start
@@ -125,8 +126,8 @@ def ours_row(eval_csv: Path, episodes: int) -> dict:
     """typist's agent at the same budget, from its training log's held-out evaluation."""
     rows = [r for r in csv.DictReader(Path(eval_csv).open()) if int(r["episode"]) <= episodes]
     r = rows[-1]
-    meta = eval_csv.name.split(".")[0]
-    return {"impl": "typist", "algo": meta.upper(), "episodes": int(r["episode"]), "success_rate": float(r["success_rate"]),
+    algo = eval_csv.name.split(".")[0]            # models/ALGO.eval.csv
+    return {"impl": "typist", "algo": algo.upper(), "episodes": int(r["episode"]), "success_rate": float(r["success_rate"]),
             "mean_error_mm": float(r["mean_error_mm"]) if r["mean_error_mm"] else None, "source": str(eval_csv)}
 
 

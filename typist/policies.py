@@ -121,12 +121,13 @@ class LearnedPolicy:
 
     def press_reference_keys(self, driver, keyboard, detection, tips):
         from .learning.actions import STEP_MM, base_move, presses
+        from .learning.observation import controller_state
         tips = dict(tips)
         move_tips_and_wait(driver, tips)
         act_m = keyboard.actuation_mm / 1000
         pressed: dict[str, PressResult] = {}
         for step in range(self.max_steps):
-            a = self.act(self.state(driver), [*(float(arm in pressed) for arm in ARMS), step / self.max_steps])
+            a = self.act(self.state(driver), controller_state(pressed, step, self.max_steps))
             goals = {arm: tips[arm] + base_move(a, i, STEP_MM / 1000) for i, arm in enumerate(ARMS) if arm not in pressed}
             try:
                 move_tips_and_wait(driver, goals)

@@ -45,8 +45,7 @@ class DQLAgent:
                             *((len(ARMS),) if cfg.get("time_state") else ())]
         self.uses_controller_state = bool(self.state_index)
         self.double_q = bool(cfg.get("double_q", False))
-        self.q = QNetwork(N_ACTIONS, cfg["channels"], cfg["critic_hidden"], len(self.state_index),
-                          self.state_index)
+        self.q = QNetwork(N_ACTIONS, cfg["channels"], cfg["critic_hidden"], self.state_index)
         self.q_target = copy.deepcopy(self.q)
         self.opt = torch.optim.Adam(self.q.parameters(), lr=cfg["critic_lr"])
         self.noise = float(cfg["epsilon"])      # "noise" for the training log: epsilon here

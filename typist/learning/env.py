@@ -42,7 +42,7 @@ from ..perception.frames import BOX_SCALE, intrinsics, learning_frame
 from ..perception.start_points import RULES, start_points
 from ..robot_model import ARMS
 from .actions import HIGH, LOW, STEP_MM, action_xy, base_move, presses
-from .observation import OBSERVATIONS, observation_shape, observe
+from .observation import OBSERVATIONS, controller_state, observation_shape, observe
 from .reward import UNIT_M, eq8
 
 MAX_STEPS = 30
@@ -220,10 +220,7 @@ class ReferenceKeysEnv(gym.Env):
                 "controller_state": self._controller_state_vector()}
 
     def _controller_state_vector(self) -> np.ndarray:
-        """The controller's own record, which the robot has too (a state for agents that need it, see
-        learning.dql): per arm (left first), 1.0 once it has made its press; then the fraction of the
-        episode's steps used."""
-        return np.array([*(float(self._done[arm]) for arm in ARMS), self._steps / self.max_steps], np.float32)
+        return controller_state([arm for arm in ARMS if self._done[arm]], self._steps, self.max_steps)
 
     def _critic_state(self) -> np.ndarray:
         """Ground truth for a training-time critic only (asymmetric actor-critic): per arm, the fingertip's

@@ -75,38 +75,33 @@ class StateCritic(nn.Module):
 
 
 class QNetwork(nn.Module):
-    """`press_state` > 0: that many values of the controller's own state (the environment's
-    `controller_state`: per arm whether it has made its press, then the fraction of the steps used;
-    `state_index` picks which) join the image's features before the hidden layer. Without them a state
+    """`state_index`: which values of the controller's own state (the environment's
+    `controller_state`: per arm whether it has made its press, then the fraction of the steps used)
+    join the image's features before the hidden layer; none for the image alone. Without them a state
     before a press and after one look alike (a 2 mm move is a tenth of a pixel): see learning.dql."""
 
-    def __init__(self, actions: int = 36, channels: int = 1, hidden: int = 64, press_state: int = 0,
-                 state_index: list[int] | None = None):
+    def __init__(self, actions: int = 36, channels: int = 1, hidden: int = 64, state_index: list[int] = ()):
         super().__init__()
-        self.state_index = list(state_index) if state_index is not None else list(range(press_state))
-        self.config = {"actions": actions, "channels": channels, "hidden": hidden, "press_state": press_state,
-                       "state_index": self.state_index}
-        self.press_state = press_state
+        self.state_index = list(state_index)
+        self.config = {"actions": actions, "channels": channels, "hidden": hidden, "state_index": self.state_index}
         self.trunk = conv_trunk(channels)
-        self.head = nn.Sequential(nn.Linear(trunk_size(channels) + press_state, hidden), nn.ReLU(),
+        self.head = nn.Sequential(nn.Linear(trunk_size(channels) + len(self.state_index), hidden), nn.ReLU(),
                                   nn.Linear(hidden, actions))
 
-    def forward(self, obs: torch.Tensor, pressed: torch.Tensor | None = None) -> torch.Tensor:
+    def forward(self, obs: torch.Tensor, controller: torch.Tensor | None = None) -> torch.Tensor:
         features = self.trunk(obs)
-        if self.press_state:
-            if pressed is None:
-                raise ValueError("this Q-network needs the arms' press state beside the image")
-            features = torch.cat([features, pressed.reshape(-1, self.press_state).to(features.dtype)], dim=1)
+        if self.state_index:
+            if controller is None:
+                raise ValueError("this Q-network takes the controller's state beside the image")
+            features = torch.cat([features, controller.to(features.dtype)], dim=1)
         return self.head(features)
 
 
 def controller_inputs(net: nn.Module, state) -> torch.Tensor | None:
     """The part of a controller state (N x 3 or 3: left pressed, right pressed, steps used) a network
-    takes beside the image; None for a network on the image alone."""
-    if not getattr(net, "press_state", 0):
+    takes beside the image; None for a network on the image alone (or no state given)."""
+    if not getattr(net, "state_index", None) or state is None:
         return None
-    if state is None:
-        raise ValueError("this network takes the controller's state beside the image")
     x = torch.as_tensor(np.asarray(state, np.float32))
     return x.reshape(-1, x.shape[-1])[:, net.state_index]
 

@@ -24,6 +24,16 @@ OBSERVATIONS = ("hddpg", "pixels", "fovea")
 FOVEA_PX = (136, 80)            # (W, H) of the full camera frame around each fingertip
 
 
+CONTROLLER_STATE_SIZE = len(ARMS) + 1
+
+
+def controller_state(pressed, steps_used: int, max_steps: int) -> np.ndarray:
+    """The controller's own record beside the image, which the robot has too (learning.dql): per arm
+    (left first), 1.0 once it has made its press (`pressed`: the arms that have); then the fraction of
+    the episode's steps used."""
+    return np.array([*(float(arm in pressed) for arm in ARMS), steps_used / max_steps], np.float32)
+
+
 def observation_shape(kind: str) -> tuple[int, ...]:
     return (len(ARMS), *CODE_SHAPE) if kind == "fovea" else CODE_SHAPE
 

@@ -30,7 +30,7 @@ from .ddpg import DDPGAgent
 from .distill import DistillAgent
 from .dql import DQLAgent
 from .env import ReferenceKeysEnv
-from .observation import observation_shape
+from .observation import CONTROLLER_STATE_SIZE, observation_shape
 from .replay import ReplayBuffer
 from .wrappers import DiscreteActions
 
@@ -143,11 +143,11 @@ def train(algo: str, episodes: int, seed: int, out: Path, resume: bool = False, 
     discrete = cfg["agent"] == "dql"
     asymmetric = bool(cfg.get("asymmetric_critic"))
     # The controller's state (arms pressed, steps used) rides in the replay's extra slot.
-    controller_state = bool(cfg.get("press_state") or cfg.get("time_state"))
+    controller_state = getattr(agent, "uses_controller_state", False)
     distill = cfg["agent"] == "distill"
     buffer = None if distill else ReplayBuffer(cfg["replay_size"], () if discrete else (6,), cfg["gamma"], cfg["n_step"],
                                                np.int64 if discrete else np.float32,
-                                               extra_dim=6 if asymmetric else (3 if controller_state else 0),
+                                               extra_dim=6 if asymmetric else (CONTROLLER_STATE_SIZE if controller_state else 0),
                                                obs_shape=observation_shape(cfg["observation"]))
     env = make_env(cfg, keyboards)
     first, elapsed, steps_done = 1, 0.0, 0
