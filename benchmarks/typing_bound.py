@@ -2,11 +2,15 @@
 what typist achieves on the same scene.
 
     python benchmarks/typing_bound.py --keyboards A E laptop-a --seeds 0 1 --randomize
+    python benchmarks/typing_bound.py --seeds 0 1 2 3 4 --randomize --jobs 2 --baseline 8717e07
+
+`--baseline REV` runs the same scenes with typist as it was at git revision REV (a temporary
+worktree, that revision's own copy of this script) and prints the two side by side.
 
 For each scene: `typist type`'s path (calibration with the defaults, then the text), timed in
 simulated seconds, and a bound from the same key frame, the same IK and the same limits:
 - a press: the finger from its hover height to actuation at the actuator's speed, then back out of the
-  key tops before its arm may move (`motion.press_once`: HOVER_M + actuation down, to CLEAR_M up);
+  key tops before its arm may move (`motion.press_once`: the typing hover height + actuation down, to CLEAR_M up);
 - an arm's move between its consecutive keys: from rest to rest, no faster than its largest joint
   change allows at the joints' speed and acceleration limits (bang-bang on that joint; the IK's
   solutions for the two hover points, torso held);
@@ -18,7 +22,14 @@ from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing
+import os
+import subprocess
+import sys
+import tempfile
 import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 
 import numpy as np
 
@@ -34,10 +45,11 @@ def rest_to_rest(dq: float, vmax: float, amax: float) -> float:
 
 
 def bound_seconds(driver, typewriter, strokes) -> float:
-    from typist.motion import CLEAR_M, HOVER_M
+    from typist.motion import CLEAR_M
+    from typist.typewriter import TYPING_HOVER_M
     model = driver.model
     act = typewriter.act
-    press_down = (HOVER_M + act) / model.press_speed             # hover -> actuation
+    press_down = (TYPING_HOVER_M + act) / model.press_speed             # hover -> actuation
     press_up = (act + CLEAR_M) / model.press_speed               # actuation -> clear of the key tops (above them)
     q0 = driver.joint_positions()
     q0 = {n: q0[n] for n in model.arm_joints}
@@ -45,7 +57,7 @@ def bound_seconds(driver, typewriter, strokes) -> float:
 
     def pose(arm, key):
         if (arm, key.index) not in poses:
-            sol = driver.ik.solve_or_raise({arm: typewriter.hover(key)}, q0, lock_torso=True)
+            sol = driver.ik.solve_or_raise({arm: typewriter.hover(key, arm)}, q0, lock_torso=True)
             poses[(arm, key.index)] = np.array([sol.q[j] for j in model.arms[arm].joints])
         return poses[(arm, key.index)]
 
@@ -90,31 +102,73 @@ def one(keyboard: str, seed: int, randomize: bool, text: str) -> dict:
         driver.close()
 
 
+def run_rows(keyboards, seeds, randomize: bool, text: str, jobs: int) -> list[dict]:
+    jobs_list = [(kb, seed) for kb in keyboards for seed in seeds]
+    with ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
+        return list(pool.map(one, *zip(*jobs_list), [randomize] * len(jobs_list), [text] * len(jobs_list)))
+
+
+def baseline_rows(rev: str, keyboards, seeds, randomize: bool, text: str, jobs: int) -> list[dict]:
+    """The same scenes at git revision `rev`, with that revision's own typist and benchmark script."""
+    root = Path(__file__).resolve().parents[1]
+    with tempfile.TemporaryDirectory() as tmp:
+        tree = Path(tmp) / "tree"
+        subprocess.run(["git", "-C", str(root), "worktree", "add", "--detach", str(tree), rev], check=True,
+                       capture_output=True)
+        try:
+            env = {**os.environ, "PYTHONPATH": str(tree)}
+            chunks = [keyboards[i::jobs] for i in range(jobs) if keyboards[i::jobs]]
+            procs = []
+            for i, chunk in enumerate(chunks):
+                cmd = [sys.executable, str(tree / "benchmarks" / "typing_bound.py"), "--keyboards", *chunk,
+                       "--seeds", *map(str, seeds), "--text", text, "--out", str(Path(tmp) / f"{i}.json")]
+                procs.append(subprocess.Popen(cmd + (["--randomize"] if randomize else []), cwd=tree, env=env,
+                                              stdout=subprocess.DEVNULL))
+            if any(p.wait() for p in procs):
+                raise SystemExit(f"the baseline run at {rev} failed")
+            rows = [r for i in range(len(chunks)) for r in json.loads((Path(tmp) / f"{i}.json").read_text())["rows"]]
+        finally:
+            subprocess.run(["git", "-C", str(root), "worktree", "remove", "--force", str(tree)], check=False)
+    order = {(kb, seed): i for i, (kb, seed) in enumerate((k, s) for k in keyboards for s in seeds)}
+    return sorted(rows, key=lambda r: order[(r["keyboard"], r["seed"])])
+
+
+def summary(rows: list[dict]) -> str:
+    mean = lambda k: float(np.mean([r[k] for r in rows]))
+    return (f"{mean('wpm'):.1f} WPM against a bound of {mean('bound_wpm'):.1f} WPM ({mean('ratio'):.2f}x its time); "
+            f"{sum(r['exact'] for r in rows)}/{len(rows)} exact; peak joint speed / acceleration "
+            f"{max(r['peak_joint_speed'] for r in rows):.3f} / {max(r['peak_joint_accel'] for r in rows):.3f} of the limits")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--keyboards", nargs="+", default=["A", "B", "C", "D", "E", "laptop-a", "laptop-b"])
     ap.add_argument("--seeds", nargs="+", type=int, default=[0])
     ap.add_argument("--randomize", action="store_true")
     ap.add_argument("--text", default=PANGRAM)
+    ap.add_argument("--jobs", type=int, default=1)
+    ap.add_argument("--baseline", metavar="REV", help="also run the same scenes at this git revision, side by side")
     ap.add_argument("--out", help="write the rows as JSON")
     args = ap.parse_args()
     start = time.perf_counter()
-    rows = []
-    for kb in args.keyboards:
-        for seed in args.seeds:
-            r = one(kb, seed, args.randomize, args.text)
-            rows.append(r)
-            print(f"{kb:9s} seed {seed}: {'exact' if r['exact'] else 'NOT exact'}, {r['wpm']:5.1f} WPM "
-                  f"({r['seconds']:.2f} s); bound {r['bound_wpm']:5.1f} WPM ({r['bound_seconds']:.2f} s); "
-                  f"{r['ratio']:.2f}x the bound; peaks {r['peak_joint_speed']:.2f} / {r['peak_joint_accel']:.2f}",
-                  flush=True)
-    mean = lambda k: float(np.mean([r[k] for r in rows]))
-    print(f"mean: {mean('wpm'):.1f} WPM against a bound of {mean('bound_wpm'):.1f} WPM "
-          f"({mean('ratio'):.2f}x its time); {sum(r['exact'] for r in rows)}/{len(rows)} exact; "
-          f"{time.perf_counter() - start:.0f} s")
+    before = None
+    if args.baseline:
+        before = baseline_rows(args.baseline, args.keyboards, args.seeds, args.randomize, args.text, args.jobs)
+        print(f"baseline ({args.baseline}) done in {time.perf_counter() - start:.0f} s", flush=True)
+    rows = run_rows(args.keyboards, args.seeds, args.randomize, args.text, args.jobs)
+    for i, r in enumerate(rows):
+        was = (f"   before: {'exact' if before[i]['exact'] else 'NOT exact'}, {before[i]['wpm']:5.1f} WPM, "
+               f"bound {before[i]['bound_wpm']:5.1f}" if before else "")
+        print(f"{r['keyboard']:9s} seed {r['seed']}: {'exact' if r['exact'] else 'NOT exact'}, {r['wpm']:5.1f} WPM "
+              f"({r['seconds']:.2f} s); bound {r['bound_wpm']:5.1f} WPM ({r['bound_seconds']:.2f} s); "
+              f"{r['ratio']:.2f}x the bound; peaks {r['peak_joint_speed']:.2f} / {r['peak_joint_accel']:.2f}{was}")
+    if before:
+        print(f"before ({args.baseline}): {summary(before)}")
+    print(f"{'now' if before else 'mean'}: {summary(rows)}; {time.perf_counter() - start:.0f} s with {args.jobs} jobs")
     if args.out:
         with open(args.out, "w") as f:
-            json.dump({"rows": rows, "randomize": args.randomize, "text": args.text}, f, indent=1)
+            json.dump({"rows": rows, "baseline": before, "baseline_rev": args.baseline,
+                       "randomize": args.randomize, "text": args.text}, f, indent=1)
 
 
 if __name__ == "__main__":

@@ -97,3 +97,41 @@ def test_a_character_that_always_comes_out_wrong_ends_the_run(sim, monkeypatch):
         Typewriter(driver, kb, cal.frame, editor).type_text("abxd")
     assert err.value.typed in ("ab", "abq")
     assert strokes.count("q") == MAX_TRIES_PER_CHAR
+
+
+def test_the_space_bar_goes_to_the_arm_its_neighbours_leave_free():
+    kb = builtin_keyboard("A")
+    assert [s.arm for s in plan_strokes(kb, "j k")] == ["right", "left", "right"]
+    assert [s.arm for s in plan_strokes(kb, "f d")] == ["left", "right", "left"]
+    # Its neighbours on both sides: the arm that did not press the character before it.
+    assert plan_strokes(kb, "k d")[1].arm == "left"
+    # A 1u key stays with its own half whatever its neighbours.
+    assert [s.arm for s in plan_strokes(kb, "fgf")] == ["left", "left", "left"]
+
+
+@pytest.mark.parametrize("name", ["A", "laptop-a"])
+def test_the_arms_move_while_the_other_presses_and_never_touch(sim, name):
+    """Typing overlaps the arms (one moves while the other presses), and the robot's collision shapes
+    of the two arms stay apart at every tick checked; the hands' safety gap alone (fingertip, finger
+    base, wrist) does not see the forearms."""
+    from arm_clearance import ArmClearance
+    kb = builtin_keyboard(name)
+    driver, cal, editor = calibrated(sim, kb, seed=2)
+    clearance, seen = ArmClearance(), {"min": 1.0, "overlapped": 0}
+    last = {}
+
+    def watch(d):
+        q = d.joint_positions()
+        q = {n: q[n] for n in d.model.arm_joints}
+        for arm in ("left", "right"):
+            moving = any(abs(q[j] - last.get(j, q[j])) > 1e-5 for j in d.model.arms[arm].joints)
+            other = "right" if arm == "left" else "left"
+            seen["overlapped"] += moving and d.press_extension(other) > 1e-3
+        last.update(q)
+        seen["min"] = min(seen["min"], clearance.distance(q))
+
+    driver.add_tick_hook(watch)
+    report = type_text(driver, kb, cal.frame, PANGRAM, editor)
+    assert report.exact
+    assert seen["overlapped"] > 50
+    assert seen["min"] > 0.010, f"the arms came {seen['min'] * 1000:.1f} mm apart"

@@ -78,11 +78,12 @@ def move_tips_and_wait(driver: Driver, targets: dict[str, np.ndarray], lock_tors
 
 
 def press_once(driver: Driver, arm: str, actuation_m: float, hold: bool = False,
-               force_fraction: float = 1.0) -> PressResult:
+               force_fraction: float = 1.0, each_tick=None) -> PressResult:
     """Press with `arm` until a key registers; release it unless `hold` (Shift is held this way).
     The press also ends when the stroke runs out or the finger stalls (it pushes on something that is
     not a key, or too weakly to move one): the actuator's own sensing, no keystroke.
-    Returns once the finger is clear of the key tops again (`actuation_m`: the keys' actuation travel)."""
+    Returns once the finger is clear of the key tops again (`actuation_m`: the keys' actuation travel).
+    `each_tick()`, if given, runs after every control tick meanwhile (the other arm's motions)."""
     driver.press(arm, force_fraction)
     start = driver.time()
     event, tip, ext, others, stall_tip = None, None, 0.0, [], None
@@ -90,6 +91,8 @@ def press_once(driver: Driver, arm: str, actuation_m: float, hold: bool = False,
     history = deque()   # (time, extension), oldest first: a stalled finger stops extending
     while driver.time() - start < PRESS_TIMEOUT_S:
         driver.advance(driver.control_dt)
+        if each_tick is not None:
+            each_tick()
         for ev in driver.keystrokes():
             # A key-down before the finger could have reached the key tops is not this press's (a
             # keystroke the keyboard reported late, or another finger's).
@@ -113,7 +116,7 @@ def press_once(driver: Driver, arm: str, actuation_m: float, hold: bool = False,
         driver.release(arm)
         # At actuation the tip was `actuation_m` below the key tops; it is clear CLEAR_M above them.
         clear_at = max(ext - actuation_m - CLEAR_M, 0.0) if event is not None else 0.0
-        others += wait_retracted(driver, arm, clear_at)
+        others += wait_retracted(driver, arm, clear_at, each_tick)
     elif event is not None:
         driver.hold_press(arm)
     return PressResult(arm, event, tip, ext, others, stall_tip)
@@ -129,12 +132,14 @@ def touch(driver: Driver, arm: str) -> np.ndarray | None:
     return result.stall_tip
 
 
-def wait_retracted(driver: Driver, arm: str, clear_at: float = 0.0) -> list[KeyEvent]:
+def wait_retracted(driver: Driver, arm: str, clear_at: float = 0.0, each_tick=None) -> list[KeyEvent]:
     """Wait until the finger's extension is below `clear_at`; returns the events seen meanwhile."""
     events = []
     start = driver.time()
     while driver.press_extension(arm) > clear_at + 1e-4:
         driver.advance(driver.control_dt)
+        if each_tick is not None:
+            each_tick()
         events += driver.keystrokes()
         if driver.time() - start > PRESS_TIMEOUT_S:
             raise DriverError(f"the {arm} finger did not retract")

@@ -1,15 +1,19 @@
 """Typing text with both arms, checked keystroke by keystroke against what the computer received.
 
 The keyboard is split between the arms at its middle (halfway between the reference keys 'A' and 'L');
-a character that needs Shift gets it from the other arm, which holds the Shift key on its own side.
-While one arm presses, the idle arm already moves to the next key it will press (or stays clear of the
-pressing arm, so the hands never meet). After every press the typed text (`Editor`) is compared with
+a character that needs Shift gets it from the other arm, which holds the Shift key on its own side;
+the space bar goes to whichever arm its neighbours in the text leave free. The arms move each on their
+own with the torso held: while one presses, the other is already on its way to the next key it will
+press, as soon as its path keeps clear of the pressing arm's (the hands never meet: at rest
+MIN_HAND_GAP_MM apart along the rows, PASSING_GAP_MM while moving; the robot's collision shapes stay
+apart, tests/test_typing.py). Where the separate paths would cross, or a key is out of reach with the
+torso held, both arms move together with the torso. After every press the typed text (`Editor`) is compared with
 the goal: a wrong character is erased with Backspace and retyped, and every registered key, right or
 wrong, refines the key frame.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -18,10 +22,12 @@ from .editor import Editor
 from .keyboard import Key, Keyboard, reference_keys
 from .keyframe import KeyFrame
 from .kinematics import IKError
-from .motion import HOVER_M, move_tips, other, press_once, wait_retracted
+from .motion import move_tips, other, press_once, wait_retracted
 from .perception.keyboard_detector import DetectionError
+from .robot_model import ARMS
 
-MIN_HAND_GAP_MM = 90.0     # fingertips of the two arms stay at least this far apart along the rows
+MIN_HAND_GAP_MM = 90.0     # fingertips of the two arms stay at least this far apart along the rows at rest
+PASSING_GAP_MM = 50.0      # ... and while either moves (the hands' safety limit is 40 mm, drivers/base.py)
 PLAUSIBLE_MARGIN_MM = 15.0 # a registered key this far beyond the fingertip was not pressed by it
 BORDER_MARGIN_MM = 4.0     # a second key down in one press counts if the tip was this close to it
 MAX_TRIES_PER_CHAR = 4
@@ -30,7 +36,13 @@ KEY_BOTTOM_TOL_M = 0.002   # a finger that stopped this close to a pressed key's
 MAX_LOOKS = 3              # times one text may look for a moved keyboard with the camera
 RECENT_PRESSES, WRONG_TO_LOOK = 10, 3   # this many wrong presses among the latest: look again
 NUDGE_MM = 4.0             # a press that put a neighbour down aims this much further from it next time
+TYPING_HOVER_M = 0.006     # fingertip over the key tops between keys (a press starts here; the
+                           # arm sets off once its finger is CLEAR_M up, motion.press_once)
 STUCK_S = 0.5              # a key the robot is not holding that stays down this long is stuck
+
+
+class _PathsCross(Exception):
+    """The two arms' separate paths would come closer than MIN_HAND_GAP_MM: move them together."""
 
 
 class TypingError(ValueError):
@@ -114,7 +126,22 @@ def plan_strokes(keyboard: Keyboard, text: str, avoid: frozenset[int] = frozense
             raise TypingError(f"{ch!r} needs a Shift key on the other arm's side of '{keyboard.name}'{why}"
                               if not dead else f"no working key types {ch!r} on '{keyboard.name}'{why}")
         cache[ch] = ways[0]
-    return [cache[ch] for ch in text]
+    strokes = [cache[ch] for ch in text]
+    # A key with a key's width on each side of the split (the space bar) is pressed by either arm:
+    # by the one that neither pressed the character before nor presses the next, where there is one,
+    # so that the arms take turns and each has a press's time to move.
+    for i, s in enumerate(strokes):
+        if s.shift is None and spans_split(keyboard, s.key):
+            busy = [strokes[j].arm for j in (i - 1, i + 1) if 0 <= j < len(strokes)]
+            free = [a for a in ARMS if a not in busy] or [a for a in ARMS if i == 0 or a != strokes[i - 1].arm]
+            strokes[i] = replace(s, arm=free[0])
+    return strokes
+
+
+def spans_split(keyboard: Keyboard, key: Key) -> bool:
+    """Whether either arm can press `key` on its own side of the split (a key's width each side)."""
+    half = key.size[0] / 2 - keyboard.pitch[0]
+    return abs(key.angle_deg) < 1e-9 and key.center[0] - half <= split_x(keyboard) <= key.center[0] + half
 
 
 class Typewriter:
@@ -140,6 +167,7 @@ class Typewriter:
         self._recent_wrong: list[bool] = []      # whether each of the latest presses put a wrong key down
         self.holding: dict[str, Key | None] = {"left": None, "right": None}
         self.tips: dict[str, np.ndarray] = {}      # where each arm's tip is meant to be (hover)
+        self._pending: list[tuple[str, np.ndarray]] = []   # (arm, goal) waiting for its way to be clear
         self.wrong = 0
         self.corrections = 0
         self.events: list[KeyEvent] = []
@@ -148,11 +176,19 @@ class Typewriter:
         self.backspace = Stroke("\b", backspace, arm_for(keyboard, backspace), None)
 
     # -- geometry -------------------------------------------------------------------------------
-    def hover(self, key: Key) -> np.ndarray:
-        nudge = self.nudge.get(key.index)
-        if nudge is None:
-            return self.frame.key_target(key, HOVER_M)
-        return np.array([*self.frame.to_base(np.asarray(key.center) + nudge)[0], self.frame.top_z + HOVER_M])
+    def aim(self, key: Key, arm: str | None = None) -> np.ndarray:
+        """Where on `key` the arm presses (keyboard mm; by default the key's own arm): the centre, but
+        a wide key (the space bar, Shift, Enter) towards the arm's own side, over its outermost key
+        width less a quarter on each side, so that the hands keep apart where the text alternates
+        over the middle; plus any nudge away from a neighbour it was seen to put down."""
+        extra = max(0.0, (key.size[0] - 1.5 * self.keyboard.pitch[0]) / 2)
+        side = -1.0 if (arm or arm_for(self.keyboard, key)) == "left" else 1.0
+        a = np.radians(key.angle_deg)
+        along = side * extra * np.array([np.cos(a), np.sin(a)])
+        return np.asarray(key.center, float) + along + self.nudge.get(key.index, np.zeros(2))
+
+    def hover(self, key: Key, arm: str | None = None) -> np.ndarray:
+        return np.array([*self.frame.to_base(self.aim(key, arm))[0], self.frame.top_z + TYPING_HOVER_M])
 
     def _aim_away(self, key: Key, downs: list[KeyEvent]) -> None:
         """A press meant for `key` that put another key down (too) was aimed too near that one: later
@@ -283,17 +319,14 @@ class Typewriter:
                                     "it types nothing more", self.editor.text)
 
     # -- motions --------------------------------------------------------------------------------
-    def _move(self, targets: dict[str, np.ndarray], wait: bool = True) -> None:
+    def _move(self, targets: dict[str, np.ndarray]) -> None:
+        """Both arms (those not holding a key) in one motion, the torso free unless a key is held; waited for."""
         locked = any(self.holding.values())
         targets = {a: t for a, t in targets.items() if self.holding[a] is None}
         if not targets:
             return
-        start = {a: self.tips[a] for a in self.tips}
-        if wait:
-            move_tips(self.driver, targets, lock_torso=locked, start_tips=start)
-            self.driver.wait_motion()
-        else:
-            move_tips(self.driver, targets, lock_torso=True, start_tips=start)
+        move_tips(self.driver, targets, lock_torso=locked, start_tips={a: self.tips[a] for a in self.tips})
+        self.driver.wait_motion()
         self.tips.update(targets)
 
     def _release_unwanted(self, wanted: Key | None, arm_pressing: str) -> None:
@@ -324,7 +357,7 @@ class Typewriter:
             self._take(wait_retracted(self.driver, arm))
 
     def _press(self, stroke: Stroke) -> None:
-        result = press_once(self.driver, stroke.arm, self.act)
+        result = press_once(self.driver, stroke.arm, self.act, each_tick=self._send_during_press)
         self._take(result.events)
         self._heard(stroke.key, result)
         downs = self._pressed_by(result)
@@ -335,7 +368,7 @@ class Typewriter:
     def _next_for(self, arm: str, strokes: list[Stroke], after: int) -> np.ndarray | None:
         for s in strokes[after:]:
             if s.arm == arm:
-                return self.hover(s.key)
+                return self.hover(s.key, arm)
             if s.shift is not None and s.arm != arm:
                 return self.hover(s.shift)
         return None
@@ -343,47 +376,102 @@ class Typewriter:
     def _stroke(self, stroke: Stroke, strokes: list[Stroke], position: int) -> None:
         """Move for, then press, one stroke; the idle arm gets ready for what follows."""
         arm, idle = stroke.arm, other(stroke.arm)
-        target = self.hover(stroke.key)
+        target = self.hover(stroke.key, arm)
         self._release_unwanted(stroke.shift, arm)
-        targets = {arm: target}
+        idle_goal = None
         if stroke.shift is not None and self.holding[idle] is None:
-            targets[idle] = self.hover(stroke.shift)
+            idle_goal = self.hover(stroke.shift)
         elif self.holding[idle] is None:
             nxt = self._next_for(idle, strokes, position + 1)
             if nxt is not None:
-                targets[idle] = self._clear_of(idle, nxt, target)
+                idle_goal = self._clear_of(idle, nxt, target)
             elif idle in self.tips:
-                targets[idle] = self._clear_of(idle, self.tips[idle], target)
-        already = np.linalg.norm(self.tips.get(arm, target + 1) - target) < 5e-4
-        self.driver.wait_motion()
-        if already and idle in targets and stroke.shift is None and not any(self.holding.values()):
-            # This arm is in place: press now while the idle arm moves on (torso still).
-            try:
-                self._move({idle: targets[idle]}, wait=False)
-            except IKError:
-                pass
-        else:
-            try:
-                self._move(targets)
-            except IKError:
-                if any(self.holding.values()):
-                    # Out of reach with the torso held still for the held Shift: let go of it and move
-                    # both arms with the torso free (the Shift arm back over its Shift); _set_shift below
-                    # presses it again.
-                    self._release_unwanted(None, arm)
-                    self._move({arm: target, **({idle: self.hover(stroke.shift)} if stroke.shift else {})})
-                elif idle in targets:
-                    # Both arms' goals together out of reach (they share the torso): the idle arm makes
-                    # room first (back over its reference key, or its Shift), then the pressing arm alone.
-                    a, l = reference_keys(self.keyboard)
-                    room = self.hover(stroke.shift) if stroke.shift is not None else self._clear_of(
-                        idle, self.hover(a if idle == "left" else l), target)
-                    self._move({idle: room})
-                    self._move({arm: target})
-                else:
-                    raise
+                idle_goal = self._clear_of(idle, self.tips[idle], target)
+        try:
+            self._move_overlapped(arm, target, idle, idle_goal, wait_idle=stroke.shift is not None)
+        except (IKError, _PathsCross):
+            self._move_together(stroke, arm, target, idle, idle_goal)
         self._set_shift(stroke.shift, arm)
         self._press(stroke)
+
+    def _move_overlapped(self, arm: str, target: np.ndarray, idle: str, idle_goal: np.ndarray | None,
+                         wait_idle: bool) -> None:
+        """The arms each on their own, the torso held: the pressing arm to its key (waited for) and the
+        idle arm on towards its goal meanwhile, its motion going on through the press. An arm sets off
+        once its path keeps PASSING_GAP_MM along the rows from all that is left of the other's (an
+        arm moving out of the way lets the other start as soon as it is far enough); an idle arm that
+        cannot set off before the press sets off during it, when it can. Raises _PathsCross when
+        neither can make way, IKError when a goal is out of reach with the torso held."""
+        driver = self.driver
+        joints = {a: set(driver.model.arms[a].joints) for a in ARMS}
+        pending = [(arm, target)]
+        if idle_goal is not None and self.holding[idle] is None:
+            pending.append((idle, idle_goal))
+        self._pending = [(who, goal) for who, goal in pending if np.linalg.norm(self.tips.get(who, goal + 1) - goal) >= 5e-4]
+        while self._pending:
+            self._send_pending()
+            if not self._pending or (not wait_idle and self._pending[0][0] == idle and not driver.moving(joints[arm])):
+                break
+            if not driver.moving():
+                self._pending = []
+                raise _PathsCross()          # each waits for the other: nothing will make way
+            driver.advance(driver.control_dt)
+        driver.wait_motion(joints[arm] | (joints[idle] if wait_idle else set()))
+
+    def _send_pending(self) -> None:
+        """Set off each pending arm whose way is clear (see _move_overlapped); called between control
+        ticks, presses included. A new path starts where the arm's last one ended: an arm still on its
+        way finishes first."""
+        for who, goal in list(self._pending):
+            if not self.driver.moving(set(self.driver.model.arms[who].joints)) and self._keeps_clear(who, goal):
+                self._pending.remove((who, goal))
+                move_tips(self.driver, {who: goal}, lock_torso=True, start_tips=self.tips)
+                self.tips[who] = goal
+
+    def _send_during_press(self) -> None:
+        try:
+            self._send_pending()
+        except IKError:
+            pass        # out of reach with the torso held: the next stroke moves it with the torso
+
+    def _keeps_clear(self, arm: str, goal: np.ndarray) -> bool:
+        """Whether `arm`, going straight from where it is to `goal`, stays MIN_HAND_GAP_MM along the rows
+        from every point the other arm passes on its way from where it is to where it is headed."""
+        here = self.driver.tip_positions()
+        def span(a, to):
+            xs = self.frame.to_keyboard(np.array([here[a][:2], to[:2]]))[:, 0]
+            return xs.min(), xs.max()
+        mine = span(arm, goal)
+        o = other(arm)
+        theirs = span(o, self.tips.get(o, here[o]))
+        left, right = (mine, theirs) if arm == "left" else (theirs, mine)
+        return right[0] - left[1] >= PASSING_GAP_MM - 1e-6
+
+    def _move_together(self, stroke: Stroke, arm: str, target: np.ndarray, idle: str,
+                       idle_goal: np.ndarray | None) -> None:
+        """Both arms in one straight-line motion, the torso free unless a key is held (waited for): where
+        their separate paths would cross, or a goal is out of reach with the torso held."""
+        self.driver.wait_motion()
+        targets = {arm: target, **({idle: idle_goal} if idle_goal is not None else {})}
+        try:
+            self._move(targets)
+        except IKError:
+            if any(self.holding.values()):
+                # Out of reach with the torso held still for the held Shift: let go of it and move
+                # both arms with the torso free (the Shift arm back over its Shift); _set_shift
+                # presses it again.
+                self._release_unwanted(None, arm)
+                self._move({arm: target, **({idle: self.hover(stroke.shift)} if stroke.shift else {})})
+            elif idle_goal is not None:
+                # Both arms' goals together out of reach (they share the torso): the idle arm makes
+                # room first (back over its reference key, or its Shift), then the pressing arm alone.
+                a, l = reference_keys(self.keyboard)
+                room = self.hover(stroke.shift) if stroke.shift is not None else self._clear_of(
+                    idle, self.hover(a if idle == "left" else l), target)
+                self._move({idle: room})
+                self._move({arm: target})
+            else:
+                raise
 
     # -- the job ----------------------------------------------------------------------------------
     def _check_reach(self, strokes: list[Stroke]) -> None:
@@ -396,7 +484,7 @@ class Typewriter:
         for arm, index in sorted(needed):
             key = self.keyboard.keys[index]
             try:
-                self.driver.ik.solve_or_raise({arm: self.hover(key)}, q)
+                self.driver.ik.solve_or_raise({arm: self.hover(key, arm)}, q)
             except IKError as e:
                 raise TypingAborted(f"the '{key.name}' key is out of the {arm} arm's reach where the keyboard "
                                     f"lies ({e}); nothing was typed", self.editor.text) from None
