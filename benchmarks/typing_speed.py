@@ -2,7 +2,8 @@
 per run (typed, exact, wpm, retries, ...) and a summary, and writes them as JSON.
 
     python benchmarks/typing_speed.py --seeds 0 1 2 3 4 --out typing.json
-    python benchmarks/typing_speed.py --randomize --seeds 0 1 2 3 4 --kle --jobs 2    # the realistic scenes
+    python benchmarks/typing_speed.py --randomize --seeds 0 1 2 3 4 --jobs 2    # the realistic scenes, and the KLE presets
+    python benchmarks/typing_speed.py --randomize --keyboards --jobs 2            # the KLE presets alone (--kle with no files: none)
 
 Every run starts without a camera calibration (a fresh $TYPIST_HOME), so each measures its own.
 """
