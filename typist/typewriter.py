@@ -291,6 +291,7 @@ class Typewriter:
         if self.look_again is None or self.looks >= MAX_LOOKS:
             return
         self.looks += 1
+        self._pending = []
         self._set_shift(None, "left")
         before = np.array([self.frame.x, self.frame.y, self.frame.yaw])
         try:
@@ -424,7 +425,7 @@ class Typewriter:
         way finishes first."""
         for who, goal in list(self._pending):
             if not self.driver.moving(set(self.driver.model.arms[who].joints)) and self._keeps_clear(who, goal):
-                self._pending.remove((who, goal))
+                self._pending = [(a, g) for a, g in self._pending if a != who]
                 move_tips(self.driver, {who: goal}, lock_torso=True, start_tips=self.tips)
                 self.tips[who] = goal
 
@@ -435,7 +436,7 @@ class Typewriter:
             pass        # out of reach with the torso held: the next stroke moves it with the torso
 
     def _keeps_clear(self, arm: str, goal: np.ndarray) -> bool:
-        """Whether `arm`, going straight from where it is to `goal`, stays MIN_HAND_GAP_MM along the rows
+        """Whether `arm`, going straight from where it is to `goal`, stays PASSING_GAP_MM along the rows
         from every point the other arm passes on its way from where it is to where it is headed."""
         here = self.driver.tip_positions()
         def span(a, to):
@@ -451,6 +452,7 @@ class Typewriter:
                        idle_goal: np.ndarray | None) -> None:
         """Both arms in one straight-line motion, the torso free unless a key is held (waited for): where
         their separate paths would cross, or a goal is out of reach with the torso held."""
+        self._pending = []          # nothing left over from the separate motions sets off later
         self.driver.wait_motion()
         targets = {arm: target, **({idle: idle_goal} if idle_goal is not None else {})}
         try:
