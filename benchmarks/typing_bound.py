@@ -103,9 +103,9 @@ def one(keyboard: str, seed: int, randomize: bool, text: str) -> dict:
 
 
 def run_rows(keyboards, seeds, randomize: bool, text: str, jobs: int) -> list[dict]:
-    jobs_list = [(kb, seed) for kb in keyboards for seed in seeds]
+    scenes = [(kb, seed) for kb in keyboards for seed in seeds]
     with ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
-        return list(pool.map(one, *zip(*jobs_list), [randomize] * len(jobs_list), [text] * len(jobs_list)))
+        return list(pool.map(one, *zip(*scenes), [randomize] * len(scenes), [text] * len(scenes)))
 
 
 def baseline_rows(rev: str, keyboards, seeds, randomize: bool, text: str, jobs: int) -> list[dict]:

@@ -115,6 +115,9 @@ def test_the_arms_move_while_the_other_presses_and_never_touch(sim, name):
     of the two arms stay apart at every tick checked; the hands' safety gap alone (fingertip, finger
     base, wrist) does not see the forearms."""
     from arm_clearance import ArmClearance
+
+    from typist.motion import other
+    from typist.robot_model import ARMS
     kb = builtin_keyboard(name)
     driver, cal, editor = calibrated(sim, kb, seed=2)
     clearance, seen = ArmClearance(), {"min": 1.0, "overlapped": 0}
@@ -123,10 +126,9 @@ def test_the_arms_move_while_the_other_presses_and_never_touch(sim, name):
     def watch(d):
         q = d.joint_positions()
         q = {n: q[n] for n in d.model.arm_joints}
-        for arm in ("left", "right"):
+        for arm in ARMS:
             moving = any(abs(q[j] - last.get(j, q[j])) > 1e-5 for j in d.model.arms[arm].joints)
-            other = "right" if arm == "left" else "left"
-            seen["overlapped"] += moving and d.press_extension(other) > 1e-3
+            seen["overlapped"] += moving and d.press_extension(other(arm)) > 1e-3
         last.update(q)
         seen["min"] = min(seen["min"], clearance.distance(q))
 

@@ -42,7 +42,7 @@ STUCK_S = 0.5              # a key the robot is not holding that stays down this
 
 
 class _PathsCross(Exception):
-    """The two arms' separate paths would come closer than MIN_HAND_GAP_MM: move them together."""
+    """The two arms' separate paths would come closer than PASSING_GAP_MM: move them together."""
 
 
 class TypingError(ValueError):
@@ -168,6 +168,7 @@ class Typewriter:
         self.holding: dict[str, Key | None] = {"left": None, "right": None}
         self.tips: dict[str, np.ndarray] = {}      # where each arm's tip is meant to be (hover)
         self._pending: list[tuple[str, np.ndarray]] = []   # (arm, goal) waiting for its way to be clear
+        self._joints = {a: set(driver.model.arms[a].joints) for a in ARMS}
         self.wrong = 0
         self.corrections = 0
         self.events: list[KeyEvent] = []
@@ -178,9 +179,9 @@ class Typewriter:
     # -- geometry -------------------------------------------------------------------------------
     def aim(self, key: Key, arm: str | None = None) -> np.ndarray:
         """Where on `key` the arm presses (keyboard mm; by default the key's own arm): the centre, but
-        a wide key (the space bar, Shift, Enter) towards the arm's own side, over its outermost key
-        width less a quarter on each side, so that the hands keep apart where the text alternates
-        over the middle; plus any nudge away from a neighbour it was seen to put down."""
+        on a wide key (the space bar, Shift, Enter) towards the arm's own end, three quarters of a key
+        pitch in from it, so that the hands keep apart where the text alternates over the middle;
+        plus any nudge away from a neighbour it was seen to put down."""
         extra = max(0.0, (key.size[0] - 1.5 * self.keyboard.pitch[0]) / 2)
         side = -1.0 if (arm or arm_for(self.keyboard, key)) == "left" else 1.0
         a = np.radians(key.angle_deg)
@@ -403,8 +404,7 @@ class Typewriter:
         arm moving out of the way lets the other start as soon as it is far enough); an idle arm that
         cannot set off before the press sets off during it, when it can. Raises _PathsCross when
         neither can make way, IKError when a goal is out of reach with the torso held."""
-        driver = self.driver
-        joints = {a: set(driver.model.arms[a].joints) for a in ARMS}
+        driver, joints = self.driver, self._joints
         pending = [(arm, target)]
         if idle_goal is not None and self.holding[idle] is None:
             pending.append((idle, idle_goal))
@@ -424,7 +424,7 @@ class Typewriter:
         ticks, presses included. A new path starts where the arm's last one ended: an arm still on its
         way finishes first."""
         for who, goal in list(self._pending):
-            if not self.driver.moving(set(self.driver.model.arms[who].joints)) and self._keeps_clear(who, goal):
+            if not self.driver.moving(self._joints[who]) and self._keeps_clear(who, goal):
                 self._pending = [(a, g) for a, g in self._pending if a != who]
                 move_tips(self.driver, {who: goal}, lock_torso=True, start_tips=self.tips)
                 self.tips[who] = goal
