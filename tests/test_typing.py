@@ -111,17 +111,18 @@ def test_the_space_bar_goes_to_the_arm_its_neighbours_leave_free():
 
 @pytest.mark.parametrize("name", ["A", "laptop-a"])
 def test_the_arms_move_while_the_other_presses_and_never_touch(sim, name):
-    """Typing overlaps the arms (one moves while the other presses), and the robot's collision shapes
-    of the two arms stay apart at every tick checked; the hands' safety gap alone (fingertip, finger
-    base, wrist) does not see the forearms."""
+    """Typing overlaps the arms (one moves while the other presses, and presses while the other's
+    finger is still on its way up), and the robot's collision shapes of the two arms stay apart at
+    every tick checked; the hands' safety gap alone (fingertip, finger base, wrist) does not see the
+    forearms."""
     from arm_clearance import ArmClearance
 
-    from typist.motion import other
+    from typist.motion import CLEAR_M, other
     from typist.robot_model import ARMS
     kb = builtin_keyboard(name)
     driver, cal, editor = calibrated(sim, kb, seed=2)
-    clearance, seen = ArmClearance(), {"min": 1.0, "overlapped": 0}
-    last = {}
+    clearance, seen = ArmClearance(), {"min": 1.0, "overlapped": 0, "pressed_while_other_rises": 0}
+    last, deepest, was = {}, {}, {}
 
     def watch(d):
         q = d.joint_positions()
@@ -130,10 +131,18 @@ def test_the_arms_move_while_the_other_presses_and_never_touch(sim, name):
             moving = any(abs(q[j] - last.get(j, q[j])) > 1e-5 for j in d.model.arms[arm].joints)
             seen["overlapped"] += moving and d.press_extension(other(arm)) > 1e-3
         last.update(q)
+        for arm in ARMS:    # a press that starts while the other finger is not yet clear of its key
+            ext, o = d.press_extension(arm), other(arm)
+            deepest[arm] = max(deepest.get(arm, 0.0), ext) if ext > 2e-4 else 0.0
+            if ext > 5e-4 >= was.get(arm, 0.0) and deepest.get(o, 0.0) > 0.0:
+                clear_at = deepest[o] - kb.actuation_mm / 1000 - CLEAR_M     # as motion.press_once has it
+                seen["pressed_while_other_rises"] += d.press_extension(o) > clear_at + 1e-3
+            was[arm] = ext
         seen["min"] = min(seen["min"], clearance.distance(q))
 
     driver.add_tick_hook(watch)
     report = type_text(driver, kb, cal.frame, PANGRAM, editor)
     assert report.exact
     assert seen["overlapped"] > 50
+    assert seen["pressed_while_other_rises"] >= 4    # one or none when each press waited for the last
     assert seen["min"] > 0.010, f"the arms came {seen['min'] * 1000:.1f} mm apart"

@@ -3,7 +3,8 @@
 A press extends the finger's force-limited actuator until the keyboard reports a key down (or the
 stroke runs out: nothing was there), notes where the fingertip was at that moment (forward kinematics
 of the encoders, press extension included), and retracts. Which arm pressed is known because only one
-finger extends at a time.
+finger presses at a time (the other may still be on its way up from its key: the caller names that
+key `foreign`).
 """
 from __future__ import annotations
 
@@ -32,6 +33,7 @@ class PressResult:
     extension: float            # press actuator extension at actuation (m)
     other_events: list[KeyEvent]   # anything else the keyboard reported meanwhile
     stall_tip: np.ndarray | None = None   # where the tip stopped when the finger stalled on something
+    clear_at: float = 0.0       # the extension at which the finger is clear of the key tops again
 
     @property
     def events(self) -> list[KeyEvent]:
@@ -78,12 +80,16 @@ def move_tips_and_wait(driver: Driver, targets: dict[str, np.ndarray], lock_tors
 
 
 def press_once(driver: Driver, arm: str, actuation_m: float, hold: bool = False,
-               force_fraction: float = 1.0, each_tick=None) -> PressResult:
+               force_fraction: float = 1.0, each_tick=None, wait_clear: bool = True,
+               foreign: frozenset[int] = frozenset()) -> PressResult:
     """Press with `arm` until a key registers; release it unless `hold` (Shift is held this way).
     The press also ends when the stroke runs out or the finger stalls (it pushes on something that is
     not a key, or too weakly to move one): the actuator's own sensing, no keystroke.
-    Returns once the finger is clear of the key tops again (`actuation_m`: the keys' actuation travel).
-    `each_tick()`, if given, runs after every control tick meanwhile (the other arm's motions)."""
+    Returns once the finger is clear of the key tops again (`actuation_m`: the keys' actuation travel),
+    or, without `wait_clear`, as soon as it is on its way up: the caller then waits for the result's
+    `clear_at` before this arm moves or presses again (the other arm may press meanwhile).
+    `each_tick()`, if given, runs after every control tick meanwhile (the other arm's motions).
+    Key-downs of the `foreign` keys (the other finger's, still on its way up) are never this press's."""
     driver.press(arm, force_fraction)
     start = driver.time()
     event, tip, ext, others, stall_tip = None, None, 0.0, [], None
@@ -96,7 +102,8 @@ def press_once(driver: Driver, arm: str, actuation_m: float, hold: bool = False,
         for ev in driver.keystrokes():
             # A key-down before the finger could have reached the key tops is not this press's (a
             # keystroke the keyboard reported late, or another finger's).
-            if ev.down and event is None and driver.press_extension(arm) >= MIN_PRESS_EXTENSION_M:
+            if ev.down and event is None and ev.key_index not in foreign and \
+                    driver.press_extension(arm) >= MIN_PRESS_EXTENSION_M:
                 event = ev
                 ext = driver.press_extension(arm)
                 tip = driver.tip_positions(pressing=True)[arm]
@@ -112,14 +119,15 @@ def press_once(driver: Driver, arm: str, actuation_m: float, hold: bool = False,
         if now - then >= STALL_WINDOW_S and now - start > STALL_WINDOW_S * 2 and extension - before < STALL_TRAVEL_M:
             stall_tip = driver.tip_positions(pressing=True)[arm]
             break
+    # At actuation the tip was `actuation_m` below the key tops; it is clear CLEAR_M above them.
+    clear_at = max(ext - actuation_m - CLEAR_M, 0.0) if event is not None else 0.0
     if not hold:
         driver.release(arm)
-        # At actuation the tip was `actuation_m` below the key tops; it is clear CLEAR_M above them.
-        clear_at = max(ext - actuation_m - CLEAR_M, 0.0) if event is not None else 0.0
-        others += wait_retracted(driver, arm, clear_at, each_tick)
+        if wait_clear:
+            others += wait_retracted(driver, arm, clear_at, each_tick)
     elif event is not None:
         driver.hold_press(arm)
-    return PressResult(arm, event, tip, ext, others, stall_tip)
+    return PressResult(arm, event, tip, ext, others, stall_tip, clear_at)
 
 
 def touch(driver: Driver, arm: str) -> np.ndarray | None:

@@ -7,7 +7,8 @@ own with the torso held: while one presses, the other is already on its way to t
 press, as soon as its path keeps clear of the pressing arm's (the hands never meet: at rest
 MIN_HAND_GAP_MM apart along the rows, PASSING_GAP_MM while moving; the robot's collision shapes stay
 apart, tests/test_typing.py). Where the separate paths would cross, or a key is out of reach with the
-torso held, both arms move together with the torso. After every press the typed text (`Editor`) is compared with
+torso held, both arms move together with the torso. A finger on its way up from its key does not hold up
+the other arm's press, only its own arm's next motion. After every press the typed text (`Editor`) is compared with
 the goal: a wrong character is erased with Backspace and retyped, and every registered key, right or
 wrong, refines the key frame.
 """
@@ -39,6 +40,15 @@ NUDGE_MM = 4.0             # a press that put a neighbour down aims this much fu
 TYPING_HOVER_M = 0.006     # fingertip over the key tops between keys (a press starts here; the
                            # arm sets off once its finger is CLEAR_M up, motion.press_once)
 STUCK_S = 0.5              # a key the robot is not holding that stays down this long is stuck
+
+
+@dataclass
+class _Rising:
+    """A finger on its way up from a press that registered `key`, while the other arm goes on: it is
+    clear of the key tops at extension `clear_at`; `events` are its key's events seen meanwhile."""
+    key: Key
+    clear_at: float
+    events: list[KeyEvent]
 
 
 class _PathsCross(Exception):
@@ -168,6 +178,7 @@ class Typewriter:
         self.holding: dict[str, Key | None] = {"left": None, "right": None}
         self.tips: dict[str, np.ndarray] = {}      # where each arm's tip is meant to be (hover)
         self._pending: list[tuple[str, np.ndarray]] = []   # (arm, goal) waiting for its way to be clear
+        self._rising: dict[str, _Rising] = {}    # arm -> its finger's last press, on its way up
         self._joints = {a: set(driver.model.arms[a].joints) for a in ARMS}
         self.wrong = 0
         self.corrections = 0
@@ -224,10 +235,15 @@ class Typewriter:
         """The keys this finger's press put down: the first one, and any other that went down during
         the press (a finger landing between two keys presses both), but not a bounce of a key held
         by the other arm."""
-        held = {k.index for k in self.holding.values() if k is not None}
+        held = {k.index for k in self.holding.values() if k is not None} | self._foreign(result.arm)
         downs = [result.event] if result.event else []
         return downs + [e for e in result.other_events if e.down and e.key_index not in held
                         and all(e.key_index != d.key_index for d in downs)]
+
+    def _foreign(self, arm: str) -> set[int]:
+        """The key the other finger is rising from: its events are not `arm`'s press's."""
+        r = self._rising.get(other(arm))
+        return {r.key.index} if r is not None else set()
 
     def note(self, what: str) -> None:
         self.driver.note(what)
@@ -256,6 +272,8 @@ class Typewriter:
     def _take(self, events: list[KeyEvent]) -> None:
         self.events += events
         self.editor.feed(events)
+        for r in self._rising.values():
+            r.events += [e for e in events if e.key_index == r.key.index]
         for ev in events:
             if ev.down:
                 self._down_since.setdefault(ev.key_index, ev.time)
@@ -280,10 +298,35 @@ class Typewriter:
                 self.note(f"a press on '{key.name}' registered nothing (a lost keystroke?); pressing again")
             return
         self._silent[key.index] = 0
-        downs = [e.key_index for e in result.events if e.down]
-        if downs.count(key.index) > 1:
-            self.note(f"one press on '{key.name}' registered {downs.count(key.index)} times (a chattering "
-                      "switch?); the extra characters are erased")
+
+    def _check_chatter(self, key: Key, events: list[KeyEvent]) -> None:
+        downs = sum(e.down and e.key_index == key.index for e in events)
+        if downs > 1:
+            self.note(f"one press on '{key.name}' registered {downs} times (a chattering switch?); the extra "
+                      "characters are erased")
+
+    # -- fingers on their way up ------------------------------------------------------------------
+    def _is_clear(self, arm: str) -> bool:
+        """Whether `arm`'s finger is clear of the key tops (a rising one may be, before it is settled)."""
+        r = self._rising.get(arm)
+        return r is None or self.driver.press_extension(arm) <= r.clear_at + 1e-4
+
+    def _settle(self, arm: str, wait: bool) -> None:
+        """Done with `arm`'s rising finger once it is clear (waited for, with `wait`): what the keyboard
+        reported meanwhile is taken, and its key's events say whether that switch chattered. Called
+        between presses only: a press's own loop reads the keystrokes it is waiting for."""
+        r = self._rising.get(arm)
+        if r is None or not (wait or self._is_clear(arm)):
+            return
+        if wait:
+            self._take(wait_retracted(self.driver, arm, r.clear_at, self._send_during_press))
+        self._take(self.driver.keystrokes())
+        del self._rising[arm]
+        self._check_chatter(r.key, r.events)
+
+    def _settle_all(self, wait: bool = False) -> None:
+        for arm in list(self._rising):
+            self._settle(arm, wait)
 
     def _relocate_by_looking(self) -> None:
         """The presses say the keyboard moved: with Shift let go and the arms home (out of the camera's
@@ -293,6 +336,7 @@ class Typewriter:
             return
         self.looks += 1
         self._pending = []
+        self._settle_all(wait=True)
         self._set_shift(None, "left")
         before = np.array([self.frame.x, self.frame.y, self.frame.yaw])
         try:
@@ -311,6 +355,7 @@ class Typewriter:
     def _check_stuck(self) -> None:
         """A key that stays down after the finger left it (a jammed switch) makes the computer type on
         by itself: stop, with the fingers lifted, rather than type into that."""
+        self._settle_all()
         held = {k.index for k in self.holding.values() if k is not None}
         now = self.driver.time()
         for index, since in self._down_since.items():
@@ -327,6 +372,7 @@ class Typewriter:
         targets = {a: t for a, t in targets.items() if self.holding[a] is None}
         if not targets:
             return
+        self._settle_all(wait=True)
         move_tips(self.driver, targets, lock_torso=locked, start_tips={a: self.tips[a] for a in self.tips})
         self.driver.wait_motion()
         self.tips.update(targets)
@@ -345,7 +391,8 @@ class Typewriter:
         if wanted is None or self.holding[other(arm_pressing)] is not None:
             return
         arm = other(arm_pressing)
-        result = press_once(self.driver, arm, self.act, hold=True)
+        self._settle(arm, wait=True)
+        result = press_once(self.driver, arm, self.act, hold=True, foreign=frozenset(self._foreign(arm)))
         self._take(result.events)
         self._heard(wanted, result)
         downs = self._pressed_by(result)
@@ -359,8 +406,17 @@ class Typewriter:
             self._take(wait_retracted(self.driver, arm))
 
     def _press(self, stroke: Stroke) -> None:
-        result = press_once(self.driver, stroke.arm, self.act, each_tick=self._send_during_press)
+        """Press the stroke's key and go on once the finger is on its way up (the other arm may press
+        while it rises; this arm waits for it before it moves or presses again)."""
+        self._settle(stroke.arm, wait=True)
+        result = press_once(self.driver, stroke.arm, self.act, each_tick=self._send_during_press,
+                            wait_clear=False, foreign=frozenset(self._foreign(stroke.arm)))
         self._take(result.events)
+        if result.event is not None:     # its key's events until it is clear say whether it chattered
+            self._rising[stroke.arm] = _Rising(stroke.key, result.clear_at,
+                                               [e for e in result.events if e.key_index == stroke.key.index])
+        else:
+            self._take(wait_retracted(self.driver, stroke.arm, 0.0, self._send_during_press))
         self._heard(stroke.key, result)
         downs = self._pressed_by(result)
         self._learn(downs, result.tip)
@@ -379,6 +435,7 @@ class Typewriter:
         """Move for, then press, one stroke; the idle arm gets ready for what follows."""
         arm, idle = stroke.arm, other(stroke.arm)
         target = self.hover(stroke.key, arm)
+        self._settle_all()
         self._release_unwanted(stroke.shift, arm)
         idle_goal = None
         if stroke.shift is not None and self.holding[idle] is None:
@@ -413,7 +470,7 @@ class Typewriter:
             self._send_pending()
             if not self._pending or (not wait_idle and self._pending[0][0] == idle and not driver.moving(joints[arm])):
                 break
-            if not driver.moving():
+            if not driver.moving() and all(self._is_clear(a) for a in ARMS):
                 self._pending = []
                 raise _PathsCross()          # each waits for the other: nothing will make way
             driver.advance(driver.control_dt)
@@ -424,7 +481,7 @@ class Typewriter:
         ticks, presses included. A new path starts where the arm's last one ended: an arm still on its
         way finishes first."""
         for who, goal in list(self._pending):
-            if not self.driver.moving(self._joints[who]) and self._keeps_clear(who, goal):
+            if not self.driver.moving(self._joints[who]) and self._is_clear(who) and self._keeps_clear(who, goal):
                 self._pending = [(a, g) for a, g in self._pending if a != who]
                 move_tips(self.driver, {who: goal}, lock_torso=True, start_tips=self.tips)
                 self.tips[who] = goal
@@ -578,6 +635,7 @@ class Typewriter:
 
     def _finish(self) -> None:
         """Let go of any held key and wait for the last releases."""
+        self._settle_all(wait=True)
         self._set_shift(None, "left")
         self.driver.wait_motion()
         self.driver.advance(0.05)
