@@ -8,7 +8,7 @@ from typist.calibrate import calibrate
 from typist.editor import Editor
 from typist.keyboard import BUILTIN_NAMES, builtin_keyboard, load_keyboard
 from typist.policies import get_policy
-from typist.typewriter import TypingError, plan_strokes, split_x, type_text
+from typist.typewriter import CLEARANCE_M, TypingError, plan_strokes, split_x, type_text
 
 PANGRAM = "The quick brown fox jumps over the lazy dog."
 KLE = Path(__file__).resolve().parents[2] / "shared" / "reference" / "kle"
@@ -113,8 +113,9 @@ def test_the_space_bar_goes_to_the_arm_its_neighbours_leave_free():
 def test_the_arms_move_while_the_other_presses_and_never_touch(sim, name):
     """Typing overlaps the arms (one moves while the other presses, and presses while the other's
     finger is still on its way up), and the robot's collision shapes of the two arms stay apart at
-    every tick checked; the hands' safety gap alone (fingertip, finger base, wrist) does not see the
-    forearms."""
+    every tick (measured here with PyBullet on the URDF, not with the planner's own hpp-fcl model):
+    the planner keeps CLEARANCE_M at its waypoints, a little less may be left between them. The
+    hands' safety gap alone (fingertip, finger base, wrist) does not see the forearms."""
     from arm_clearance import ArmClearance
 
     from typist.motion import CLEAR_M, other
@@ -145,4 +146,28 @@ def test_the_arms_move_while_the_other_presses_and_never_touch(sim, name):
     assert report.exact
     assert seen["overlapped"] > 50
     assert seen["pressed_while_other_rises"] >= 4    # one or none when each press waited for the last
-    assert seen["min"] > 0.010, f"the arms came {seen['min'] * 1000:.1f} mm apart"
+    assert seen["min"] > CLEARANCE_M - 0.002, f"the arms came {seen['min'] * 1000:.1f} mm apart"
+
+
+def test_the_planners_arm_clearance_is_the_urdf_shapes_distance():
+    """The typing planner's own model of the arms' clearance (hpp-fcl through placo) agrees with
+    PyBullet's closest points on the same URDF, over poses near and far, touching or not."""
+    from arm_clearance import MODEL, ArmClearance
+
+    from typist.arm_clearance import ArmClearance as PlannerClearance
+    from typist.kinematics import DualArmIK
+    ik, planner, pybullet_view = DualArmIK(MODEL), PlannerClearance(MODEL), ArmClearance()
+    q0 = ik.home().q
+    rng = np.random.default_rng(3)
+    both = []
+    for _ in range(16):
+        x, gap = rng.uniform(0.25, 0.40), rng.uniform(0.03, 0.14)
+        y = rng.uniform(-0.08, 0.08)
+        sol = ik.solve({"left": np.array([x, y + gap / 2, -0.05]), "right": np.array([x + rng.uniform(-0.03, 0.03),
+                        y - gap / 2, -0.05])}, q0, lock_torso=True)
+        both.append((planner.distance(sol.q), min(pybullet_view.distance(sol.q), 0.05)))
+    planned, measured = np.array(both).T
+    near = measured < 0.05          # PyBullet's query looks no further than 5 cm
+    assert near.sum() >= 4 and (planned[near] < 0).any() and (planned[near] > 0).any()
+    assert np.abs(planned[near] - measured[near]).max() < 1.5e-3     # 0.8 mm apart at most, seed 3
+    assert (planned[~near] >= 0.05 - 1e-3).all()

@@ -4,9 +4,9 @@ The keyboard is split between the arms at its middle (halfway between the refere
 a character that needs Shift gets it from the other arm, which holds the Shift key on its own side;
 the space bar goes to whichever arm its neighbours in the text leave free. The arms move each on their
 own with the torso held: while one presses, the other is already on its way to the next key it will
-press, as soon as its path keeps clear of the pressing arm's (the hands never meet: at rest
-MIN_HAND_GAP_MM apart along the rows, PASSING_GAP_MM while moving; the robot's collision shapes stay
-apart, tests/test_typing.py). Where the separate paths would cross, or a key is out of reach with the
+press, as soon as its path keeps clear of the pressing arm's: the robot's collision shapes of the two
+arms (forearm, hand, fingertip; `ArmClearance`) stay CLEARANCE_M apart at every waypoint of both paths,
+and an idle arm that may not go to its next key yet waits as near to it as keeps that clearance. Where the separate paths would cross, or a key is out of reach with the
 torso held, both arms move together with the torso. A finger on its way up from its key does not hold up
 the other arm's press, only its own arm's next motion. After every press the typed text (`Editor`) is compared with
 the goal: a wrong character is erased with Backspace and retyped, and every registered key, right or
@@ -18,17 +18,20 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from .arm_clearance import ArmClearance
 from .drivers.base import Driver, KeyEvent
 from .editor import Editor
 from .keyboard import Key, Keyboard, reference_keys
 from .keyframe import KeyFrame
 from .kinematics import IKError
-from .motion import move_tips, other, press_once, wait_retracted
+from .motion import move_tips, other, plan_tips, press_once, wait_retracted
 from .perception.keyboard_detector import DetectionError
 from .robot_model import ARMS
 
-MIN_HAND_GAP_MM = 90.0     # fingertips of the two arms stay at least this far apart along the rows at rest
-PASSING_GAP_MM = 50.0      # ... and while either moves (the hands' safety limit is 40 mm, drivers/base.py)
+CLEARANCE_M = 0.010        # the arms' collision shapes stay this far apart in every planned pose (arm_clearance)
+MIN_HAND_GAP_MM = 90.0     # an idle arm waits this far along the rows from the pressing one, or nearer where clear
+FAR_MM = 150.0             # fingertips this far apart along the rows are clear of each other without a check
+PARK_STEP_MM = 5.0         # an idle arm's waiting point is looked for outwards in steps of this
 PLAUSIBLE_MARGIN_MM = 15.0 # a registered key this far beyond the fingertip was not pressed by it
 BORDER_MARGIN_MM = 4.0     # a second key down in one press counts if the tip was this close to it
 MAX_TRIES_PER_CHAR = 4
@@ -52,7 +55,7 @@ class _Rising:
 
 
 class _PathsCross(Exception):
-    """The two arms' separate paths would come closer than PASSING_GAP_MM: move them together."""
+    """Neither arm's separate path keeps clear of the other's (see _keeps_clear): move them together."""
 
 
 class TypingError(ValueError):
@@ -180,6 +183,10 @@ class Typewriter:
         self._pending: list[tuple[str, np.ndarray]] = []   # (arm, goal) waiting for its way to be clear
         self._rising: dict[str, _Rising] = {}    # arm -> its finger's last press, on its way up
         self._joints = {a: set(driver.model.arms[a].joints) for a in ARMS}
+        self.clearance = ArmClearance(driver.model)
+        self._plans: dict[tuple, list[dict[str, float]]] = {}   # see _plan
+        self._paths: dict[str, list[dict[str, float]]] = {}     # arm -> the path it was last sent on
+        self._distances: dict[tuple, np.ndarray] = {}           # see _keeps_clear
         self.wrong = 0
         self.corrections = 0
         self.events: list[KeyEvent] = []
@@ -220,16 +227,34 @@ class Typewriter:
             limit = min(key.size) / 2
             self.nudge[key.index] = nudge * min(1.0, limit / max(np.linalg.norm(nudge), 1e-9))
 
-    def _clear_of(self, arm: str, target: np.ndarray, pressing: np.ndarray) -> np.ndarray:
-        """`target` for the idle arm, moved outwards along the rows if it is too close to the
-        pressing arm's target."""
+    def _clear_of(self, arm: str, target: np.ndarray, pressing: np.ndarray, exact: bool = True) -> np.ndarray:
+        """`target` for the idle arm or, where its shapes would come within CLEARANCE_M of the
+        pressing arm's at `pressing` (both at rest, the torso held), the nearest point outwards along
+        the rows that keeps clear; never further out than MIN_HAND_GAP_MM from the pressing arm (the
+        point it takes without `exact`: a motion the clearance is not checked for)."""
         kx_t = self.frame.to_keyboard(target)[0]
         kx_p = self.frame.to_keyboard(pressing)[0]
         sign = -1.0 if arm == "left" else 1.0
-        if sign * (kx_t[0] - kx_p[0]) >= MIN_HAND_GAP_MM:
+        gap = sign * (kx_t[0] - kx_p[0])
+        if gap >= MIN_HAND_GAP_MM:
             return target
-        kx_t[0] = kx_p[0] + sign * MIN_HAND_GAP_MM
-        return np.array([*self.frame.to_base(kx_t)[0], target[2]])
+        at = lambda g: np.array([*self.frame.to_base(np.array([kx_p[0] + sign * g, kx_t[1]]))[0], target[2]])
+        if not exact:
+            return at(MIN_HAND_GAP_MM)
+        q = self.driver.joint_positions()
+        q = {n: q[n] for n in self.driver.model.arm_joints}
+        try:
+            them = self.driver.ik.solve_or_raise({other(arm): pressing}, q, lock_torso=True).q
+            for g in np.arange(max(gap, 0.0), MIN_HAND_GAP_MM, PARK_STEP_MM):
+                point = at(g) if g > gap else target
+                try:
+                    if self.clearance.distance(self.driver.ik.solve_or_raise({arm: point}, them, True).q) >= CLEARANCE_M:
+                        return point
+                except IKError:
+                    continue
+        except IKError:
+            pass
+        return at(MIN_HAND_GAP_MM)
 
     def _pressed_by(self, result) -> list[KeyEvent]:
         """The keys this finger's press put down: the first one, and any other that went down during
@@ -457,8 +482,8 @@ class Typewriter:
                          wait_idle: bool) -> None:
         """The arms each on their own, the torso held: the pressing arm to its key (waited for) and the
         idle arm on towards its goal meanwhile, its motion going on through the press. An arm sets off
-        once its path keeps PASSING_GAP_MM along the rows from all that is left of the other's (an
-        arm moving out of the way lets the other start as soon as it is far enough); an idle arm that
+        once its path keeps clear of all that is left of the other's (_keeps_clear: an arm moving out
+        of the way lets the other start as soon as it is far enough); an idle arm that
         cannot set off before the press sets off during it, when it can. Raises _PathsCross when
         neither can make way, IKError when a goal is out of reach with the torso held."""
         driver, joints = self.driver, self._joints
@@ -483,7 +508,9 @@ class Typewriter:
         for who, goal in list(self._pending):
             if not self.driver.moving(self._joints[who]) and self._is_clear(who) and self._keeps_clear(who, goal):
                 self._pending = [(a, g) for a, g in self._pending if a != who]
-                move_tips(self.driver, {who: goal}, lock_torso=True, start_tips=self.tips)
+                path = self._plan(who, goal)
+                self.driver.move_path(path)
+                self._paths[who] = path
                 self.tips[who] = goal
 
     def _send_during_press(self) -> None:
@@ -492,18 +519,53 @@ class Typewriter:
         except IKError:
             pass        # out of reach with the torso held: the next stroke moves it with the torso
 
+    def _plan(self, arm: str, goal: np.ndarray) -> list[dict[str, float]]:
+        """The arm's straight fingertip path from where it is to `goal`, the torso held: the joint
+        waypoints it will be sent on, kept while the arm stays where it is."""
+        q = self.driver.joint_positions()
+        key = (arm, *np.round(goal, 5), *(round(q[j], 4) for j in self.driver.model.arms[arm].joints))
+        if key not in self._plans:
+            if len(self._plans) > 64:
+                self._plans.clear()
+                self._distances.clear()     # keyed by the plans' identities
+            self._plans[key] = plan_tips(self.driver, {arm: goal}, lock_torso=True, start_tips=self.tips)
+        return self._plans[key]
+
+    def _still_to_pass(self, arm: str) -> tuple[list[dict[str, float]], int]:
+        """The arm's path and the index from which it has still to pass it (from the waypoint behind
+        it): the path it is on, or where it is now when it is not moving."""
+        q = self.driver.joint_positions()
+        here = {j: q[j] for j in self.driver.model.arms[arm].joints}
+        path = self._paths.get(arm)
+        if path is None or not self.driver.moving(self._joints[arm]):
+            return [{j: round(v, 4) for j, v in here.items()}], 0
+        near = int(np.argmin([max(abs(w[j] - here[j]) for j in here) for w in path]))
+        return path, max(near - 1, 0)
+
     def _keeps_clear(self, arm: str, goal: np.ndarray) -> bool:
-        """Whether `arm`, going straight from where it is to `goal`, stays PASSING_GAP_MM along the rows
-        from every point the other arm passes on its way from where it is to where it is headed."""
+        """Whether `arm`, going straight from where it is to `goal`, keeps its collision shapes
+        CLEARANCE_M from the other arm's at every waypoint of both, for what is left of the other's
+        path (where the fingertips stay FAR_MM apart along the rows, without looking closer)."""
+        o = other(arm)
         here = self.driver.tip_positions()
         def span(a, to):
             xs = self.frame.to_keyboard(np.array([here[a][:2], to[:2]]))[:, 0]
             return xs.min(), xs.max()
         mine = span(arm, goal)
-        o = other(arm)
         theirs = span(o, self.tips.get(o, here[o]))
         left, right = (mine, theirs) if arm == "left" else (theirs, mine)
-        return right[0] - left[1] >= PASSING_GAP_MM - 1e-6
+        if right[0] - left[1] >= FAR_MM:
+            return True
+        path = self._plan(arm, goal)
+        their_path, k = self._still_to_pass(o)
+        key = (id(path), id(their_path) if len(their_path) > 1 else tuple(their_path[0].values()))
+        if key not in self._distances:
+            if len(self._distances) > 64:
+                self._distances.clear()
+            torso = self.driver.model.torso_joint
+            self._distances[key] = self.clearance.between(
+                {torso: self.driver.joint_positions()[torso]}, path, their_path)
+        return float(self._distances[key][:, k:].min()) >= CLEARANCE_M
 
     def _move_together(self, stroke: Stroke, arm: str, target: np.ndarray, idle: str,
                        idle_goal: np.ndarray | None) -> None:
@@ -511,6 +573,8 @@ class Typewriter:
         their separate paths would cross, or a goal is out of reach with the torso held."""
         self._pending = []          # nothing left over from the separate motions sets off later
         self.driver.wait_motion()
+        if idle_goal is not None and stroke.shift is None:   # this motion's clearance is not checked:
+            idle_goal = self._clear_of(idle, idle_goal, target, exact=False)   # the idle arm well away
         targets = {arm: target, **({idle: idle_goal} if idle_goal is not None else {})}
         try:
             self._move(targets)
