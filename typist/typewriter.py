@@ -32,6 +32,7 @@ CLEARANCE_M = 0.010        # the arms' collision shapes stay this far apart in e
 MIN_HAND_GAP_MM = 90.0     # an idle arm waits this far along the rows from the pressing one, or nearer where clear
 FAR_MM = 150.0             # fingertips this far apart along the rows are clear of each other without a check
 PARK_STEP_MM = 5.0         # an idle arm's waiting point is looked for outwards in steps of this
+MAX_JOINT_STEP_RAD = 0.15  # a joint turning more than this between two waypoints (4 mm) left the IK's branch
 PLAUSIBLE_MARGIN_MM = 15.0 # a registered key this far beyond the fingertip was not pressed by it
 BORDER_MARGIN_MM = 4.0     # a second key down in one press counts if the tip was this close to it
 MAX_TRIES_PER_CHAR = 4
@@ -521,14 +522,27 @@ class Typewriter:
 
     def _plan(self, arm: str, goal: np.ndarray) -> list[dict[str, float]]:
         """The arm's straight fingertip path from where it is to `goal`, the torso held: the joint
-        waypoints it will be sent on, kept while the arm stays where it is."""
+        waypoints it will be sent on, kept while the arm stays where it is. Raises IKError where the
+        IK jumps to another solution on the way (a joint limit in the way): the tip would leave its
+        straight line there, and the motion with the torso free takes over."""
         q = self.driver.joint_positions()
         key = (arm, *np.round(goal, 5), *(round(q[j], 4) for j in self.driver.model.arms[arm].joints))
         if key not in self._plans:
             if len(self._plans) > 64:
                 self._plans.clear()
                 self._distances.clear()     # keyed by the plans' identities
-            self._plans[key] = plan_tips(self.driver, {arm: goal}, lock_torso=True, start_tips=self.tips)
+            try:
+                path = plan_tips(self.driver, {arm: goal}, lock_torso=True, start_tips=self.tips)
+            except IKError as e:
+                path = str(e)
+            else:
+                names = list(path[0])
+                qs = np.array([[q[n] for n in names]] + [[w[n] for n in names] for w in path])
+                if np.abs(np.diff(qs, axis=0)).max() > MAX_JOINT_STEP_RAD:
+                    path = f"the {arm} arm's path to {np.round(goal, 3).tolist()} m jumps between IK solutions"
+            self._plans[key] = path         # a failure too (its message): it is asked for again every tick
+        if isinstance(self._plans[key], str):
+            raise IKError(self._plans[key])
         return self._plans[key]
 
     def _still_to_pass(self, arm: str) -> tuple[list[dict[str, float]], int]:
