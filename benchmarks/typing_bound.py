@@ -8,7 +8,8 @@ what typist achieves on the same scene.
 worktree, that revision's own copy of this script) and prints the two side by side.
 
 For each scene: `typist type`'s path (calibration with the defaults, then the text), timed in
-simulated seconds, and a bound from the same key frame, the same IK and the same limits:
+simulated seconds, and a bound for the same strokes (`Typewriter.plan`: which arm presses which key)
+from the same key frame, the same IK and the same limits:
 - a press: the finger from its hover height to actuation at the actuator's speed, then back out of the
   key tops before its arm may move (`motion.press_once`: the typing hover height + actuation down, to CLEAR_M up);
 - an arm's move between its consecutive keys: from rest to rest, no faster than its largest joint
@@ -83,14 +84,14 @@ def one(keyboard: str, seed: int, randomize: bool, text: str) -> dict:
     from typist.drivers.sim import open_sim
     from typist.keyboard import builtin_keyboard
     from typist.policies import get_policy
-    from typist.typewriter import Typewriter, plan_strokes
+    from typist.typewriter import Typewriter
     kb = builtin_keyboard(keyboard)
     driver, _ = open_sim(kb, seed, randomize=randomize)
     try:
         robot = robot_view(driver)
         cal = calibrate(robot, kb, get_policy("scripted"), save_camera=False)
         writer = Typewriter(robot, kb, cal.frame)
-        strokes = plan_strokes(kb, text)
+        strokes = writer.plan(text)         # the strokes typing makes, arms and all
         bound = bound_seconds(robot, writer, strokes)
         report = writer.type_text(text)
         wpm = lambda s: len(text) / 5 / (s / 60)

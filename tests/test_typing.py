@@ -171,3 +171,20 @@ def test_the_planners_arm_clearance_is_the_urdf_shapes_distance():
     assert near.sum() >= 4 and (planned[near] < 0).any() and (planned[near] > 0).any()
     assert np.abs(planned[near] - measured[near]).max() < 1.5e-3     # 0.8 mm apart at most, seed 3
     assert (planned[~near] >= 0.05 - 1e-3).all()
+
+
+def test_keys_too_close_across_the_split_go_to_one_arm(sim):
+    """'t' then 'h' lie on the two arms' sides but too close for both hands at once: one arm presses
+    both (only keys by the split change hands), and the text still comes out exact."""
+    from typist.typewriter import Typewriter
+    kb = builtin_keyboard("A")
+    driver, cal, editor = calibrated(sim, kb, seed=2)
+    writer = Typewriter(driver, kb, cal.frame, editor)
+    text = " the the "
+    before, after = plan_strokes(kb, text), writer.plan(text)
+    assert [s.arm for s in before if s.char in "th"] == ["left", "right"] * 2
+    pairs = [(after[i].arm, after[i + 1].arm) for i, ch in enumerate(text[:-1]) if text[i:i + 2] == "th"]
+    assert pairs and all(a == b for a, b in pairs)
+    for s, was in zip(after, before):
+        assert s.arm == was.arm or abs(s.key.center[0] - split_x(kb)) <= kb.pitch[0] or s.char == " "
+    assert writer.type_text(text).exact

@@ -2,7 +2,8 @@
 
 The keyboard is split between the arms at its middle (halfway between the reference keys 'A' and 'L');
 a character that needs Shift gets it from the other arm, which holds the Shift key on its own side;
-the space bar goes to whichever arm its neighbours in the text leave free. The arms move each on their
+the space bar goes to whichever arm its neighbours in the text leave free, and where two keys in a row
+by the split are too close for both hands at once ('t' then 'h'), one arm presses both. The arms move each on their
 own with the torso held: while one presses, the other is already on its way to the next key it will
 press, as soon as its path keeps clear of the pressing arm's: the robot's collision shapes of the two
 arms (forearm, hand, fingertip; `ArmClearance`) stay CLEARANCE_M apart at every waypoint of both paths,
@@ -19,12 +20,12 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .arm_clearance import ArmClearance
-from .drivers.base import Driver, KeyEvent
+from .drivers.base import Driver, JointPath, KeyEvent
 from .editor import Editor
 from .keyboard import Key, Keyboard, reference_keys
 from .keyframe import KeyFrame
 from .kinematics import IKError
-from .motion import move_tips, other, plan_tips, press_once, wait_retracted
+from .motion import WAYPOINT_SPACING_M, move_tips, other, plan_tips, press_once, wait_retracted
 from .perception.keyboard_detector import DetectionError
 from .robot_model import ARMS
 
@@ -32,7 +33,8 @@ CLEARANCE_M = 0.010        # the arms' collision shapes stay this far apart in e
 MIN_HAND_GAP_MM = 90.0     # an idle arm waits this far along the rows from the pressing one, or nearer where clear
 FAR_MM = 150.0             # fingertips this far apart along the rows are clear of each other without a check
 PARK_STEP_MM = 5.0         # an idle arm's waiting point is looked for outwards in steps of this
-MAX_JOINT_STEP_RAD = 0.15  # a joint turning more than this between two waypoints (4 mm) left the IK's branch
+HAND_OVER_PITCHES = 2.0    # two keys in a row this near (in key pitches) may go to one arm (_hand_over)
+WINDING = 2.0              # a path timed at more than this times its largest joint's shortest move winds
 PLAUSIBLE_MARGIN_MM = 15.0 # a registered key this far beyond the fingertip was not pressed by it
 BORDER_MARGIN_MM = 4.0     # a second key down in one press counts if the tip was this close to it
 MAX_TRIES_PER_CHAR = 4
@@ -523,8 +525,8 @@ class Typewriter:
     def _plan(self, arm: str, goal: np.ndarray) -> list[dict[str, float]]:
         """The arm's straight fingertip path from where it is to `goal`, the torso held: the joint
         waypoints it will be sent on, kept while the arm stays where it is. Raises IKError where the
-        IK jumps to another solution on the way (a joint limit in the way): the tip would leave its
-        straight line there, and the motion with the torso free takes over."""
+        path winds (_winds: the IK jumping to another solution or turning a joint to and fro near the
+        edge of the arm's reach with the torso held): the motion with the torso free takes over."""
         q = self.driver.joint_positions()
         key = (arm, *np.round(goal, 5), *(round(q[j], 4) for j in self.driver.model.arms[arm].joints))
         if key not in self._plans:
@@ -536,14 +538,40 @@ class Typewriter:
             except IKError as e:
                 path = str(e)
             else:
-                names = list(path[0])
-                qs = np.array([[q[n] for n in names]] + [[w[n] for n in names] for w in path])
-                if np.abs(np.diff(qs, axis=0)).max() > MAX_JOINT_STEP_RAD:
-                    path = f"the {arm} arm's path to {np.round(goal, 3).tolist()} m jumps between IK solutions"
+                if self._winds(q, path):
+                    path = f"the {arm} arm's path to {np.round(goal, 3).tolist()} m winds with the torso held"
             self._plans[key] = path         # a failure too (its message): it is asked for again every tick
         if isinstance(self._plans[key], str):
             raise IKError(self._plans[key])
         return self._plans[key]
+
+    def _winds(self, start: dict[str, float], path: list[dict[str, float]]) -> bool:
+        """Whether a joint path takes more than WINDING times as long as its largest joint change
+        alone would at the joints' limits (rest to rest): where a straight fingertip line makes the IK
+        jump or turn a joint back and forth. Typing's moves take within 1-15% of that time."""
+        model = self.driver.model
+        names = list(path[-1])
+        timed = JointPath([{n: start[n] for n in names}] + path, model.velocity_limit, model.acceleration_limit,
+                          0.0, self.driver.control_dt)
+        change = max(abs(path[-1][n] - start[n]) for n in names)
+        v, a = model.velocity_limit, model.acceleration_limit
+        shortest = 2 * np.sqrt(change / a) if change <= v * v / a else v / a + change / v
+        return timed.duration > WINDING * shortest + 0.05
+
+    def _smooth_between(self, arm: str, first: Key, then: Key) -> bool:
+        """Whether `arm`, the torso held, goes from over `first` to over `then` without winding."""
+        start = self._rest_pose({arm: self.hover(first, arm)})
+        if start is None:
+            return False
+        a, b = self.hover(first, arm), self.hover(then, arm)
+        q, path = start, []
+        for f in np.linspace(0, 1, max(1, int(np.ceil(np.linalg.norm(b - a) / WAYPOINT_SPACING_M))) + 1)[1:]:
+            try:
+                q = self.driver.ik.solve_or_raise({arm: a + f * (b - a)}, q, lock_torso=True).q
+            except IKError:
+                return False
+            path.append({j: q[j] for j in self.driver.model.arms[arm].joints})
+        return not self._winds(start, path)
 
     def _still_to_pass(self, arm: str) -> tuple[list[dict[str, float]], int]:
         """The arm's path and the index from which it has still to pass it (from the waypoint behind
@@ -610,6 +638,52 @@ class Typewriter:
             else:
                 raise
 
+    # -- the plan ---------------------------------------------------------------------------------
+    def plan(self, text: str, avoid: frozenset[int] = frozenset()) -> list[Stroke]:
+        """The strokes for `text` (plan_strokes), with keys near the split handed over where two
+        keys in a row would put the hands too close together (_hand_over)."""
+        return self._hand_over(plan_strokes(self.keyboard, text, avoid))
+
+    def _hand_over(self, strokes: list[Stroke]) -> list[Stroke]:
+        """Two keys in a row on the two arms' sides, HAND_OVER_PITCHES or nearer, too close for both
+        hands at once (their collision shapes within CLEARANCE_M with the fingers over them: 't' then
+        'h'), where the second
+        arm could only go in once the first has left: one arm presses both, when one of the two keys
+        lies within a key's pitch of the split (or is the space bar) and that arm reaches it with the
+        torso held. The later key is handed over first; Shift strokes keep their arms."""
+        out = list(strokes)
+        for i in range(len(out) - 1):
+            a, b = out[i], out[i + 1]
+            near = np.linalg.norm(np.subtract(a.key.center, b.key.center)) <= HAND_OVER_PITCHES * self.keyboard.pitch[0]
+            if a.arm == b.arm or b.shift is not None or not near or not self._too_close(a, b):
+                continue
+            for j, arm in ((i + 1, a.arm), (i, b.arm)):
+                s = out[j]
+                first, then = (out[i].key, s.key) if j == i + 1 else (s.key, out[i + 1].key)
+                if s.shift is None and self._near_split(s.key) and self._smooth_between(arm, first, then) and \
+                        (j == i + 1 or i == 0 or out[i - 1].arm == arm or
+                         not self._too_close(out[i - 1], replace(s, arm=arm))):
+                    out[j] = replace(s, arm=arm)
+                    break
+        return out
+
+    def _near_split(self, key: Key) -> bool:
+        return spans_split(self.keyboard, key) or abs(key.center[0] - split_x(self.keyboard)) <= self.keyboard.pitch[0]
+
+    def _rest_pose(self, targets: dict[str, np.ndarray]) -> dict[str, float] | None:
+        """The arms over `targets`, the torso held where it is now; None out of reach."""
+        q = self.driver.joint_positions()
+        try:
+            return self.driver.ik.solve_or_raise(targets, {n: q[n] for n in self.driver.model.arm_joints}, True).q
+        except IKError:
+            return None
+
+    def _too_close(self, a: Stroke, b: Stroke) -> bool:
+        if a.arm == b.arm:
+            return False
+        q = self._rest_pose({a.arm: self.hover(a.key, a.arm), b.arm: self.hover(b.key, b.arm)})
+        return q is not None and self.clearance.distance(q) < CLEARANCE_M
+
     # -- the job ----------------------------------------------------------------------------------
     def _check_reach(self, strokes: list[Stroke]) -> None:
         """Every key the text needs, within its arm's reach where the key frame puts it (the table as
@@ -639,7 +713,7 @@ class Typewriter:
 
     def type_text(self, text: str, progress=None) -> TypingReport:
         avoid = frozenset(self.avoid)
-        strokes = plan_strokes(self.keyboard, text, avoid)   # raises before anything moves
+        strokes = self.plan(text, avoid)                     # raises before anything moves
         self.tips = self.driver.tip_positions()
         self._check_reach(strokes)
         start = self.driver.time()
@@ -682,7 +756,7 @@ class Typewriter:
             if self.avoid != avoid:         # a key died: type its characters another way, if there is one
                 avoid = frozenset(self.avoid)
                 try:
-                    strokes = plan_strokes(self.keyboard, text, avoid)
+                    strokes = self.plan(text, avoid)
                     if self.backspace.key.index in avoid:
                         raise TypingError("the Backspace key does not register")
                 except TypingError as e:
