@@ -190,6 +190,7 @@ class Typewriter:
         self._plans: dict[tuple, list[dict[str, float]]] = {}   # see _plan
         self._paths: dict[str, list[dict[str, float]]] = {}     # arm -> the path it was last sent on
         self._distances: dict[tuple, np.ndarray] = {}           # see _keeps_clear
+        self._judged: dict[tuple, bool] = {}                     # see plan
         self.wrong = 0
         self.corrections = 0
         self.events: list[KeyEvent] = []
@@ -528,7 +529,8 @@ class Typewriter:
         path winds (_winds: the IK jumping to another solution or turning a joint to and fro near the
         edge of the arm's reach with the torso held): the motion with the torso free takes over."""
         q = self.driver.joint_positions()
-        key = (arm, *np.round(goal, 5), *(round(q[j], 4) for j in self.driver.model.arms[arm].joints))
+        joints = [self.driver.model.torso_joint, *self.driver.model.arms[arm].joints]
+        key = (arm, *np.round(goal, 5), *(round(q[j], 4) for j in joints))
         if key not in self._plans:
             if len(self._plans) > 64:
                 self._plans.clear()
@@ -560,6 +562,12 @@ class Typewriter:
 
     def _smooth_between(self, arm: str, first: Key, then: Key) -> bool:
         """Whether `arm`, the torso held, goes from over `first` to over `then` without winding."""
+        key = ("smooth", arm, first.index, then.index)
+        if key not in self._judged:
+            self._judged[key] = self._path_is_smooth(arm, first, then)
+        return self._judged[key]
+
+    def _path_is_smooth(self, arm: str, first: Key, then: Key) -> bool:
         start = self._rest_pose({arm: self.hover(first, arm)})
         if start is None:
             return False
@@ -642,15 +650,17 @@ class Typewriter:
     def plan(self, text: str, avoid: frozenset[int] = frozenset()) -> list[Stroke]:
         """The strokes for `text` (plan_strokes), with keys near the split handed over where two
         keys in a row would put the hands too close together (_hand_over)."""
+        self._judged = {}       # pairs of keys judged by _too_close and _smooth_between, for this plan
         return self._hand_over(plan_strokes(self.keyboard, text, avoid))
 
     def _hand_over(self, strokes: list[Stroke]) -> list[Stroke]:
         """Two keys in a row on the two arms' sides, HAND_OVER_PITCHES or nearer, too close for both
         hands at once (their collision shapes within CLEARANCE_M with the fingers over them: 't' then
-        'h'), where the second
-        arm could only go in once the first has left: one arm presses both, when one of the two keys
-        lies within a key's pitch of the split (or is the space bar) and that arm reaches it with the
-        torso held. The later key is handed over first; Shift strokes keep their arms."""
+        'h'), where the second arm could only go in once the first has left: one arm presses both,
+        when one of the two keys lies within a key's pitch of the split (or is the space bar) and that
+        arm's path between them, the torso held, does not wind. The later key is handed over first,
+        the earlier only where that does not put it too close to the one before; Shift strokes keep
+        their arms."""
         out = list(strokes)
         for i in range(len(out) - 1):
             a, b = out[i], out[i + 1]
@@ -681,8 +691,11 @@ class Typewriter:
     def _too_close(self, a: Stroke, b: Stroke) -> bool:
         if a.arm == b.arm:
             return False
-        q = self._rest_pose({a.arm: self.hover(a.key, a.arm), b.arm: self.hover(b.key, b.arm)})
-        return q is not None and self.clearance.distance(q) < CLEARANCE_M
+        key = ("close", a.arm, a.key.index, b.key.index)
+        if key not in self._judged:
+            q = self._rest_pose({a.arm: self.hover(a.key, a.arm), b.arm: self.hover(b.key, b.arm)})
+            self._judged[key] = q is not None and self.clearance.distance(q) < CLEARANCE_M
+        return self._judged[key]
 
     # -- the job ----------------------------------------------------------------------------------
     def _check_reach(self, strokes: list[Stroke]) -> None:
