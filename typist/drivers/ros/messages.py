@@ -8,7 +8,6 @@ text fixes each message's MD5 sum, so the classes talk to the real framework.
 """
 from __future__ import annotations
 
-import atexit
 import functools
 import importlib
 import shutil
@@ -48,9 +47,19 @@ def robotis_msgs():
         raise RosUnavailable(f"generating robotis_controller_msgs needs std_msgs' definitions in {STD_MSGS} "
                              "(Debian: ros-std-msgs)")
     root = Path(tempfile.mkdtemp(prefix="typist-ros-msgs-"))
-    atexit.register(shutil.rmtree, root, True)
+    try:
+        return _generate_and_import(root, MsgGenerator(), SrvGenerator())
+    finally:
+        # The classes are in memory once imported: the folder goes at once, not at exit (a process
+        # killed before its exit left one behind in /tmp for every run).
+        if str(root) in sys.path:
+            sys.path.remove(str(root))
+        shutil.rmtree(root, ignore_errors=True)
+
+
+def _generate_and_import(root: Path, msg_generator, srv_generator):
     search = {PACKAGE: [str(DEFINITIONS / "msg")], "std_msgs": [str(STD_MSGS)]}
-    for kind, generator in (("msg", MsgGenerator()), ("srv", SrvGenerator())):
+    for kind, generator in (("msg", msg_generator), ("srv", srv_generator)):
         out = root / PACKAGE / kind
         out.mkdir(parents=True)
         files = sorted(str(f) for f in (DEFINITIONS / kind).glob(f"*.{kind}"))
