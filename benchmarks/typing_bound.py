@@ -37,15 +37,8 @@ import numpy as np
 PANGRAM = "The quick brown fox jumps over the lazy dog."
 
 
-def rest_to_rest(dq: float, vmax: float, amax: float) -> float:
-    """The shortest time to move a joint by `dq` from rest to rest."""
-    dq = abs(dq)
-    if dq <= vmax * vmax / amax:
-        return 2.0 * np.sqrt(dq / amax)
-    return vmax / amax + dq / vmax
-
-
 def bound_seconds(driver, typewriter, strokes) -> float:
+    from typist.drivers.base import rest_to_rest
     from typist.motion import CLEAR_M
     from typist.typewriter import TYPING_HOVER_M
     model = driver.model

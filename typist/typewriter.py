@@ -20,7 +20,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .arm_clearance import ArmClearance
-from .drivers.base import Driver, JointPath, KeyEvent
+from .drivers.base import Driver, JointPath, KeyEvent, rest_to_rest
 from .editor import Editor
 from .keyboard import Key, Keyboard, reference_keys
 from .keyframe import KeyFrame
@@ -245,19 +245,14 @@ class Typewriter:
         at = lambda g: np.array([*self.frame.to_base(np.array([kx_p[0] + sign * g, kx_t[1]]))[0], target[2]])
         if not exact:
             return at(MIN_HAND_GAP_MM)
-        q = self.driver.joint_positions()
-        q = {n: q[n] for n in self.driver.model.arm_joints}
-        try:
-            them = self.driver.ik.solve_or_raise({other(arm): pressing}, q, lock_torso=True).q
-            for g in np.arange(max(gap, 0.0), MIN_HAND_GAP_MM, PARK_STEP_MM):
-                point = at(g) if g > gap else target
-                try:
-                    if self.clearance.distance(self.driver.ik.solve_or_raise({arm: point}, them, True).q) >= CLEARANCE_M:
-                        return point
-                except IKError:
-                    continue
-        except IKError:
-            pass
+        them = self._rest_pose({other(arm): pressing})
+        for g in np.arange(max(gap, 0.0), MIN_HAND_GAP_MM, PARK_STEP_MM) if them is not None else ():
+            point = at(g) if g > gap else target
+            try:
+                if self.clearance.distance(self.driver.ik.solve_or_raise({arm: point}, them, True).q) >= CLEARANCE_M:
+                    return point
+            except IKError:
+                continue
         return at(MIN_HAND_GAP_MM)
 
     def _pressed_by(self, result) -> list[KeyEvent]:
@@ -556,8 +551,7 @@ class Typewriter:
         timed = JointPath([{n: start[n] for n in names}] + path, model.velocity_limit, model.acceleration_limit,
                           0.0, self.driver.control_dt)
         change = max(abs(path[-1][n] - start[n]) for n in names)
-        v, a = model.velocity_limit, model.acceleration_limit
-        shortest = 2 * np.sqrt(change / a) if change <= v * v / a else v / a + change / v
+        shortest = rest_to_rest(change, model.velocity_limit, model.acceleration_limit)
         return timed.duration > WINDING * shortest + 0.05
 
     def _smooth_between(self, arm: str, first: Key, then: Key) -> bool:

@@ -56,6 +56,14 @@ def fit_frame(frame: np.ndarray, size: tuple[int, int] | None) -> np.ndarray:
     return cv2.copyMakeBorder(scaled, -top, height - scaled_h + top, 0, 0, cv2.BORDER_CONSTANT)
 
 
+def rest_to_rest(dq: float, vmax: float, amax: float) -> float:
+    """The shortest time to move a joint by `dq` from rest to rest within `vmax` and `amax`."""
+    dq = abs(dq)
+    if dq <= vmax * vmax / amax:
+        return 2.0 * np.sqrt(dq / amax)
+    return vmax / amax + dq / vmax
+
+
 class JointPath:
     """A time-parameterised path through joint-space waypoints, within every joint's speed and
     acceleration limits at every control tick.
