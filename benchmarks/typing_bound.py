@@ -7,9 +7,10 @@ what typist achieves on the same scene.
 `--baseline REV` runs the same scenes with typist as it was at git revision REV (a temporary
 worktree, that revision's own copy of this script) and prints the two side by side.
 
-For each scene: `typist type`'s path (calibration with the defaults, then the text), timed in
-simulated seconds, and a bound for the same strokes (`Typewriter.plan`: which arm presses which key)
-from the same key frame, the same IK and the same limits:
+For each scene: `typist type`'s path (calibration with the defaults, then the text: first the
+Backspaces that erase what calibration typed, 'a' and 'l', as `typist type` does), timed in simulated
+seconds, and a bound for the same strokes (those Backspaces, then `Typewriter.plan`: which arm presses
+which key) from the same key frame, the same IK and the same limits:
 - a press: the finger from its hover height to actuation at the actuator's speed, then back out of the
   key tops before its arm may move (`motion.press_once`: the typing hover height + actuation down, to CLEAR_M up);
 - an arm's move between its consecutive keys: from rest to rest, no faster than its largest joint
@@ -74,6 +75,7 @@ def bound_seconds(driver, typewriter, strokes) -> float:
 def one(keyboard: str, seed: int, randomize: bool, text: str) -> dict:
     from typist.calibrate import calibrate
     from typist.drivers.robot_view import robot_view
+    from typist.editor import Editor
     from typist.drivers.sim import open_sim
     from typist.keyboard import builtin_keyboard
     from typist.policies import get_policy
@@ -83,8 +85,11 @@ def one(keyboard: str, seed: int, randomize: bool, text: str) -> dict:
     try:
         robot = robot_view(driver)
         cal = calibrate(robot, kb, get_policy("scripted"), save_camera=False)
-        writer = Typewriter(robot, kb, cal.frame)
-        strokes = writer.plan(text)         # the strokes typing makes, arms and all
+        editor = Editor(kb)
+        editor.feed(cal.events)             # the computer shows what calibration typed, as in `typist type`
+        writer = Typewriter(robot, kb, cal.frame, editor)
+        # The strokes typing makes, arms and all: calibration's keys erased, then the text.
+        strokes = [writer.backspace] * len(editor.chars) + writer.plan(text)
         bound = bound_seconds(robot, writer, strokes)
         report = writer.type_text(text)
         wpm = lambda s: len(text) / 5 / (s / 60)
