@@ -10,7 +10,7 @@ import torch
 from typist.learning.config import ALGOS, ConfigError, load_config
 from typist.learning.distill import teacher_action
 from typist.learning.networks import Actor, Critic, QNetwork, controller_inputs, to_batch
-from typist.learning.observation import FOVEA_PX, fovea_regions, observation_shape
+from typist.learning.observation import FOVEAS, fovea_regions, observation_shape
 from typist.learning.replay import ReplayBuffer
 from typist.learning.train import POLICY_KIND, train
 from typist.model_files import ModelFileError
@@ -177,17 +177,21 @@ def test_teacher_moves_onto_the_key_then_presses():
     np.testing.assert_allclose(done, [0, 0, 0, -1, 0, 0])     # an arm that pressed is left alone
 
 
-def test_fovea_is_the_camera_around_each_fingertip(sim):
+@pytest.mark.parametrize("kind", sorted(FOVEAS))
+def test_fovea_is_the_camera_around_each_fingertip(sim, kind):
     from typist.drivers.base import Driver
     from typist.keyboard import builtin_keyboard
+    from typist.learning.observation import observe
     from typist.perception.frames import project
+    px = FOVEAS[kind]
     driver, _ = sim(builtin_keyboard("B"), seed=2)
-    regions = fovea_regions(driver)
+    regions = fovea_regions(driver, px)
     tips = driver.tip_positions()
     for arm, (u0, v0, u1, v1) in regions.items():
-        assert (u1 - u0, v1 - v0) == FOVEA_PX
+        assert (u1 - u0, v1 - v0) == px
         u, v = project(tips[arm][None], driver.camera_pose(), driver.model.camera.intrinsics())[0]
         assert abs((u0 + u1) / 2 - u) <= 1 and abs((v0 + v1) / 2 - v) <= 1
         # The simulator renders only the region; it is the same image as a crop of the full frame.
-        fast = driver.camera_region(regions[arm], FOVEA_PX)
-        np.testing.assert_array_equal(fast, Driver._hw_camera_region(driver, regions[arm], FOVEA_PX)[0])
+        fast = driver.camera_region(regions[arm], px)
+        np.testing.assert_array_equal(fast, Driver._hw_camera_region(driver, regions[arm], px)[0])
+    assert observe(driver, kind).shape == observation_shape(kind) == (2, 40, 68)

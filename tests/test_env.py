@@ -129,7 +129,8 @@ def test_same_seed_same_episode():
     try:
         oa, ia = a.reset(seed=11)
         ob, ib = b.reset(seed=11)
-        assert np.array_equal(oa, ob) and all(np.array_equal(ia.pop(k), ib.pop(k)) for k in ("critic_state", "controller_state"))
+        assert np.array_equal(oa, ob) and all(np.array_equal(ia.pop(k), ib.pop(k))
+                                              for k in ("critic_state", "teacher_state", "controller_state"))
         assert ia == ib
         act = np.array([0.3, -0.2, 0, 0.1, 0.5, 0], np.float32)
         assert np.array_equal(a.step(act)[0], b.step(act)[0])
@@ -161,5 +162,41 @@ def test_the_calibrated_start_is_the_one_typist_calibrate_gives():
         assert not np.allclose(driver.camera_correction, np.eye(4))             # it measured the camera
         _, reward, terminated, _, step = env.step(np.array([0, 0, 1, 0, 0, 1], np.float32))
         assert terminated and step["pressed"] == {"left": "a", "right": "l"}
+    finally:
+        env.close()
+
+
+def test_the_teachers_state_is_where_the_fingertips_truly_are():
+    """A teacher moving by `teacher_state` (the true fingertips) presses at the keys' centres; the
+    believed fingertips (`critic_state`) carry the encoders' zero offsets, which moving by them leaves in."""
+    from typist.learning.distill import teacher_action
+    env = ReferenceKeysEnv(keyboards="A", start="calibrated", randomize=True, observation="fovea-fine")
+    try:
+        errors = {}
+        for key in ("teacher_state", "critic_state"):
+            obs, info = env.reset(seed=3)
+            assert obs.shape == (2, 40, 68)
+            for _ in range(4):
+                obs, _, terminated, truncated, info = env.step(teacher_action(info[key], 2.0, 0.3))
+                if terminated or truncated:
+                    break
+            errors[key] = max(info["press_error_mm"].values())
+        assert errors["teacher_state"] < 0.3 < errors["critic_state"], errors
+    finally:
+        env.close()
+
+
+def test_views_around_the_start_label_nearby_states_and_come_back():
+    env = ReferenceKeysEnv(keyboards="B", start="fit", observation="fovea-fine", randomize=False)  # no sensor noise
+    try:
+        obs, info = env.reset(seed=4)
+        views = env.views_around_start(6, 4.0, np.random.default_rng(0))
+        assert len(views) == 6
+        for seen, state in views:
+            moved_mm = np.linalg.norm((state - info["teacher_state"]).reshape(2, 3)[:, :2] * 10, axis=1)
+            assert 0.0 < moved_mm.max() <= 4.2 and not np.array_equal(seen, obs)
+        # The arms are back at the start: the same image, the same offsets.
+        assert np.array_equal(env._observe(), obs)
+        np.testing.assert_allclose(env._teacher_state(), info["teacher_state"], atol=1e-5)
     finally:
         env.close()

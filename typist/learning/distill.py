@@ -58,6 +58,9 @@ class DistillAgent:
         self.labels: list[np.ndarray] = []
         self.masks: list[np.ndarray] = []   # per arm: 1 while it has not pressed
         self._teacher_next: np.ndarray | None = None
+        # What the teacher reads: "critic_state" (the believed fingertips, as the first students had) or
+        # "teacher_state" (the true ones: the teacher then also undoes the encoders' errors).
+        self.teacher_key = cfg.get("teacher_state", "critic_state")
 
     def student(self, obs: np.ndarray) -> np.ndarray:
         with torch.no_grad():
@@ -75,6 +78,15 @@ class DistillAgent:
         self.obs.append(to_bytes(obs))
         self.labels.append(label)
         self.masks.append(1.0 - critic_state[[2, 5]].astype(np.float32))
+
+    def label_views(self, env) -> None:
+        """Before an episode's first step: label `views_per_start` states around its start (the
+        environment's `views_around_start`), so that one costly start teaches about many nearby states."""
+        count = int(self.cfg.get("views_per_start", 0))
+        if count:
+            for obs, state in env.unwrapped.views_around_start(count, self.cfg["views_radius_mm"], self.rng):
+                self.observe(obs, state)
+            self._teacher_next = None
 
     def end_episode(self) -> None:
         self._teacher_next = None

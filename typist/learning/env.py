@@ -16,10 +16,13 @@ when >= 0.5 with that fraction of the finger's force.
 Observations, float32 in [0, 1] (learning.observation):
   "hddpg"  40x68, the CAE code of the learning frame times the ROI mask of the detector's boxes;
   "pixels" 40x68, the learning frame itself, grey (the paper's DDPG and DQL baselines);
-  "fovea"  2x40x68, typist's: the camera's pixels around each fingertip.
+  "fovea"  2x40x68, typist's: the camera's pixels around each fingertip;
+  "fovea-fine" 2x40x68, the same at the camera's full resolution.
 
 What the policy sees comes only from the camera (and the detector/CAE on it). The simulator's ground
-truth is used for the reward (Eq. 8, learning.reward) and `info` only. The robot is driven through the
+truth is used for the reward (Eq. 8, learning.reward) and `info` only (`critic_state`: the believed
+fingertips against the true keys, for asymmetric critics; `teacher_state`: the true fingertips, for a
+teacher's labels). The robot is driven through the
 driver interface, plus the simulator's `jump_to` for the kinematic moves: training happens in simulation.
 """
 from __future__ import annotations
@@ -107,6 +110,7 @@ class ReferenceKeysEnv(gym.Env):
             self.label = options["keyboard"]
         self.keyboard: Keyboard = self.keyboards[self.label]
         world, self.driver, self._truth = self._scene(self.label)
+        self._world = world
         pose = sample_pose(self.keyboard, int(rng.integers(2**31)), self.config)
         look = sample_appearance(rng) if self.randomize else PLAIN
         unknowns = None         # the box starts' scenes keep the world's (none: the table and joints as drawn)
@@ -133,6 +137,7 @@ class ReferenceKeysEnv(gym.Env):
         self._ref = {arm: self._truth.key_centre(k.index) for arm, k in zip(ARMS, ref)}
         start_err = {arm: float(np.linalg.norm(self._tips[arm][:2] - self._ref[arm][:2]) * 1000) for arm in ARMS}
         return self._observe(), {"keyboard": self.label, "start_error_mm": start_err, "critic_state": self._critic_state(),
+                                 "teacher_state": self._teacher_state(),
                                  "controller_state": self._controller_state_vector()}
 
     def _calibrated_start(self) -> None:
@@ -217,7 +222,7 @@ class ReferenceKeysEnv(gym.Env):
         success = self._pressed == {"left": "a", "right": "l"} and sorted(self._keys) == ["a", "l"]
         return {"keyboard": self.label, "pressed": dict(self._pressed), "press_error_mm": dict(self._error_mm),
                 "keys": list(self._keys), "success": success, "steps": self._steps, "critic_state": self._critic_state(),
-                "controller_state": self._controller_state_vector()}
+                "teacher_state": self._teacher_state(), "controller_state": self._controller_state_vector()}
 
     def _controller_state_vector(self) -> np.ndarray:
         return controller_state([arm for arm in ARMS if self._done[arm]], self._steps, self.max_steps)
@@ -229,6 +234,40 @@ class ReferenceKeysEnv(gym.Env):
         for arm in ARMS:
             out += [*action_xy((self._tips[arm][:2] - self._ref[arm][:2]) / UNIT_M), float(self._done[arm])]
         return np.array(out, np.float32)
+
+    def _teacher_state(self) -> np.ndarray:
+        """Ground truth for a privileged teacher (training only): as `_critic_state`, but from where each
+        fingertip truly is (the physics) rather than where the robot believes it is, so that a teacher's
+        "move by this much" also undoes the encoders' zero offsets, which the believed tips leave in."""
+        true = self._world.true_tips()
+        out = []
+        for arm in ARMS:
+            out += [*action_xy((true[arm][:2] - self._ref[arm][:2]) / UNIT_M), float(self._done[arm])]
+        return np.array(out, np.float32)
+
+    def views_around_start(self, count: int, radius_mm: float, rng: np.random.Generator) -> list[tuple]:
+        """Training only (a teacher's labels, before the episode's first step): `count` states seen with
+        both fingertips displaced from the start at random (a direction uniform, a distance uniform up to
+        `radius_mm`: as many within a millimetre as beyond three, where the last millimetre is decided),
+        each with its teacher state; the arms are back at the start afterwards. One calibrated start
+        (seconds of simulated calibration) then labels many nearby states (milliseconds each)."""
+        d, out = self.driver, []
+        start_q, start_tips = self._q, dict(self._tips)
+        for _ in range(count):
+            goals = {}
+            for arm in ARMS:
+                r, phi = radius_mm / 1000 * rng.random(), rng.uniform(0, 2 * np.pi)
+                goals[arm] = start_tips[arm] + np.array([r * np.cos(phi), r * np.sin(phi), 0.0])
+            try:
+                q = d.ik.solve_or_raise(goals, start_q).q
+                d.jump_to(q)
+            except (IKError, SafetyError):
+                continue
+            self._q, self._tips = q, goals
+            out.append((self._observe(), self._teacher_state()))
+        d.jump_to(start_q)
+        self._q, self._tips = start_q, start_tips
+        return out
 
     # -- what the robot sees --------------------------------------------------------------------
     def _observe(self) -> np.ndarray:

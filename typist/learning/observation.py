@@ -10,6 +10,9 @@ the robot sees at run time exactly what it saw while it learned.
            puts its fingertip in the image (FOVEA_PX of the full frame, about 20 x 12 cm of table, grey,
            halved): the keys under the finger at 3 mm a pixel instead of the whole view at 15.
            Left arm first.
+  "fovea-fine" (2, 40, 68): the same at the camera's full resolution (FOVEA_FINE_PX, about 10 x 6 cm
+           of table, about 1.5 mm a pixel): the key's own edges beside the fingertip, for the last
+           millimetre (typist's `fovea-cal`, which starts where calibration's closed loop leaves it).
 """
 from __future__ import annotations
 
@@ -20,8 +23,10 @@ from ..perception.frames import CODE_SHAPE, learning_frame, project
 from ..perception.roi import apply_roi
 from ..robot_model import ARMS
 
-OBSERVATIONS = ("hddpg", "pixels", "fovea")
-FOVEA_PX = (136, 80)            # (W, H) of the full camera frame around each fingertip
+OBSERVATIONS = ("hddpg", "pixels", "fovea", "fovea-fine")
+FOVEA_PX = (136, 80)            # (W, H) of the full camera frame around each fingertip, halved
+FOVEA_FINE_PX = (68, 40)        # the same, not resized: CODE_SHAPE's pixels of the full frame
+FOVEAS = {"fovea": FOVEA_PX, "fovea-fine": FOVEA_FINE_PX}
 
 
 CONTROLLER_STATE_SIZE = len(ARMS) + 1
@@ -35,19 +40,19 @@ def controller_state(pressed, steps_used: int, max_steps: int) -> np.ndarray:
 
 
 def observation_shape(kind: str) -> tuple[int, ...]:
-    return (len(ARMS), *CODE_SHAPE) if kind == "fovea" else CODE_SHAPE
+    return (len(ARMS), *CODE_SHAPE) if kind in FOVEAS else CODE_SHAPE
 
 
 def observation_channels(kind: str) -> int:
-    """The channels a network's first layer takes for this state: one image per arm for "fovea"."""
+    """The channels a network's first layer takes for this state: one image per arm for the foveas."""
     shape = observation_shape(kind)
     return shape[0] if len(shape) == 3 else 1
 
 
 def observe(driver, kind: str, detector=None, encoder=None) -> np.ndarray:
     """The state, float32 in [0, 1], from the driver's camera (and its joint encoders for "fovea")."""
-    if kind == "fovea":
-        return fovea(driver)
+    if kind in FOVEAS:
+        return fovea(driver, FOVEAS[kind])
     frame = learning_frame(driver)
     if kind == "pixels":
         grey = cv2.cvtColor(frame, cv2.COLOR_RGB2GRAY)
@@ -59,18 +64,18 @@ def observe(driver, kind: str, detector=None, encoder=None) -> np.ndarray:
     return apply_roi(encoder(frame), boxes, frame.shape[:2]).astype(np.float32)
 
 
-def fovea_regions(driver) -> dict[str, tuple[int, int, int, int]]:
-    """Per arm, the full-frame pixel box centred where the robot believes its fingertip appears (FK of
-    the encoders through the camera pose it computes from its head joints)."""
+def fovea_regions(driver, px: tuple[int, int] = FOVEA_PX) -> dict[str, tuple[int, int, int, int]]:
+    """Per arm, the full-frame pixel box of `px` (W, H) centred where the robot believes its fingertip
+    appears (FK of the encoders through the camera pose it computes from its head joints)."""
     tips = driver.tip_positions()
     uv = project(np.array([tips[arm] for arm in ARMS]), driver.camera_pose(), driver.model.camera.intrinsics())
-    w, h = FOVEA_PX
+    w, h = px
     return {arm: (int(round(u - w / 2)), int(round(v - h / 2)), int(round(u - w / 2)) + w, int(round(v - h / 2)) + h)
             for arm, (u, v) in zip(ARMS, uv)}
 
 
-def fovea(driver) -> np.ndarray:
+def fovea(driver, px: tuple[int, int] = FOVEA_PX) -> np.ndarray:
     size = (CODE_SHAPE[1], CODE_SHAPE[0])
     crops = [cv2.cvtColor(driver.camera_region(region, size), cv2.COLOR_RGB2GRAY)
-             for region in fovea_regions(driver).values()]
+             for region in fovea_regions(driver, px).values()]
     return np.stack(crops).astype(np.float32) / 255.0

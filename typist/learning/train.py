@@ -61,9 +61,11 @@ def run_episode(env, agent, seed: int, explore: bool, keyboard: str | None = Non
     start_err = float(np.mean(list(info["start_error_mm"].values())))
     total, over = 0.0, False
     labels = explore and hasattr(agent, "observe")       # the distilled student learns from every state
+    if labels and hasattr(agent, "label_views"):
+        agent.label_views(env)
     while not over:
         if labels:
-            agent.observe(obs, info["critic_state"])
+            agent.observe(obs, info[getattr(agent, "teacher_key", "critic_state")])
         action = agent.act(obs, explore, info["controller_state"]) if getattr(agent, "uses_controller_state", False) \
             else agent.act(obs, explore)
         nxt, reward, terminated, truncated, next_info = env.step(action)
