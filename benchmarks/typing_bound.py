@@ -5,7 +5,9 @@ what typist achieves on the same scene.
     python benchmarks/typing_bound.py --seeds 0 1 2 3 4 --randomize --jobs 2 --baseline 8717e07
 
 `--baseline REV` runs the same scenes with typist as it was at git revision REV (a temporary
-worktree, that revision's own copy of this script) and prints the two side by side.
+worktree, that revision's own copy of this script) and prints the two side by side. (Copies before
+commit ce1db7c leave out the Backspaces that erase calibration's keys, so a baseline older than that
+times two strokes fewer.)
 
 For each scene: `typist type`'s path (calibration with the defaults, then the text: first the
 Backspaces that erase what calibration typed, 'a' and 'l', as `typist type` does), timed in simulated
