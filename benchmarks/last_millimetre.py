@@ -3,6 +3,7 @@ Table 2's network, on a fingertip view, say the move that puts each fingertip on
 
     python benchmarks/last_millimetre.py --scenes 5000 5200 --views 50
     python benchmarks/last_millimetre.py --scenes 5000 5200 --views 50 --observation fovea
+    python benchmarks/last_millimetre.py --press-at-once     # the bar: press where the closed loop starts
 
 Each scene (`ReferenceKeysEnv`, `start="calibrated"`, randomised) gives its start and `--views`
 states with both fingertips displaced up to 4 mm (`views_around_start`), each labelled with the true
@@ -11,6 +12,8 @@ out. The network (16 channels, one 256-unit hidden layer, as `fovea-cal`'s stude
 (the offset's negative, at most 2 mm an axis, as the teacher says it) by squared error; printed: the
 mean distance between the move it says and the true one on the held-out scenes, beside saying "no
 move", every 1000 mini-batches; and what the starts themselves are off by (their mean and spread).
+`--press-at-once`: instead, the bar a learned policy must clear: `typist train`'s held-out evaluation
+(its 56 randomised scenes, `fovea-cal`'s configuration) of pressing at once where the closed loop starts.
 """
 from __future__ import annotations
 
@@ -83,6 +86,26 @@ def learn(x, labels, scene, updates: int, shift: int, seed: int = 0) -> list[dic
     return rows
 
 
+class PressAtOnce:
+    """Both arms press at their start: what `hddpg` and `scripted` do from the closed-loop start."""
+
+    def act(self, obs, explore: bool) -> np.ndarray:
+        return np.array([0, 0, 1, 0, 0, 1], np.float32)
+
+
+def press_at_once() -> dict:
+    import torch
+    torch.set_num_threads(1)
+    from typist.learning.config import load_config
+    from typist.learning.train import evaluate, make_env
+    cfg = load_config("fovea-cal")
+    env = make_env(cfg)
+    try:
+        return evaluate(env, PressAtOnce(), cfg["eval_per_keyboard"])
+    finally:
+        env.close()
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenes", nargs=2, type=int, default=[5000, 5200], metavar=("FIRST", "END"))
@@ -91,9 +114,18 @@ def main() -> None:
     ap.add_argument("--updates", type=int, default=4000)
     ap.add_argument("--shift", type=int, default=0, help="DrQ's random shift in pixels (0: none)")
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--press-at-once", action="store_true", help="only the bar: press where the closed loop starts")
     ap.add_argument("--out", help="write the figures as JSON")
     args = ap.parse_args()
     start = time.perf_counter()
+    if args.press_at_once:
+        result = press_at_once()
+        print(f"pressing where the closed loop starts: {result['success_rate']:.1%} success, "
+              f"{result['mean_error_mm']:.2f} mm ({time.perf_counter() - start:.0f} s)")
+        if args.out:
+            with open(args.out, "w") as f:
+                json.dump(result, f, indent=1)
+        return
     seeds = list(range(*args.scenes))
     chunks = [seeds[i::args.jobs] for i in range(args.jobs) if seeds[i::args.jobs]]
     with ProcessPoolExecutor(len(chunks), mp_context=multiprocessing.get_context("spawn")) as pool:
