@@ -77,8 +77,8 @@ def bound_seconds(driver, typewriter, strokes) -> float:
 def one(keyboard: str, seed: int, randomize: bool, text: str) -> dict:
     from typist.calibrate import calibrate
     from typist.drivers.robot_view import robot_view
-    from typist.editor import Editor
     from typist.drivers.sim import open_sim
+    from typist.editor import Editor
     from typist.keyboard import builtin_keyboard
     from typist.policies import get_policy
     from typist.typewriter import Typewriter

@@ -230,19 +230,19 @@ class ReferenceKeysEnv(gym.Env):
     def _critic_state(self) -> np.ndarray:
         """Ground truth for a training-time critic only (asymmetric actor-critic): per arm, the fingertip's
         offset from its true key in the action's axes (cm) and whether the arm has pressed."""
-        out = []
-        for arm in ARMS:
-            out += [*action_xy((self._tips[arm][:2] - self._ref[arm][:2]) / UNIT_M), float(self._done[arm])]
-        return np.array(out, np.float32)
+        return self._offsets_state(self._tips)
 
     def _teacher_state(self) -> np.ndarray:
         """Ground truth for a privileged teacher (training only): as `_critic_state`, but from where each
         fingertip truly is (the physics) rather than where the robot believes it is, so that a teacher's
         "move by this much" also undoes the encoders' zero offsets, which the believed tips leave in."""
-        true = self._world.true_tips()
+        return self._offsets_state(self._world.true_tips())
+
+    def _offsets_state(self, tips: dict[str, np.ndarray]) -> np.ndarray:
+        """Per arm: `tips`' offset from the true key in the action's axes (cm), then whether it pressed."""
         out = []
         for arm in ARMS:
-            out += [*action_xy((true[arm][:2] - self._ref[arm][:2]) / UNIT_M), float(self._done[arm])]
+            out += [*action_xy((tips[arm][:2] - self._ref[arm][:2]) / UNIT_M), float(self._done[arm])]
         return np.array(out, np.float32)
 
     def views_around_start(self, count: int, radius_mm: float, rng: np.random.Generator) -> list[tuple]:
