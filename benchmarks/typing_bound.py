@@ -15,9 +15,11 @@ seconds, and a bound for the same strokes (those Backspaces, then `Typewriter.pl
 which key) from the same key frame, the same IK and the same limits:
 - a press: the finger from its hover height to actuation at the actuator's speed, then back out of the
   key tops before its arm may move (`motion.press_once`: the typing hover height + actuation down, to CLEAR_M up);
-- an arm's move between its consecutive keys: from rest to rest, no faster than its largest joint
-  change allows at the joints' speed and acceleration limits (bang-bang on that joint; the IK's
-  solutions for the two hover points, torso held);
+  it may set off before its arm comes to rest, as typing's does, but the finger is LANDING_M above the key
+  tops at the earliest when the arm arrives;
+- an arm's move between its consecutive keys, and to its first key from where it starts: from rest to
+  rest, no faster than its largest joint change allows at the joints' speed and acceleration limits
+  (bang-bang on that joint; the IK's solutions for the hover points, torso held);
 - key-downs in the text's order, one at a time; otherwise the arms are independent: the torso they
   share, Shift, the hands' spacing and settling are left out, and each can only add time.
 The bound is the longest path through those constraints. Prints a row per scene and the means.
@@ -43,10 +45,11 @@ PANGRAM = "The quick brown fox jumps over the lazy dog."
 def bound_seconds(driver, typewriter, strokes) -> float:
     from typist.drivers.base import rest_to_rest
     from typist.motion import CLEAR_M
-    from typist.typewriter import TYPING_HOVER_M
+    from typist.typewriter import LANDING_M, TYPING_HOVER_M
     model = driver.model
     act = typewriter.act
     press_down = (TYPING_HOVER_M + act) / model.press_speed             # hover -> actuation
+    landing = (LANDING_M + act) / model.press_speed                    # arm at rest -> actuation, at the soonest
     press_up = (act + CLEAR_M) / model.press_speed               # actuation -> clear of the key tops (above them)
     q0 = driver.joint_positions()
     q0 = {n: q0[n] for n in model.arm_joints}
@@ -58,20 +61,19 @@ def bound_seconds(driver, typewriter, strokes) -> float:
             poses[(arm, key.index)] = np.array([sol.q[j] for j in model.arms[arm].joints])
         return poses[(arm, key.index)]
 
-    free_at = {}            # arm -> (time its finger is clear, the pose it is at)
+    again = (CLEAR_M + act) / model.press_speed                     # clear of a key -> actuation, at the soonest
+    # arm -> (when its finger may set off down, from how high, the pose it is at): both start where they
+    # are, at rest, the fingers up at their hover height
+    free_at = {arm: (0.0, press_down, np.array([q0[j] for j in model.arms[arm].joints])) for arm in model.arms}
     last_down = -np.inf
     for s in strokes:
         here = pose(s.arm, s.key)
-        if s.arm in free_at:
-            clear, before = free_at[s.arm]
-            move = max(rest_to_rest(d, model.velocity_limit, model.acceleration_limit) for d in here - before)
-            ready = clear + move
-        else:
-            ready = 0.0      # the first key of each arm: where it starts is left out
-        down = max(ready + press_down, last_down + 1e-3)
-        free_at[s.arm] = (down + press_up, here)
+        clear, descent, before = free_at[s.arm]
+        move = max(rest_to_rest(d, model.velocity_limit, model.acceleration_limit) for d in here - before)
+        down = max(clear + move + landing, clear + descent, last_down + 1e-3)
+        free_at[s.arm] = (down + press_up, again, here)
         last_down = down
-    return float(last_down - press_down)      # from the first press's start, as typing time is counted
+    return float(last_down)      # from the start of typing, as typing time is counted
 
 
 def one(keyboard: str, seed: int, randomize: bool, text: str) -> dict:

@@ -149,6 +149,45 @@ def test_the_arms_move_while_the_other_presses_and_never_touch(sim, name):
     assert seen["min"] > CLEARANCE_M - 0.002, f"the arms came {seen['min'] * 1000:.1f} mm apart"
 
 
+def test_a_press_sets_off_as_its_arm_arrives_and_comes_down_on_its_key(sim, monkeypatch):
+    """A press starts in its arm's last millimetres (within EARLY_PRESS_RADIUS_M of where the tip
+    comes to rest, by the encoders), so the finger reaches the key tops only once the arm has
+    stopped: no sideways travel at or below the key tops' height. Without the early start no press
+    would begin while its arm still moves."""
+    from typist.robot_model import ARMS
+    from typist.typewriter import EARLY_PRESS_RADIUS_M, TYPING_HOVER_M
+    kb = builtin_keyboard("A")
+    driver, cal, editor = calibrated(sim, kb, seed=2)
+    ticks, presses = [], []     # per tick: fingertips (encoders, press included), extensions; presses sent
+    press = driver.press
+
+    def logged_press(arm, *args, **kwargs):
+        presses.append((len(ticks), arm, driver.moving(set(driver.model.arms[arm].joints))))
+        return press(arm, *args, **kwargs)
+
+    def watch(d):
+        tips = d.tip_positions(pressing=True)
+        ticks.append(({a: tips[a][:2].copy() for a in ARMS}, {a: d.press_extension(a) for a in ARMS}))
+
+    monkeypatch.setattr(driver, "press", logged_press)
+    driver.add_tick_hook(watch)
+    assert type_text(driver, kb, cal.frame, PANGRAM, editor).exact
+    worst_start, worst_low = 0.0, 0.0
+    for i, arm, _ in presses:
+        ext = np.array([t[1][arm] for t in ticks[i:i + 60]])
+        drops = np.flatnonzero(np.diff(ext) < 0)      # actuation: the finger turns back there (a held
+        deepest = i + int(drops[0] if len(drops) else np.argmax(ext))    # Shift may rest at its deepest)
+        rest = ticks[deepest][0][arm]
+        worst_start = max(worst_start, float(np.linalg.norm(ticks[i][0][arm] - rest)))
+        worst_low = max([worst_low] + [float(np.linalg.norm(ticks[k][0][arm] - rest)) for k in range(i, deepest + 1)
+                                       if ticks[k][1][arm] >= TYPING_HOVER_M - 1e-4])
+    early = sum(moving for _, _, moving in presses)
+    assert len(presses) >= 40
+    assert early >= 10, f"{early} of {len(presses)} presses set off before their arm stopped"
+    assert worst_start <= EARLY_PRESS_RADIUS_M + 5e-4, worst_start
+    assert worst_low < 2e-4, f"the fingertip moved {worst_low * 1000:.2f} mm sideways at the key tops' height"
+
+
 def test_the_planners_arm_clearance_is_the_urdf_shapes_distance():
     """The typing planner's own model of the arms' clearance (hpp-fcl through placo) agrees with
     PyBullet's closest points on the same URDF, over poses near and far, touching or not."""

@@ -6,10 +6,14 @@ the space bar goes to whichever arm its neighbours in the text leave free, and w
 by the split are too close for both hands at once ('t' then 'h'), one arm presses both. The arms move each on their
 own with the torso held: while one presses, the other is already on its way to the next key it will
 press, as soon as its path keeps clear of the pressing arm's: the robot's collision shapes of the two
-arms (forearm, hand, fingertip; `ArmClearance`) stay CLEARANCE_M apart at every waypoint of both paths,
-and an idle arm that may not go to its next key yet waits as near to it as keeps that clearance. Where the separate paths would cross, or a key is out of reach with the
-torso held, both arms move together with the torso. A finger on its way up from its key does not hold up
-the other arm's press, only its own arm's next motion. After every press the typed text (`Editor`) is compared with
+arms (forearm, hand, fingertip; `ArmClearance`) stay CLEARANCE_M apart at every pair of waypoints of
+the two paths that the arms may pass within TIME_SLACK_S of each other (the paths are timed: an arm may
+set off towards where the other is leaving), and an idle arm that may not go to its next key yet waits
+as near to it as keeps that clearance. Where the separate paths would cross, or a key is out of reach with the
+torso held, both arms move together with the torso. A press sets off in its arm's last millimetres over
+the key, so that the finger reaches the key tops as the arm comes to rest. A finger on its way up from
+its key (or from a Shift let go) does not hold up the other arm's press, only its own arm's next
+motion. After every press the typed text (`Editor`) is compared with
 the goal: a wrong character is erased with Backspace and retyped, and every registered key, right or
 wrong, refines the key frame.
 """
@@ -20,7 +24,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .arm_clearance import ArmClearance
-from .drivers.base import Driver, JointPath, KeyEvent, rest_to_rest
+from .drivers.base import Driver, DriverError, JointPath, KeyEvent, rest_to_rest
 from .editor import Editor
 from .keyboard import Key, Keyboard, reference_keys
 from .keyframe import KeyFrame
@@ -45,7 +49,21 @@ RECENT_PRESSES, WRONG_TO_LOOK = 10, 3   # this many wrong presses among the late
 NUDGE_MM = 4.0             # a press that put a neighbour down aims this much further from it next time
 TYPING_HOVER_M = 0.006     # fingertip over the key tops between keys (a press starts here; the
                            # arm sets off once its finger is CLEAR_M up, motion.press_once)
+LANDING_M = 0.001           # a press that sets off while its arm still moves (_move_overlapped) has its
+                           # fingertip this far above the key tops when the arm comes to rest
+EARLY_PRESS_RADIUS_M = 0.003   # ... and its fingertip (by the encoders) is this near its key's aim point
+TIME_SLACK_S = 0.15         # two arms' waypoints this far apart in time may meet (_keeps_clear): servo lag, a
+                           # slow arm (a first-order lag of 0.12 s), late control ticks
 STUCK_S = 0.5              # a key the robot is not holding that stays down this long is stuck
+
+
+def _spans(early: np.ndarray, late: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """From when until when an arm is near each waypoint of a path, given when it may pass each one
+    at the earliest and the latest: from passing the one before until passing the one after, and
+    at the last one for good."""
+    before = np.concatenate([[-np.inf if early[0] == -np.inf else min(0.0, early[0])], early[:-1]])
+    after = np.concatenate([late[1:], [np.inf]])
+    return before, after
 
 
 @dataclass
@@ -182,6 +200,7 @@ class Typewriter:
         self.nudge: dict[int, np.ndarray] = {}   # key index -> aim offset (keyboard mm), see _aim_away
         self._recent_wrong: list[bool] = []      # whether each of the latest presses put a wrong key down
         self.holding: dict[str, Key | None] = {"left": None, "right": None}
+        self._held_clear_at: dict[str, float] = {}   # arm -> the extension its held key's finger is clear at
         self.tips: dict[str, np.ndarray] = {}      # where each arm's tip is meant to be (hover)
         self._pending: list[tuple[str, np.ndarray]] = []   # (arm, goal) waiting for its way to be clear
         self._rising: dict[str, _Rising] = {}    # arm -> its finger's last press, on its way up
@@ -190,6 +209,8 @@ class Typewriter:
         self._plans: dict[tuple, list[dict[str, float]]] = {}   # see _plan
         self._paths: dict[str, list[dict[str, float]]] = {}     # arm -> the path it was last sent on
         self._distances: dict[tuple, np.ndarray] = {}           # see _keeps_clear
+        self._times: dict[int, np.ndarray] = {}                 # id of a plan -> its waypoints' times (_timing)
+        self._sent: dict[str, tuple[np.ndarray, float]] = {}    # arm -> its path's times, when it set off
         self._judged: dict[tuple, bool] = {}                     # see plan
         self.wrong = 0
         self.corrections = 0
@@ -401,13 +422,19 @@ class Typewriter:
         self.driver.wait_motion()
         self.tips.update(targets)
 
-    def _release_unwanted(self, wanted: Key | None, arm_pressing: str) -> None:
-        """Let go of any held key other than `wanted` held by the arm opposite `arm_pressing`."""
+    def _release_unwanted(self, wanted: Key | None, arm_pressing: str, wait: bool = True) -> None:
+        """Let go of any held key other than `wanted` held by the arm opposite `arm_pressing`. Without
+        `wait` the finger goes on rising like one that pressed a key (_rising): the other arm may
+        press meanwhile, and this one moves once it is clear of the key tops."""
         for arm, held in self.holding.items():
             if held is not None and (wanted is None or held.index != wanted.index or arm == arm_pressing):
                 self.driver.release(arm)
-                self._take(wait_retracted(self.driver, arm))
                 self.holding[arm] = None
+                self._rising[arm] = _Rising(held, self._held_clear_at.pop(arm, 0.0), [])
+                if held.index in self._down_since:      # down since it was let go, for _check_stuck
+                    self._down_since[held.index] = self.driver.time()
+                if wait:
+                    self._settle(arm, wait=True)
 
     def _set_shift(self, wanted: Key | None, arm_pressing: str) -> None:
         """Hold `wanted` (a Shift key) with the arm opposite `arm_pressing`, or release Shift."""
@@ -425,6 +452,7 @@ class Typewriter:
         self.wrong += sum(d.key_index != wanted.index for d in downs)
         if result.event is not None and result.event.key_index == wanted.index:
             self.holding[arm] = wanted
+            self._held_clear_at[arm] = result.clear_at
         else:
             self.driver.release(arm)
             self._take(wait_retracted(self.driver, arm))
@@ -460,7 +488,7 @@ class Typewriter:
         arm, idle = stroke.arm, other(stroke.arm)
         target = self.hover(stroke.key, arm)
         self._settle_all()
-        self._release_unwanted(stroke.shift, arm)
+        self._release_unwanted(stroke.shift, arm, wait=False)
         idle_goal = None
         if stroke.shift is not None and self.holding[idle] is None:
             idle_goal = self.hover(stroke.shift)
@@ -498,7 +526,22 @@ class Typewriter:
                 self._pending = []
                 raise _PathsCross()          # each waits for the other: nothing will make way
             driver.advance(driver.control_dt)
-        driver.wait_motion(joints[arm] | (joints[idle] if wait_idle else set()))
+        if wait_idle:
+            driver.wait_motion(joints[arm] | joints[idle])
+            return
+        # The press sets off before the arm comes to rest (its last millimetre or so, within its key's
+        # footprint): the finger reaches the key tops once the arm has stopped over the key. Only where
+        # the encoders show the fingertip there too: an arm late on its commands, or blocked, is waited
+        # for as every motion is (the driver's arrival check).
+        lead = (TYPING_HOVER_M - LANDING_M) / driver.model.press_speed
+        start = driver.time()
+        while driver.motion_left(joints[arm]) > lead + 1e-9:
+            if driver.time() - start > 10.0:
+                raise DriverError("motion did not finish in time")
+            self._send_pending()
+            driver.advance(driver.control_dt)
+        if np.linalg.norm(driver.tip_positions()[arm][:2] - target[:2]) > EARLY_PRESS_RADIUS_M:
+            driver.wait_motion(joints[arm])
 
     def _send_pending(self) -> None:
         """Set off each pending arm whose way is clear (see _move_overlapped); called between control
@@ -508,8 +551,10 @@ class Typewriter:
             if not self.driver.moving(self._joints[who]) and self._is_clear(who) and self._keeps_clear(who, goal):
                 self._pending = [(a, g) for a, g in self._pending if a != who]
                 path = self._plan(who, goal)
+                times = self._timing(path)
                 self.driver.move_path(path)
                 self._paths[who] = path
+                self._sent[who] = (times, self.driver.time())
                 self.tips[who] = goal
 
     def _send_during_press(self) -> None:
@@ -530,6 +575,7 @@ class Typewriter:
             if len(self._plans) > 64:
                 self._plans.clear()
                 self._distances.clear()     # keyed by the plans' identities
+                self._times.clear()
             try:
                 path = plan_tips(self.driver, {arm: goal}, lock_torso=True, start_tips=self.tips)
             except IKError as e:
@@ -575,21 +621,42 @@ class Typewriter:
             path.append({j: q[j] for j in self.driver.model.arms[arm].joints})
         return not self._winds(start, path)
 
-    def _still_to_pass(self, arm: str) -> tuple[list[dict[str, float]], int]:
-        """The arm's path and the index from which it has still to pass it (from the waypoint behind
-        it): the path it is on, or where it is now when it is not moving."""
+    def _still_to_pass(self, arm: str) -> tuple[list[dict[str, float]], np.ndarray, np.ndarray]:
+        """The arm's path and, for each of its waypoints, from when until when (s from now) the arm
+        may be near it: the path it is on, or where it is now (always) when it is not moving. Its
+        progress is judged both by the clock (as it was sent) and by its encoders (the waypoint
+        nearest to where it is): an arm late on its commands is given the later of the two."""
         q = self.driver.joint_positions()
         here = {j: q[j] for j in self.driver.model.arms[arm].joints}
         path = self._paths.get(arm)
         if path is None or not self.driver.moving(self._joints[arm]):
-            return [{j: round(v, 4) for j, v in here.items()}], 0
+            return [{j: round(v, 4) for j, v in here.items()}], np.array([-np.inf]), np.array([np.inf])
         near = int(np.argmin([max(abs(w[j] - here[j]) for j in here) for w in path]))
-        return path, max(near - 1, 0)
+        times, sent_at = self._sent[arm]
+        by_clock = times - (self.driver.time() - sent_at)
+        by_encoders = times - times[near]
+        by_encoders[:near] = -np.inf        # behind it
+        early, late = np.minimum(by_clock, by_encoders), np.maximum(by_clock, by_encoders)
+        return path, *_spans(early, late)
+
+    def _timing(self, path: list[dict[str, float]]) -> np.ndarray:
+        """When (s after it sets off from rest, where it is now) the arm passes each waypoint of `path`,
+        timed as the driver will time it."""
+        if id(path) not in self._times:
+            model, scale = self.driver.model, self.driver.speed_scale
+            q = self.driver.joint_positions()
+            start = {n: q[n] for n in path[-1]}
+            timed = JointPath([start] + path, model.velocity_limit * scale, model.acceleration_limit * scale,
+                              0.0, self.driver.control_dt)
+            self._times[id(path)] = timed.waypoint_times(path)
+        return self._times[id(path)]
 
     def _keeps_clear(self, arm: str, goal: np.ndarray) -> bool:
-        """Whether `arm`, going straight from where it is to `goal`, keeps its collision shapes
-        CLEARANCE_M from the other arm's at every waypoint of both, for what is left of the other's
-        path (where the fingertips stay FAR_MM apart along the rows, without looking closer)."""
+        """Whether `arm`, going straight from where it is to `goal` now, keeps its collision shapes
+        CLEARANCE_M from the other arm's at every waypoint of both that the two may pass within
+        TIME_SLACK_S of each other (the other's, for what is left of its path), or at all once one
+        has stopped (where the fingertips stay FAR_MM apart along the rows, without looking closer).
+        Timing the two paths lets an arm set off towards where the other is leaving."""
         o = other(arm)
         here = self.driver.tip_positions()
         def span(a, to):
@@ -601,7 +668,7 @@ class Typewriter:
         if right[0] - left[1] >= FAR_MM:
             return True
         path = self._plan(arm, goal)
-        their_path, k = self._still_to_pass(o)
+        their_path, their_from, their_to = self._still_to_pass(o)
         key = (id(path), id(their_path) if len(their_path) > 1 else tuple(their_path[0].values()))
         if key not in self._distances:
             if len(self._distances) > 64:
@@ -609,7 +676,11 @@ class Typewriter:
             torso = self.driver.model.torso_joint
             self._distances[key] = self.clearance.between(
                 {torso: self.driver.joint_positions()[torso]}, path, their_path)
-        return float(self._distances[key][:, k:].min()) >= CLEARANCE_M
+        times = self._timing(path)
+        my_from, my_to = _spans(times, times)
+        meet = (my_from[:, None] - TIME_SLACK_S <= their_to[None, :]) & \
+            (their_from[None, :] - TIME_SLACK_S <= my_to[:, None])
+        return not meet.any() or float(self._distances[key][meet].min()) >= CLEARANCE_M
 
     def _move_together(self, stroke: Stroke, arm: str, target: np.ndarray, idle: str,
                        idle_goal: np.ndarray | None) -> None:

@@ -133,6 +133,21 @@ class JointPath:
         return ((2 * u ** 3 - 3 * u ** 2 + 1) * self.q[i] + (u ** 3 - 2 * u ** 2 + u) * hh * self.tangent[i]
                 + (-2 * u ** 3 + 3 * u ** 2) * self.q[i + 1] + (u ** 3 - u ** 2) * hh * self.tangent[i + 1])
 
+    def time_at(self, s) -> np.ndarray:
+        """When (s since the start) the path parameter reaches `s`: the inverse of the speed profile."""
+        s = np.clip(np.atleast_1d(np.asarray(s, float)), 0.0, self.dist)
+        a, ta, v = self.amax, self.t_acc, self.vpeak
+        ramp = 0.5 * a * ta * ta
+        return np.where(s <= ramp, np.sqrt(2 * s / a),
+                        np.where(s <= self.dist - ramp, ta + (s - ramp) / max(v, 1e-12),
+                                 self.duration - np.sqrt(2 * np.maximum(self.dist - s, 0.0) / a)))
+
+    def waypoint_times(self, waypoints: list[dict[str, float]]) -> np.ndarray:
+        """When (s since the start) the path passes each of `waypoints`, the ones it was built from
+        after its start (repeated ones included)."""
+        q = np.array([self.q[0]] + [[w[n] for n in self.names] for w in waypoints], float)
+        return self.time_at(np.cumsum(np.max(np.abs(np.diff(q, axis=0)), axis=1)))
+
     def peak_rates(self, dt: float) -> tuple[float, float]:
         """The largest joint speed and acceleration of the path sampled every `dt`, from rest to rest."""
         t = np.arange(0, int(np.ceil(self.duration / dt)) + 2) * dt
@@ -564,6 +579,14 @@ class Driver(abc.ABC):
     def remove_tick_hook(self, fn) -> None:
         if fn in self._tick_hooks:
             self._tick_hooks.remove(fn)
+
+    def motion_left(self, joints: set[str] | None = None) -> float:
+        """Seconds (on the motions' own clock) until the running motion of any of `joints` (or of any
+        joint) ends: 0 when none runs; one control period while the servos' limiter still catches up."""
+        ends = [t.t0 + t.duration - self._motion_clock for t in self._trajectories
+                if joints is None or set(t.names) & joints]
+        left = max(ends, default=0.0)
+        return max(left, self.control_dt) if self._limiter.busy(joints) and left <= 0 else max(left, 0.0)
 
     def moving(self, joints: set[str] | None = None) -> bool:
         """Whether a motion (of any of `joints`, or of any joint) is still running."""
