@@ -518,9 +518,12 @@ class Typewriter:
         if idle_goal is not None and self.holding[idle] is None:
             pending.append((idle, idle_goal))
         self._pending = [(who, goal) for who, goal in pending if np.linalg.norm(self.tips.get(who, goal + 1) - goal) >= 5e-4]
+        # The press sets off before the arm comes to rest (see below): `lead` before its motion ends.
+        lead = (TYPING_HOVER_M - LANDING_M) / driver.model.press_speed
         while self._pending:
             self._send_pending()
-            if not self._pending or (not wait_idle and self._pending[0][0] == idle and not driver.moving(joints[arm])):
+            if not self._pending or (not wait_idle and self._pending[0][0] == idle and
+                                     driver.motion_left(joints[arm]) <= lead + 1e-9):
                 break
             if not driver.moving() and all(self._is_clear(a) for a in ARMS):
                 self._pending = []
@@ -533,7 +536,6 @@ class Typewriter:
         # footprint): the finger reaches the key tops once the arm has stopped over the key. Only where
         # the encoders show the fingertip there too: an arm late on its commands, or blocked, is waited
         # for as every motion is (the driver's arrival check).
-        lead = (TYPING_HOVER_M - LANDING_M) / driver.model.press_speed
         start = driver.time()
         while driver.motion_left(joints[arm]) > lead + 1e-9:
             if driver.time() - start > 10.0:
