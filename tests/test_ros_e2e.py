@@ -240,6 +240,10 @@ def test_faults_mid_text_are_one_line_with_the_transcript_kept(master, emulator,
     print(kind, "->", run["stopped"], "| typed", repr(run["typed"]))
     if kind != "killed":            # (a killed robot's last events may not have reached this listener)
         assert run["typed"] == received
+    if kind == "killed":            # its simulated clock stops with it (the real robot's is the wall clock:
+        # there, its joint states stopping is what the driver sees)
+        assert ("clock" in run["stopped"] or "joint states stopped" in run["stopped"]) \
+            and "motion stopped" in run["stopped"]
     if kind == "stall":
         assert "joint states stopped" in run["stopped"] and "motion stopped" in run["stopped"]
     if kind == "stuck":     # seen as the joint off its goal, or (stuck near where the next keys need it,

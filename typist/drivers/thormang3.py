@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import base64
 import threading
-import time as _time
 from dataclasses import dataclass, field
 from typing import Callable, Protocol
 
@@ -66,6 +65,8 @@ class RosBus(Protocol):
     def subscribe(self, topic: str, msg_type: str, callback: Callable[[dict], None]) -> None: ...
     def call(self, service: str, srv_type: str, request: dict) -> dict: ...
     def close(self) -> None: ...
+    def now(self) -> float: ...                   # ROS time (s): the robot's clock
+    def sleep(self, seconds: float) -> None: ...  # on that clock
 
 
 class KeyInput(Protocol):
@@ -154,19 +155,20 @@ class LinkStats:
 
 
 class Thormang3Driver(Driver):
-    """The driver interface on the real robot (or its emulator). Time is wall time; commands stream
-    every 8 ms. Connecting runs the framework's start-up (see the module's text)."""
+    """The driver interface on the real robot (or its emulator). Time is the bus's, ROS time (wall time
+    on the robot, the emulator's simulated clock in its tests), unless `clock` and `sleep` are given;
+    commands stream every 8 ms of it. Connecting runs the framework's start-up (see the module's text)."""
 
     control_dt = CONTROL_DT
 
     def __init__(self, bus: RosBus, keyboard: Keyboard, key_input: KeyInput, model: RobotModel | None = None,
-                 sleep: Callable[[float], None] = _time.sleep, clock: Callable[[], float] = _time.monotonic,
+                 sleep: Callable[[float], None] | None = None, clock: Callable[[], float] | None = None,
                  state_timeout: float = 3.0, start_timeout: float = START_TIMEOUT_S):
         super().__init__(model or load_robot())
         self.setup_id = "thormang3"         # its camera calibration file survives restarts
         self.bus, self.keyboard, self.key_input = bus, keyboard, key_input
-        self._sleep, self._clock = sleep, clock
-        self._t0 = clock()
+        self._sleep, self._clock = sleep or bus.sleep, clock or bus.now
+        self._t0 = self._clock()
         self._lock = threading.Lock()
         self._present: dict[str, float] = {}
         self._state_time = -1.0
@@ -441,4 +443,7 @@ class Thormang3Driver(Driver):
             self._watch(q, start)
             rest = self.control_dt - (self._clock() - start)
             if rest > 0:
-                self._sleep(rest)
+                try:
+                    self._sleep(rest)
+                except DriverError as e:      # the robot's clock stopped: nothing it reports is current
+                    self._halt(f"{e}; motion stopped", present_known=False)

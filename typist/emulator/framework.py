@@ -19,18 +19,23 @@ end over real ROS without the robot:
 - `/robotis/present_joint_states` and `/robotis/goal_joint_states` every 8 ms, the head camera as
   sensor_msgs/Image, 640x480 rgb8, at 10 Hz on `/robotis/sensor/camera/image_raw`.
 
+It keeps simulated time, as ROS simulators do (Gazebo): `/use_sim_time` is set and the simulated
+clock goes out on `/clock`, paced to real time where the machine keeps up and slower where it does
+not (a slow machine renders a camera frame in 140 ms and a physics step in 2 ms, and in wall time the
+robot would fall ever further behind its commands, which no real robot does). Nodes on ROS time
+(typist's driver takes its clock from ROS) see a robot that runs in step with its own clock; the real
+robot's graph has no `/use_sim_time`, and ROS time is wall time there.
+
 The real setup reads keystrokes from the keyboard's Linux input device; the emulator reports its
 simulated keyboard's switches on a topic of its own (KEY_TOPIC, std_msgs/String, JSON {"name",
 "down"}). For tests, FAULT_TOPIC injects faults: "stall" (joint states stop), "stuck JOINT" (that
 joint ignores its goals), "clear". The robot has no press actuator: the simulated finger stays
-retracted and a press is the arm's own motion, as on the real robot. Everything runs in wall time.
+retracted and a press is the arm's own motion, as on the real robot.
 """
 from __future__ import annotations
 
 import json
 import math
-import multiprocessing
-import os
 import threading
 import time
 
@@ -40,6 +45,7 @@ from ..robot_model import ARMS
 
 CONTROL_CYCLE_S = 0.008
 CAMERA_PERIOD_S = 0.1
+BEHIND_S = 0.05             # simulated time this far behind real time is given up, not caught up in a rush
 KEY_TOPIC = "/typist/emulator/keyboard"
 FAULT_TOPIC = "/typist/emulator/fault"
 INI_POSE_S = 4.0
@@ -60,6 +66,7 @@ def minimum_jerk(start: dict[str, float], goal: dict[str, float], duration: floa
 class FrameworkEmulator:
     def __init__(self, keyboard: Keyboard, seed: int = 0, randomize: bool = False, yaw_range_deg: float = 5.0):
         import rospy
+        from rosgraph_msgs.msg import Clock
         from sensor_msgs.msg import Image, JointState
         from std_msgs.msg import String
 
@@ -78,19 +85,15 @@ class FrameworkEmulator:
         self.mode = "MotionModuleMode"
         self.motions: dict[str, tuple] = {}                 # module -> (start time, duration, start, goal, done msg)
         self.stalled, self.stuck = False, set()
-        # The joint states go out from a process of their own, as the framework's control loop is its own
-        # real-time thread: a camera frame that takes 40 ms to render must not hold them up.
-        ctx = multiprocessing.get_context("spawn")
-        self.shared = ctx.Array("d", 2 * len(self.joints))        # present, then goal
-        self.shared_stalled = ctx.Value("b", 0)
-        self.stopping = ctx.Event()
         self.lock = threading.Lock()
-        self._share(q)
-        self.state_process = ctx.Process(target=publish_joint_states, daemon=True,
-                                         args=(os.environ.get("ROS_MASTER_URI"), self.joints, self.shared,
-                                               self.shared_stalled, self.stopping))
-        self.t0 = time.monotonic()
-
+        # Simulated time starts at the wall clock's now, so that a node that outlives one emulator never
+        # sees the next one's clock go backwards (each runs at most as fast as real time).
+        self.clock_start, self.steps = time.time(), 0     # simulated time: the start and physics steps since
+        self.Clock = Clock
+        rospy.set_param("/use_sim_time", True)      # read by the nodes that start from now on
+        self.pub_clock = rospy.Publisher("/clock", Clock, queue_size=10)
+        self.pub_present = rospy.Publisher("/robotis/present_joint_states", JointState, queue_size=10)
+        self.pub_goal = rospy.Publisher("/robotis/goal_joint_states", JointState, queue_size=10)
         self.pub_modules = rospy.Publisher("/robotis/present_joint_ctrl_modules", msg.JointCtrlModule, queue_size=10,
                                            latch=True)
         self.pub_done = rospy.Publisher("/robotis/movement_done", String, queue_size=10)
@@ -202,8 +205,12 @@ class FrameworkEmulator:
                 self.stalled, self.stuck = False, set()
 
     # -- the control loop ---------------------------------------------------------------------------
+    @property
+    def sim_time(self) -> float:
+        return self.clock_start + self.steps * PHYSICS_DT
+
     def _now(self) -> float:
-        return time.monotonic() - self.t0
+        return self.sim_time
 
     def _cycle(self) -> None:
         """One control cycle: the modules' motions, then the motors (MotionModuleMode only)."""
@@ -230,18 +237,24 @@ class FrameworkEmulator:
         self.sim._hw_set_joints(arms)
         self.sim.head_q = {n: applied[n] for n in self.sim.model.head_joints}
 
-    def _share(self, present: dict[str, float]) -> None:
-        """The encoders as the last physics step left them, and the goals, for the joint-state process."""
+    def _publish_joint_states(self) -> None:
+        """The encoders as the last physics step left them (none while stalled), and the goals."""
+        header = _header(self._stamp())
         with self.lock:
             goal, stalled = [self.goal[n] for n in self.joints], self.stalled
-        with self.shared.get_lock():
-            self.shared[:] = [present[n] for n in self.joints] + goal
-        self.shared_stalled.value = int(stalled)
+        if not stalled:
+            present = self.sim.joint_positions()
+            self.pub_present.publish(self.JointState(header=header, name=self.joints,
+                                                     position=[present[n] for n in self.joints]))
+        self.pub_goal.publish(self.JointState(header=header, name=self.joints, position=goal))
+
+    def _stamp(self):
+        return self.rospy.Time.from_sec(self.sim_time)
 
     def _publish_image(self) -> None:
         frame = self.sim.camera_frame()
         h, w = frame.shape[:2]
-        self.pub_image.publish(self.Image(header=_header(self.rospy.Time.now(), "cam_link"), height=h, width=w,
+        self.pub_image.publish(self.Image(header=_header(self._stamp(), "cam_link"), height=h, width=w,
                                           encoding="rgb8", is_bigendian=0, step=w * 3, data=frame.tobytes()))
 
     def _publish_keys(self) -> None:
@@ -249,56 +262,31 @@ class FrameworkEmulator:
             self.pub_keys.publish(self.String(data=json.dumps({"name": ev.name, "down": ev.down})))
 
     def spin(self, until=None) -> None:
-        """Run in wall time: physics every 1/240 s, a control cycle every 8 ms, the camera at 10 Hz."""
+        """Run in simulated time: physics every 1/240 s, a control cycle (and the joint states) every
+        8 ms, the camera every 0.1 s, the clock on /clock after every physics step; at most as fast as
+        real time, and where the machine is slower, slower (see the module's text)."""
         for arm in ARMS:
             self.sim.release(arm)
-        self.state_process.start()
-        next_cycle = next_image = next_step = time.monotonic()
+        next_cycle = next_image = self.sim_time
+        paced_from = (time.monotonic(), self.sim_time)      # wall and simulated time, where pacing began
+        self.pub_clock.publish(self.Clock(clock=self._stamp()))
         while not self.rospy.is_shutdown() and (until is None or not until()):
-            now = time.monotonic()
-            if now >= next_cycle:
+            if self.sim_time >= next_cycle:
                 self._cycle()
+                self._publish_joint_states()
                 next_cycle += CONTROL_CYCLE_S
-            if now >= next_step:
-                self.sim._hw_advance(PHYSICS_DT)
-                self._share(self.sim.joint_positions())
-                self._publish_keys()
-                next_step += PHYSICS_DT
-            if now >= next_image:
+            if self.sim_time >= next_image:
                 self._publish_image()
                 next_image += CAMERA_PERIOD_S
-            wait = min(next_cycle, next_step, next_image) - time.monotonic()
-            if wait > 0:
-                time.sleep(wait)
-            elif -wait > 0.5:           # far behind (a slow render): catch up rather than race
-                next_cycle = next_image = next_step = time.monotonic()
-        self.stopping.set()
-        self.state_process.join(2)
-
-
-def publish_joint_states(master, names, shared, stalled, stopping) -> None:
-    """The joint-state process: `/robotis/present_joint_states` and `/robotis/goal_joint_states` every
-    control cycle, from the shared arrays (present while not stalled). It ends with the emulator, even
-    one that was killed: a dead robot must not go on reporting frozen encoders."""
-    import rospy
-    from sensor_msgs.msg import JointState
-    if master:
-        os.environ["ROS_MASTER_URI"] = master
-    rospy.init_node("robotis_framework_emulator_states", disable_signals=True)
-    pub_present = rospy.Publisher("/robotis/present_joint_states", JointState, queue_size=10)
-    pub_goal = rospy.Publisher("/robotis/goal_joint_states", JointState, queue_size=10)
-    n = len(names)
-    parent = os.getppid()
-    next_time = time.monotonic()
-    while not stopping.is_set() and not rospy.is_shutdown() and os.getppid() == parent:
-        with shared.get_lock():
-            values = list(shared)
-        header = _header(rospy.Time.now())
-        if not stalled.value:
-            pub_present.publish(JointState(header=header, name=names, position=values[:n]))
-        pub_goal.publish(JointState(header=header, name=names, position=values[n:]))
-        next_time += CONTROL_CYCLE_S
-        time.sleep(max(0.0, next_time - time.monotonic()))
+            self.sim._hw_advance(PHYSICS_DT)
+            self._publish_keys()
+            self.steps += 1
+            self.pub_clock.publish(self.Clock(clock=self._stamp()))
+            ahead = (self.sim_time - paced_from[1]) - (time.monotonic() - paced_from[0])
+            if ahead > 0:
+                time.sleep(ahead)
+            elif ahead < -BEHIND_S:
+                paced_from = (time.monotonic(), self.sim_time)
 
 
 def _header(stamp, frame: str = ""):

@@ -5,6 +5,11 @@ so its own logic runs the same over real ROS and over a test double. `RospyBus` 
 node on the robot's ROS network (ROS_MASTER_URI, or `--ros-master`), Debian's rospy underneath.
 rospy allows one node per process: every bus of a process shares it, and a closed bus unregisters its
 own publishers and subscribers, so a new one can connect again. Failures are DriverErrors, one line.
+
+Time is ROS time (`now`, `sleep`): the wall clock on the robot, and a simulator's `/clock` where the
+graph sets `/use_sim_time` (typist's framework emulator does, as Gazebo does). A simulated clock that
+stops (its simulator died or hangs) is an error after CLOCK_TIMEOUT_S of wall time, never a sleep
+without end.
 """
 from __future__ import annotations
 
@@ -19,6 +24,7 @@ from ..base import DriverError
 from .messages import PACKAGE, require_rospy, robotis_msgs
 
 CONNECT_TIMEOUT_S = 5.0
+CLOCK_TIMEOUT_S = 1.0       # wall seconds a simulated clock may stand still while the driver waits on it
 _node_lock = threading.Lock()
 _node_master: str | None = None
 
@@ -63,6 +69,40 @@ class RospyBus:
         self._rospy = require_rospy()
         self._pubs: dict[str, object] = {}
         self._subs: list = []
+        self.simulated_time = not self._rospy.rostime.is_wallclock()
+        if self.simulated_time:
+            deadline = time.monotonic() + timeout
+            while self._rospy.get_time() == 0.0:        # no /clock yet
+                if time.monotonic() > deadline:
+                    raise DriverError(f"the ROS graph keeps simulated time (/use_sim_time) but no /clock came "
+                                      f"in {timeout:g} s")
+                time.sleep(0.01)
+
+    def now(self) -> float:
+        """ROS time (s)."""
+        return self._rospy.get_time()
+
+    def sleep(self, seconds: float) -> None:
+        """Sleep `seconds` of ROS time; on a simulated clock, a DriverError if it stands still for
+        CLOCK_TIMEOUT_S of wall time or goes back (a new simulator)."""
+        if seconds <= 0:
+            return
+        if not self.simulated_time:
+            time.sleep(seconds)
+            return
+        rostime = self._rospy.rostime
+        start = last = self.now()
+        moved = time.monotonic()
+        while (now := self.now()) < start + seconds:
+            if now < start:
+                raise DriverError("the robot's clock (/clock) went back: its simulator restarted")
+            if now > last:
+                last, moved = now, time.monotonic()
+            elif time.monotonic() - moved > CLOCK_TIMEOUT_S:
+                raise DriverError(f"the robot's clock (/clock) stood still for {CLOCK_TIMEOUT_S:g} s")
+            cond = rostime.get_rostime_cond()       # notified at every /clock
+            with cond:
+                cond.wait(0.05)
 
     def _publisher(self, topic: str, type_name: str):
         if topic not in self._pubs:
