@@ -71,11 +71,13 @@ class RospyBus:
         self._subs: list = []
         self.simulated_time = not self._rospy.rostime.is_wallclock()
         if self.simulated_time:
-            deadline = time.monotonic() + timeout
-            while self._rospy.get_time() == 0.0:        # no /clock yet
+            # A live clock: not none yet (0), nor the last tick of a simulator this process outlived (a new
+            # one's clock jumps ahead of it once it connects, which would cut every wait short).
+            stale, deadline = self._rospy.get_time(), time.monotonic() + timeout
+            while self._rospy.get_time() == stale:
                 if time.monotonic() > deadline:
-                    raise DriverError(f"the ROS graph keeps simulated time (/use_sim_time) but no /clock came "
-                                      f"in {timeout:g} s")
+                    raise DriverError(f"the ROS graph keeps simulated time (/use_sim_time) but its /clock did "
+                                      f"not move in {timeout:g} s")
                 time.sleep(0.01)
 
     def now(self) -> float:
