@@ -188,6 +188,33 @@ def test_a_press_sets_off_as_its_arm_arrives_and_comes_down_on_its_key(sim, monk
     assert worst_low < 2e-4, f"the fingertip moved {worst_low * 1000:.2f} mm sideways at the key tops' height"
 
 
+def test_shift_goes_down_while_the_keys_arm_is_still_on_its_way(sim, monkeypatch):
+    """A capital's Shift is pressed as its own arm arrives, not once both arms have stopped: the
+    key's arm goes on moving meanwhile (and the key's press sets off early as any press does)."""
+    from typist.robot_model import ARMS
+    kb = builtin_keyboard("A")
+    driver, cal, editor = calibrated(sim, kb, seed=1)
+    presses = []        # [arm, whether the other arm was moving when this press was sent, held?]
+    press, hold = driver.press, driver.hold_press
+
+    def logged_press(arm, *args, **kwargs):
+        other = ARMS[1 - ARMS.index(arm)]
+        presses.append([arm, driver.moving(set(driver.model.arms[other].joints)), False])
+        return press(arm, *args, **kwargs)
+
+    def logged_hold(arm):
+        next(p for p in reversed(presses) if p[0] == arm)[2] = True
+        return hold(arm)
+
+    monkeypatch.setattr(driver, "press", logged_press)
+    monkeypatch.setattr(driver, "hold_press", logged_hold)
+    text = "Oh, He said: OK Jo!"
+    assert type_text(driver, kb, cal.frame, text, editor).exact
+    shifts = [p for p in presses if p[2]]
+    assert len(shifts) >= 4
+    assert sum(moving for _, moving, _ in shifts) >= 2, f"{shifts}: every Shift waited for the other arm to stop"
+
+
 def test_the_planners_arm_clearance_is_the_urdf_shapes_distance():
     """The typing planner's own model of the arms' clearance (hpp-fcl through placo) agrees with
     PyBullet's closest points on the same URDF, over poses near and far, touching or not."""

@@ -490,7 +490,8 @@ class Typewriter:
         self._settle_all()
         self._release_unwanted(stroke.shift, arm, wait=False)
         idle_goal = None
-        if stroke.shift is not None and self.holding[idle] is None:
+        shift_first = stroke.shift is not None and self.holding[idle] is None    # a Shift to press first
+        if shift_first:
             idle_goal = self.hover(stroke.shift)
         elif self.holding[idle] is None:
             nxt = self._next_for(idle, strokes, position + 1)
@@ -499,51 +500,61 @@ class Typewriter:
             elif idle in self.tips:
                 idle_goal = self._clear_of(idle, self.tips[idle], target)
         try:
-            self._move_overlapped(arm, target, idle, idle_goal, wait_idle=stroke.shift is not None)
+            self._move_overlapped(arm, target, idle, idle_goal, shift_first)
         except (IKError, _PathsCross):
             self._move_together(stroke, arm, target, idle, idle_goal)
-        self._set_shift(stroke.shift, arm)
+        if stroke.shift is not None and self.holding[idle] is None:    # (a together move may have let go of it)
+            # Shift goes down as its arm arrives, the key's arm maybe still on its way.
+            self._arrive_for_press(idle, self.hover(stroke.shift))
+            self._set_shift(stroke.shift, arm)
+        self._arrive_for_press(arm, target)
         self._press(stroke)
 
     def _move_overlapped(self, arm: str, target: np.ndarray, idle: str, idle_goal: np.ndarray | None,
-                         wait_idle: bool) -> None:
-        """The arms each on their own, the torso held: the pressing arm to its key (waited for) and the
-        idle arm on towards its goal meanwhile, its motion going on through the press. An arm sets off
+                         shift_first: bool) -> None:
+        """The arms each on their own, the torso held: the pressing arm towards its key and the idle
+        arm on towards its goal meanwhile, its motion going on through the press. An arm sets off
         once its path keeps clear of all that is left of the other's (_keeps_clear: an arm moving out
         of the way lets the other start as soon as it is far enough); an idle arm that
-        cannot set off before the press sets off during it, when it can. Raises _PathsCross when
-        neither can make way, IKError when a goal is out of reach with the torso held."""
+        cannot set off before the press sets off during it, when it can (not one going to the Shift
+        that `shift_first` presses before the key). Returns with the arms still moving (the caller
+        waits for each press's arm: _arrive_for_press). Raises _PathsCross when neither can make way,
+        IKError when a goal is out of reach with the torso held."""
         driver, joints = self.driver, self._joints
         pending = [(arm, target)]
         if idle_goal is not None and self.holding[idle] is None:
             pending.append((idle, idle_goal))
         self._pending = [(who, goal) for who, goal in pending if np.linalg.norm(self.tips.get(who, goal + 1) - goal) >= 5e-4]
-        # The press sets off before the arm comes to rest (see below): `lead` before its motion ends.
-        lead = (TYPING_HOVER_M - LANDING_M) / driver.model.press_speed
+        lead = self._press_lead()
         while self._pending:
             self._send_pending()
-            if not self._pending or (not wait_idle and self._pending[0][0] == idle and
+            if not self._pending or (not shift_first and self._pending[0][0] == idle and
                                      driver.motion_left(joints[arm]) <= lead + 1e-9):
                 break
             if not driver.moving() and all(self._is_clear(a) for a in ARMS):
                 self._pending = []
                 raise _PathsCross()          # each waits for the other: nothing will make way
             driver.advance(driver.control_dt)
-        if wait_idle:
-            driver.wait_motion(joints[arm] | joints[idle])
-            return
-        # The press sets off before the arm comes to rest (its last millimetre or so, within its key's
-        # footprint): the finger reaches the key tops once the arm has stopped over the key. Only where
-        # the encoders show the fingertip there too: an arm late on its commands, or blocked, is waited
-        # for as every motion is (the driver's arrival check).
-        start = driver.time()
-        while driver.motion_left(joints[arm]) > lead + 1e-9:
+
+    def _press_lead(self) -> float:
+        """How long before its arm's motion ends a press sets off (_arrive_for_press): the finger's time
+        from the hover height to LANDING_M above the key tops."""
+        return (TYPING_HOVER_M - LANDING_M) / self.driver.model.press_speed
+
+    def _arrive_for_press(self, arm: str, target: np.ndarray) -> None:
+        """Wait until `arm` may press at `target`. The press sets off before the arm comes to rest (its
+        last millimetre or so, within its key's footprint): the finger reaches the key tops once the arm
+        has stopped over the key. Only where the encoders show the fingertip there too: an arm late on
+        its commands, or blocked, is waited for as every motion is (the driver's arrival check)."""
+        driver, joints = self.driver, self._joints[arm]
+        lead, start = self._press_lead(), driver.time()
+        while driver.motion_left(joints) > lead + 1e-9:
             if driver.time() - start > 10.0:
                 raise DriverError("motion did not finish in time")
             self._send_pending()
             driver.advance(driver.control_dt)
         if np.linalg.norm(driver.tip_positions()[arm][:2] - target[:2]) > EARLY_PRESS_RADIUS_M:
-            driver.wait_motion(joints[arm])
+            driver.wait_motion(joints)
 
     def _send_pending(self) -> None:
         """Set off each pending arm whose way is clear (see _move_overlapped); called between control

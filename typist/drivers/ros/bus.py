@@ -6,8 +6,8 @@ node on the robot's ROS network (ROS_MASTER_URI, or `--ros-master`), Debian's ro
 rospy allows one node per process: every bus of a process shares it, and a closed bus unregisters its
 own publishers and subscribers, so a new one can connect again. Failures are DriverErrors, one line.
 
-Time is ROS time (`now`, `sleep`): the wall clock on the robot, and a simulator's `/clock` where the
-graph sets `/use_sim_time` (typist's framework emulator does, as Gazebo does). A simulated clock that
+Time is ROS time (`now`, `sleep`): the wall clock on the robot (read monotonic), and a simulator's
+`/clock` where the graph sets `/use_sim_time` (typist's framework emulator does, as Gazebo does). A simulated clock that
 stops (its simulator died or hangs) is an error after CLOCK_TIMEOUT_S of wall time, never a sleep
 without end.
 """
@@ -81,8 +81,9 @@ class RospyBus:
                 time.sleep(0.01)
 
     def now(self) -> float:
-        """ROS time (s)."""
-        return self._rospy.get_time()
+        """The robot's clock (s): a simulator's /clock, or else the wall clock's monotonic reading (ROS
+        time is wall time there, and an NTP step must not stretch a control tick or cut a wait short)."""
+        return self._rospy.get_time() if self.simulated_time else time.monotonic()
 
     def sleep(self, seconds: float) -> None:
         """Sleep `seconds` of ROS time; on a simulated clock, a DriverError if it stands still for
