@@ -176,7 +176,7 @@ class FrameworkEmulator:
         self._enable("base_module")
         with self.lock:
             target = {n: math.radians(INI_POSE_DEG[n]) for n in self.joints}
-            self.motions["base_module"] = (self._now(), INI_POSE_S, dict(self.goal), target, "base_init")
+            self.motions["base_module"] = (self.sim_time, INI_POSE_S, dict(self.goal), target, "base_init")
         self._status("Base", "Start Init Pose")
 
     def _on_head(self, m) -> None:
@@ -192,7 +192,7 @@ class FrameworkEmulator:
             target = dict(start)
             target.update({n: float(v) for n, v in zip(m.name, m.position) if n in target})
             duration = max(1.0, float(int(max(abs(target[j] - start[j]) for j in target) / HEAD_SPEED_RAD_S)))
-            self.motions["head_control_module"] = (self._now(), duration, start, target, "head_control")
+            self.motions["head_control_module"] = (self.sim_time, duration, start, target, "head_control")
 
     def _on_fault(self, m) -> None:
         words = m.data.split()
@@ -209,12 +209,9 @@ class FrameworkEmulator:
     def sim_time(self) -> float:
         return self.clock_start + self.steps * PHYSICS_DT
 
-    def _now(self) -> float:
-        return self.sim_time
-
     def _cycle(self) -> None:
         """One control cycle: the modules' motions, then the motors (MotionModuleMode only)."""
-        now = self._now()
+        now = self.sim_time
         finished = []
         with self.lock:
             for module, (t0, duration, start, target, done) in list(self.motions.items()):

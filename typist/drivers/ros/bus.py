@@ -93,7 +93,7 @@ class RospyBus:
         if not self.simulated_time:
             time.sleep(seconds)
             return
-        rostime = self._rospy.rostime
+        tick = self._rospy.rostime.get_rostime_cond()      # notified at every /clock
         start = last = self.now()
         moved = time.monotonic()
         while (now := self.now()) < start + seconds:
@@ -103,9 +103,8 @@ class RospyBus:
                 last, moved = now, time.monotonic()
             elif time.monotonic() - moved > CLOCK_TIMEOUT_S:
                 raise DriverError(f"the robot's clock (/clock) stood still for {CLOCK_TIMEOUT_S:g} s")
-            cond = rostime.get_rostime_cond()       # notified at every /clock
-            with cond:
-                cond.wait(0.05)
+            with tick:
+                tick.wait(0.05)
 
     def _publisher(self, topic: str, type_name: str):
         if topic not in self._pubs:
