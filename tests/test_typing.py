@@ -153,27 +153,49 @@ def test_a_press_sets_off_as_its_arm_arrives_and_comes_down_on_its_key(sim, monk
     """A press starts in its arm's last millimetres (within EARLY_PRESS_RADIUS_M of where the tip
     comes to rest, by the encoders), so the finger reaches the key tops only once the arm has
     stopped: no sideways travel at or below the key tops' height. Without the early start no press
-    would begin while its arm still moves."""
+    would begin while its arm still moves. An arm waiting over its key for the other's press has its
+    finger lowered meanwhile, to LANDING_M above the key tops (its press then takes only the last
+    millimetres), and never moves with it lowered."""
     from typist.robot_model import ARMS
-    from typist.typewriter import EARLY_PRESS_RADIUS_M, TYPING_HOVER_M
+    from typist.typewriter import EARLY_PRESS_RADIUS_M, LANDING_M, TYPING_HOVER_M
     kb = builtin_keyboard("A")
     driver, cal, editor = calibrated(sim, kb, seed=2)
     ticks, presses = [], []     # per tick: fingertips (encoders, press included), extensions; presses sent
-    press = driver.press
+    acts = []                   # (what, arm) for each lowering, press, release and path sent
+    press, move_path, lower, release = driver.press, driver.move_path, driver.lower, driver.release
 
     def logged_press(arm, *args, **kwargs):
-        presses.append((len(ticks), arm, driver.moving(set(driver.model.arms[arm].joints))))
+        presses.append((len(ticks), arm, driver.moving(set(driver.model.arms[arm].joints)),
+                        driver.press_extension(arm)))
+        acts.append(("press", arm))
         return press(arm, *args, **kwargs)
+
+    def logged_move(path, *args, **kwargs):
+        for arm in ARMS:
+            if set(driver.model.arms[arm].joints) & set(path[-1]):
+                acts.append(("move", arm))
+        return move_path(path, *args, **kwargs)
+
+    def logged_lower(arm, *args):
+        acts.append(("lower", arm))
+        return lower(arm, *args)
+
+    def logged_release(arm):
+        acts.append(("release", arm))
+        return release(arm)
 
     def watch(d):
         tips = d.tip_positions(pressing=True)
         ticks.append(({a: tips[a][:2].copy() for a in ARMS}, {a: d.press_extension(a) for a in ARMS}))
 
     monkeypatch.setattr(driver, "press", logged_press)
+    monkeypatch.setattr(driver, "move_path", logged_move)
+    monkeypatch.setattr(driver, "lower", logged_lower)
+    monkeypatch.setattr(driver, "release", logged_release)
     driver.add_tick_hook(watch)
     assert type_text(driver, kb, cal.frame, PANGRAM, editor).exact
-    worst_start, worst_low = 0.0, 0.0
-    for i, arm, _ in presses:
+    worst_start, worst_low, lowered = 0.0, 0.0, []
+    for i, arm, _, from_ext in presses:
         ext = np.array([t[1][arm] for t in ticks[i:i + 60]])
         drops = np.flatnonzero(np.diff(ext) < 0)      # actuation: the finger turns back there (a held
         deepest = i + int(drops[0] if len(drops) else np.argmax(ext))    # Shift may rest at its deepest)
@@ -181,11 +203,19 @@ def test_a_press_sets_off_as_its_arm_arrives_and_comes_down_on_its_key(sim, monk
         worst_start = max(worst_start, float(np.linalg.norm(ticks[i][0][arm] - rest)))
         worst_low = max([worst_low] + [float(np.linalg.norm(ticks[k][0][arm] - rest)) for k in range(i, deepest + 1)
                                        if ticks[k][1][arm] >= TYPING_HOVER_M - 1e-4])
-    early = sum(moving for _, _, moving in presses)
+        if from_ext > TYPING_HOVER_M - LANDING_M - 5e-4:
+            lowered.append((deepest - i) * driver.control_dt)      # press sent -> its key registered
+    early = sum(moving for _, _, moving, _ in presses)
     assert len(presses) >= 40
     assert early >= 10, f"{early} of {len(presses)} presses set off before their arm stopped"
     assert worst_start <= EARLY_PRESS_RADIUS_M + 5e-4, worst_start
     assert worst_low < 2e-4, f"the fingertip moved {worst_low * 1000:.2f} mm sideways at the key tops' height"
+    full_descent = (TYPING_HOVER_M + kb.actuation_mm / 1000) / driver.model.press_speed
+    assert len(lowered) >= 3, f"{len(lowered)} presses from a lowered finger"
+    assert max(lowered) < 0.6 * full_descent, (lowered, full_descent)
+    after_lowering = [next((what for what, a in acts[i + 1:] if a == arm), None)
+                      for i, (what, arm) in enumerate(acts) if what == "lower"]
+    assert "move" not in after_lowering, "an arm set off with its finger lowered"
 
 
 def test_shift_goes_down_while_the_keys_arm_is_still_on_its_way(sim, monkeypatch):

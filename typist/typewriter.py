@@ -29,7 +29,7 @@ from .editor import Editor
 from .keyboard import Key, Keyboard, reference_keys
 from .keyframe import KeyFrame
 from .kinematics import IKError
-from .motion import WAYPOINT_SPACING_M, move_tips, other, plan_tips, press_once, wait_retracted
+from .motion import CLEAR_M, WAYPOINT_SPACING_M, move_tips, other, plan_tips, press_once, wait_retracted
 from .perception.keyboard_detector import DetectionError
 from .robot_model import ARMS
 
@@ -68,9 +68,10 @@ def _spans(early: np.ndarray, late: np.ndarray) -> tuple[np.ndarray, np.ndarray]
 
 @dataclass
 class _Rising:
-    """A finger on its way up from a press that registered `key`, while the other arm goes on: it is
-    clear of the key tops at extension `clear_at`; `events` are its key's events seen meanwhile."""
-    key: Key
+    """A finger on its way up from a press that registered `key` (None: a lowered finger raised
+    unpressed, see Typewriter._lower_waiting), while the other arm goes on: it is clear of the key
+    tops at extension `clear_at`; `events` are its key's events seen meanwhile."""
+    key: Key | None
     clear_at: float
     events: list[KeyEvent]
 
@@ -204,6 +205,8 @@ class Typewriter:
         self.tips: dict[str, np.ndarray] = {}      # where each arm's tip is meant to be (hover)
         self._pending: list[tuple[str, np.ndarray]] = []   # (arm, goal) waiting for its way to be clear
         self._rising: dict[str, _Rising] = {}    # arm -> its finger's last press, on its way up
+        self._lowered: dict[str, np.ndarray] = {}   # arm -> the hover point its finger waits low over (_lower_waiting)
+        self._upcoming: tuple[str, np.ndarray] | None = None   # the idle arm's next key, hover point (_lower_waiting)
         self._joints = {a: set(driver.model.arms[a].joints) for a in ARMS}
         self.clearance = ArmClearance(driver.model)
         self._plans: dict[tuple, list[dict[str, float]]] = {}   # see _plan
@@ -288,7 +291,7 @@ class Typewriter:
     def _foreign(self, arm: str) -> set[int]:
         """The key the other finger is rising from: its events are not `arm`'s press's."""
         r = self._rising.get(other(arm))
-        return {r.key.index} if r is not None else set()
+        return {r.key.index} if r is not None and r.key is not None else set()
 
     def note(self, what: str) -> None:
         self.driver.note(what)
@@ -318,7 +321,7 @@ class Typewriter:
         self.events += events
         self.editor.feed(events)
         for r in self._rising.values():
-            r.events += [e for e in events if e.key_index == r.key.index]
+            r.events += [e for e in events if r.key is not None and e.key_index == r.key.index]
         for ev in events:
             if ev.down:
                 self._down_since.setdefault(ev.key_index, ev.time)
@@ -352,14 +355,42 @@ class Typewriter:
 
     # -- fingers on their way up ------------------------------------------------------------------
     def _is_clear(self, arm: str) -> bool:
-        """Whether `arm`'s finger is clear of the key tops (a rising one may be, before it is settled)."""
+        """Whether `arm`'s finger is clear of the key tops (a rising one may be, before it is settled;
+        a lowered one is not)."""
         r = self._rising.get(arm)
-        return r is None or self.driver.press_extension(arm) <= r.clear_at + 1e-4
+        return arm not in self._lowered and (r is None or self.driver.press_extension(arm) <= r.clear_at + 1e-4)
+
+    def _raise(self, arm: str) -> None:
+        """A lowered finger (_lower_waiting) goes back up unpressed, rising as a pressing one does: its arm
+        moves or presses elsewhere once it is clear."""
+        if self._lowered.pop(arm, None) is not None:
+            self.driver.release(arm)
+            self._rising[arm] = _Rising(None, TYPING_HOVER_M - CLEAR_M, [])
+
+    def _lower_waiting(self) -> None:
+        """The next stroke's arm, at rest over its key while this stroke's arm moves and presses: its
+        finger goes down to LANDING_M above the key tops meanwhile, so that its own press, once this
+        one's key has registered, has only the last millimetres to go. Presses still follow one
+        another (which finger pressed is known: one at a time); a lowered finger is not clear of the
+        key tops, so its arm moves only once it is raised again (_raise)."""
+        if self._upcoming is None:
+            return
+        arm, target = self._upcoming
+        if arm in self._lowered or arm in self._rising or self.holding[arm] is not None or \
+                any(a == arm for a, _ in self._pending) or self.driver.moving(self._joints[arm]) or \
+                np.linalg.norm(self.tips.get(arm, target + 1) - target) >= 5e-4:
+            return
+        if np.linalg.norm(self.driver.tip_positions()[arm][:2] - target[:2]) > EARLY_PRESS_RADIUS_M:
+            return      # (an arm late on its commands, or blocked: it presses as it would have)
+        self.driver.lower(arm, TYPING_HOVER_M - LANDING_M)
+        self._lowered[arm] = target
 
     def _settle(self, arm: str, wait: bool) -> None:
         """Done with `arm`'s rising finger once it is clear (waited for, with `wait`): what the keyboard
         reported meanwhile is taken, and its key's events say whether that switch chattered. Called
         between presses only: a press's own loop reads the keystrokes it is waiting for."""
+        if wait:
+            self._raise(arm)
         r = self._rising.get(arm)
         if r is None or not (wait or self._is_clear(arm)):
             return
@@ -367,9 +398,12 @@ class Typewriter:
             self._take(wait_retracted(self.driver, arm, r.clear_at, self._send_during_press))
         self._take(self.driver.keystrokes())
         del self._rising[arm]
-        self._check_chatter(r.key, r.events)
+        if r.key is not None:
+            self._check_chatter(r.key, r.events)
 
     def _settle_all(self, wait: bool = False) -> None:
+        for arm in list(self._lowered) if wait else ():
+            self._raise(arm)
         for arm in list(self._rising):
             self._settle(arm, wait)
 
@@ -459,8 +493,13 @@ class Typewriter:
 
     def _press(self, stroke: Stroke) -> None:
         """Press the stroke's key and go on once the finger is on its way up (the other arm may press
-        while it rises; this arm waits for it before it moves or presses again)."""
-        self._settle(stroke.arm, wait=True)
+        while it rises; this arm waits for it before it moves or presses again). A finger lowered
+        over the key (_lower_waiting) presses on from there."""
+        lowered = self._lowered.get(stroke.arm)
+        if lowered is not None and np.linalg.norm(lowered - self.hover(stroke.key, stroke.arm)) < 5e-4:
+            del self._lowered[stroke.arm]
+        else:
+            self._settle(stroke.arm, wait=True)
         result = press_once(self.driver, stroke.arm, self.act, each_tick=self._send_during_press,
                             wait_clear=False, foreign=frozenset(self._foreign(stroke.arm)))
         self._take(result.events)
@@ -489,6 +528,10 @@ class Typewriter:
         target = self.hover(stroke.key, arm)
         self._settle_all()
         self._release_unwanted(stroke.shift, arm, wait=False)
+        after = strokes[position + 1] if position + 1 < len(strokes) and strokes[position] is stroke else None
+        self._upcoming = None
+        if after is not None and after.arm == idle and after.shift is None and stroke.shift is None:
+            self._upcoming = (idle, self.hover(after.key, idle))
         idle_goal = None
         shift_first = stroke.shift is not None and self.holding[idle] is None    # a Shift to press first
         if shift_first:
@@ -561,6 +604,7 @@ class Typewriter:
         ticks, presses included. A new path starts where the arm's last one ended: an arm still on its
         way finishes first."""
         for who, goal in list(self._pending):
+            self._raise(who)
             if not self.driver.moving(self._joints[who]) and self._is_clear(who) and self._keeps_clear(who, goal):
                 self._pending = [(a, g) for a, g in self._pending if a != who]
                 path = self._plan(who, goal)
@@ -569,6 +613,7 @@ class Typewriter:
                 self._paths[who] = path
                 self._sent[who] = (times, self.driver.time())
                 self.tips[who] = goal
+        self._lower_waiting()
 
     def _send_during_press(self) -> None:
         try:

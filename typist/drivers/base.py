@@ -493,6 +493,11 @@ class Driver(abc.ABC):
     def _hw_press(self, arm: str, extension: float, force: float) -> None:
         """Drive the press actuator towards `extension` (m) with at most `force` (N)."""
 
+    def _hw_lower(self, arm: str, extension: float) -> None:
+        """Drive the press actuator to `extension` (m) at the press speed and hold it there, in the air
+        (see lower); by default as a press towards that extension."""
+        self._hw_press(arm, extension, self.model.press_force)
+
     @abc.abstractmethod
     def _hw_advance(self, dt: float) -> None:
         """Let `dt` seconds pass (step the simulator, or sleep on the real robot)."""
@@ -608,6 +613,15 @@ class Driver(abc.ABC):
         if self.floor_z is not None:
             stroke = float(np.clip(self.tip_positions()[arm][2] - self.floor_z, 0.0, stroke))
         self._hw_press(arm, stroke, force)
+
+    def lower(self, arm: str, extension: float) -> None:
+        """Extend the arm's press actuator by `extension` (m) and hold it there: a finger waiting low over
+        its key, above the key tops, for its turn to press (a press goes on from there). Never past the
+        stroke or the dry-run floor."""
+        stroke = self.model.press_stroke
+        if self.floor_z is not None:
+            stroke = float(np.clip(self.tip_positions()[arm][2] - self.floor_z, 0.0, stroke))
+        self._hw_lower(arm, float(np.clip(extension, 0.0, stroke)))
 
     def hold_press(self, arm: str) -> None:
         """The pressed key is to be held (Shift): no deeper than it needs. The simulated finger's

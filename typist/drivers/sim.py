@@ -575,6 +575,14 @@ class SimDriver(Driver):
                                 force=force, maxVelocity=self.model.press_speed, positionGain=0.2,
                                 physicsClientId=w.client)
 
+    def _hw_lower(self, arm: str, extension: float) -> None:
+        # A stiff position servo (at the press speed, then still): the soft gain of a press would creep
+        # up on the extension for 100 ms.
+        w = self._world
+        p.setJointMotorControl2(w.robot, self._press_idx[arm], p.POSITION_CONTROL, targetPosition=extension,
+                                force=self.model.press_force, maxVelocity=self.model.press_speed, positionGain=1.0,
+                                physicsClientId=w.client)
+
     def _hw_finger_forces(self) -> dict[str, float]:
         w = self._world
         return {arm: float(p.getJointState(w.robot, idx, physicsClientId=w.client)[3])
