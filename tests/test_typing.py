@@ -154,10 +154,10 @@ def test_a_press_sets_off_as_its_arm_arrives_and_comes_down_on_its_key(sim, monk
     comes to rest, by the encoders), so the finger reaches the key tops only once the arm has
     stopped: no sideways travel at or below the key tops' height. Without the early start no press
     would begin while its arm still moves. An arm waiting over its key for the other's press has its
-    finger lowered meanwhile, to LANDING_M above the key tops (its press then takes only the last
-    millimetres), and never moves with it lowered."""
+    finger lowered meanwhile, to LANDING_M above where presses found the key tops (its press then
+    takes only the last millimetres), and never moves with it lowered."""
     from typist.robot_model import ARMS
-    from typist.typewriter import EARLY_PRESS_RADIUS_M, LANDING_M, TYPING_HOVER_M
+    from typist.typewriter import EARLY_PRESS_RADIUS_M, TYPING_HOVER_M
     kb = builtin_keyboard("A")
     driver, cal, editor = calibrated(sim, kb, seed=2)
     ticks, presses = [], []     # per tick: fingertips (encoders, press included), extensions; presses sent
@@ -203,7 +203,7 @@ def test_a_press_sets_off_as_its_arm_arrives_and_comes_down_on_its_key(sim, monk
         worst_start = max(worst_start, float(np.linalg.norm(ticks[i][0][arm] - rest)))
         worst_low = max([worst_low] + [float(np.linalg.norm(ticks[k][0][arm] - rest)) for k in range(i, deepest + 1)
                                        if ticks[k][1][arm] >= TYPING_HOVER_M - 1e-4])
-        if from_ext > TYPING_HOVER_M - LANDING_M - 5e-4:
+        if from_ext > 0.5 * TYPING_HOVER_M:     # (a finger rising from a press is this far up before it moves)
             lowered.append((deepest - i) * driver.control_dt)      # press sent -> its key registered
     early = sum(moving for _, _, moving, _ in presses)
     assert len(presses) >= 40

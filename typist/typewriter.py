@@ -206,7 +206,8 @@ class Typewriter:
         self._pending: list[tuple[str, np.ndarray]] = []   # (arm, goal) waiting for its way to be clear
         self._rising: dict[str, _Rising] = {}    # arm -> its finger's last press, on its way up
         self._lowered: dict[str, np.ndarray] = {}   # arm -> the hover point its finger waits low over (_lower_waiting)
-        self._upcoming: tuple[str, np.ndarray] | None = None   # the idle arm's next key, hover point (_lower_waiting)
+        self._upcoming: tuple[str, Key, np.ndarray] | None = None   # the idle arm's next key, its hover point
+        self._tops: dict[int, float] = {}        # key index -> its top's height (base frame) as its last press found it
         self._joints = {a: set(driver.model.arms[a].joints) for a in ARMS}
         self.clearance = ArmClearance(driver.model)
         self._plans: dict[tuple, list[dict[str, float]]] = {}   # see _plan
@@ -360,6 +361,16 @@ class Typewriter:
         r = self._rising.get(arm)
         return arm not in self._lowered and (r is None or self.driver.press_extension(arm) <= r.clear_at + 1e-4)
 
+    def _top_of(self, key: Key) -> float | None:
+        """The height of `key`'s top as the presses found it: its own last press's, else the highest
+        of the keys pressed in its row (keyboards tilt, and keycaps are sculpted, row by row); None
+        where no press has told."""
+        if key.index in self._tops:
+            return self._tops[key.index]
+        row = [z for i, z in self._tops.items()
+               if abs(self.keyboard.keys[i].center[1] - key.center[1]) < 0.5 * self.keyboard.pitch[1]]
+        return max(row) if row else None
+
     def _raise(self, arm: str) -> None:
         """A lowered finger (_lower_waiting) goes back up unpressed, rising as a pressing one does: its arm
         moves or presses elsewhere once it is clear."""
@@ -369,21 +380,27 @@ class Typewriter:
 
     def _lower_waiting(self) -> None:
         """The next stroke's arm, at rest over its key while this stroke's arm moves and presses: its
-        finger goes down to LANDING_M above the key tops meanwhile, so that its own press, once this
-        one's key has registered, has only the last millimetres to go. Presses still follow one
-        another (which finger pressed is known: one at a time); a lowered finger is not clear of the
-        key tops, so its arm moves only once it is raised again (_raise)."""
+        finger goes down to LANDING_M above its key's top meanwhile, so that its own press, once this
+        one's key has registered, has only the last millimetres to go. Only where the key's top has
+        been found by a press (_top_of): a tilted keyboard's rows and sculpted keycaps are not at the
+        one height the key frame has. Presses still follow one another (which finger pressed
+        is known: one at a time); a lowered finger is not clear of the key tops, so its arm moves only
+        once it is raised again (_raise)."""
         if self._upcoming is None:
             return
-        arm, target = self._upcoming
-        if arm in self._lowered or arm in self._rising or self.holding[arm] is not None or \
+        arm, key, target = self._upcoming
+        top = self._top_of(key)
+        if top is None or arm in self._lowered or arm in self._rising or self.holding[arm] is not None or \
                 any(a == arm for a, _ in self._pending) or self.driver.moving(self._joints[arm]) or \
                 np.linalg.norm(self.tips.get(arm, target + 1) - target) >= 5e-4:
             return
-        if np.linalg.norm(self.driver.tip_positions()[arm][:2] - target[:2]) > EARLY_PRESS_RADIUS_M:
+        tip = self.driver.tip_positions()[arm]
+        if np.linalg.norm(tip[:2] - target[:2]) > EARLY_PRESS_RADIUS_M:
             return      # (an arm late on its commands, or blocked: it presses as it would have)
-        self.driver.lower(arm, TYPING_HOVER_M - LANDING_M)
-        self._lowered[arm] = target
+        depth = min(float(tip[2]) - top - LANDING_M, TYPING_HOVER_M - LANDING_M)
+        if depth > 1e-3:
+            self.driver.lower(arm, depth)
+            self._lowered[arm] = target
 
     def _settle(self, arm: str, wait: bool) -> None:
         """Done with `arm`'s rising finger once it is clear (waited for, with `wait`): what the keyboard
@@ -503,6 +520,8 @@ class Typewriter:
         result = press_once(self.driver, stroke.arm, self.act, each_tick=self._send_during_press,
                             wait_clear=False, foreign=frozenset(self._foreign(stroke.arm)))
         self._take(result.events)
+        if result.event is not None and result.event.key_index == stroke.key.index and result.tip is not None:
+            self._tops[stroke.key.index] = float(result.tip[2]) + self.act    # it registers `act` below its top
         if result.event is not None:     # its key's events until it is clear say whether it chattered
             self._rising[stroke.arm] = _Rising(stroke.key, result.clear_at,
                                                [e for e in result.events if e.key_index == stroke.key.index])
@@ -531,7 +550,7 @@ class Typewriter:
         after = strokes[position + 1] if position + 1 < len(strokes) and strokes[position] is stroke else None
         self._upcoming = None
         if after is not None and after.arm == idle and after.shift is None and stroke.shift is None:
-            self._upcoming = (idle, self.hover(after.key, idle))
+            self._upcoming = (idle, after.key, self.hover(after.key, idle))
         idle_goal = None
         shift_first = stroke.shift is not None and self.holding[idle] is None    # a Shift to press first
         if shift_first:
