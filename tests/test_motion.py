@@ -17,6 +17,32 @@ def test_joint_path_respects_speed_and_acceleration_limits():
     assert path.done(path.duration) and not path.done(path.duration / 2)
 
 
+def _saturation(path, names, vmax, amax, dt):
+    """Per tick, the largest joint speed or acceleration as a fraction of its limit."""
+    ts = np.arange(0, path.duration + dt, dt)
+    q = np.array([[path.sample(t)[n] for n in names] for t in ts])
+    v = np.diff(q, axis=0) / dt
+    return np.maximum(np.abs(v[1:]).max(1) / vmax, np.abs(np.diff(v, axis=0) / dt).max(1) / amax)
+
+
+def test_joint_path_is_time_optimal_along_its_curve(monkeypatch):
+    """At most ticks of a JointPath along a bending path some joint is at its speed or its
+    acceleration limit: toppra's time-optimal timing of the path, and never past a limit. The
+    trapezoid along the path parameter that it replaced (still the fallback) leaves joints short of
+    both where the path bends, and takes longer."""
+    import typist.drivers.base as base
+    vmax, amax, dt = 3.06, 20.0, 1 / 240
+    wps = [{"a": 0.3 * np.sin(t), "b": 0.3 * (1 - np.cos(t)), "c": 0.1 * t} for t in np.linspace(0, np.pi / 2, 12)]
+    path = JointPath(wps, vmax, amax, t0=0.0, dt=dt)
+    sat = _saturation(path, "abc", vmax, amax, dt)
+    assert sat.max() <= 1.0 + 1e-6
+    assert np.mean(sat > 0.95) > 0.6, np.mean(sat > 0.95)
+    monkeypatch.setattr(base, "_toppra_speeds", lambda *args: None)
+    trapezoid = JointPath(wps, vmax, amax, t0=0.0, dt=dt)
+    assert np.mean(_saturation(trapezoid, "abc", vmax, amax, dt) > 0.95) < 0.2
+    assert path.duration < 0.97 * trapezoid.duration, (path.duration, trapezoid.duration)
+
+
 def test_targets_outside_joint_limits_or_workspace_are_refused(sim):
     driver, _ = sim(builtin_keyboard("E"), seed=0)
     with pytest.raises(SafetyError, match="outside"):

@@ -11,6 +11,7 @@ force cap. Subclasses only implement the `_hw_*` hooks.
 from __future__ import annotations
 
 import abc
+import logging
 from dataclasses import dataclass
 
 import cv2
@@ -64,6 +65,9 @@ def rest_to_rest(dq: float, vmax: float, amax: float) -> float:
     return vmax / amax + dq / vmax
 
 
+GRID_POINTS = 20            # toppra's grid along a path: its waypoints and this many evenly spaced points
+
+
 class JointPath:
     """A time-parameterised path through joint-space waypoints, within every joint's speed and
     acceleration limits at every control tick.
@@ -71,9 +75,14 @@ class JointPath:
     The waypoints (IK solutions a few mm apart along a fingertip line) are joined by a C1 cubic
     (Catmull-Rom tangents over the path parameter s, each segment as long as its largest joint change),
     so no joint's velocity jumps where two segments meet: straight segments did, at every waypoint
-    (25.7 rad/s^2 against 20 on 1.5% of ticks). Along s runs a trapezoidal speed profile; sampled
-    every `dt` as the driver streams it, the whole path is then slowed (time scaled by k: speeds
-    fall as 1/k, accelerations as 1/k^2) until no joint exceeds either limit."""
+    (25.7 rad/s^2 against 20 on 1.5% of ticks). Along that curve the speed comes from toppra (Pham &
+    Pham 2018: the time-optimal parametrisation of a path under per-joint speed and acceleration
+    limits, at its grid points; constant acceleration along s between them): 3% shorter than the
+    trapezoid along s it replaced, within 0.4% of bang-bang on each path's largest joint change
+    (benchmarks/motion_timing.py). Sampled every `dt` as the driver streams it, the whole path is then
+    slowed (time scaled by k: speeds fall as 1/k, accelerations as 1/k^2) until no joint exceeds
+    either limit between the grid points too. Where toppra finds no parametrisation, a trapezoid
+    along s (the joints' limits with |dq/ds| <= 1) times the path."""
 
     def __init__(self, waypoints: list[dict[str, float]], vmax: float, amax: float, t0: float,
                  dt: float | None = None):
@@ -82,6 +91,7 @@ class JointPath:
         seg = np.max(np.abs(np.diff(q, axis=0)), axis=1) if len(q) > 1 else np.zeros(0)
         self.q = q[np.concatenate([[True], seg > 1e-12])]      # repeated waypoints add nothing
         self.s = np.concatenate([[0.0], np.cumsum(seg[seg > 1e-12])])
+        self.dist = float(self.s[-1])
         self.t0 = t0
         self.tangent = self._tangents()
         self._profile(vmax, amax)
@@ -90,8 +100,9 @@ class JointPath:
             k = max(speed / vmax, float(np.sqrt(accel / amax)))
             if k <= 1.0:
                 break
-            k *= 1.01
-            self._profile(self.vpeak_limit / k, self.amax / k ** 2)
+            k *= 1.002          # (rounding)
+            self._grid_t, self._sd, self._sdd = self._grid_t * k, self._sd / k, self._sdd / k ** 2
+            self.duration = float(self._grid_t[-1])
 
     def _tangents(self) -> np.ndarray:
         q, s = self.q, self.s
@@ -104,25 +115,35 @@ class JointPath:
         return m
 
     def _profile(self, vmax: float, amax: float) -> None:
-        dist = float(self.s[-1])
-        self.vpeak_limit = vmax
-        t_acc = vmax / amax
-        if dist < vmax * t_acc:       # triangle profile: never reaches full speed
-            t_acc = float(np.sqrt(dist / amax))
-            self.vpeak = amax * t_acc
-            self.duration = 2 * t_acc
-        else:
-            self.vpeak = vmax
-            self.duration = 2 * t_acc + (dist - vmax * t_acc) / vmax
-        self.t_acc, self.amax, self.dist = t_acc, amax, dist
+        """The speed along s at grid points (`_sd`), constant acceleration (`_sdd`) between them, and
+        when the path passes each (`_grid_t`)."""
+        sd = None
+        if self.dist > 0:
+            grid = np.unique(np.concatenate([self.s, np.linspace(0.0, self.dist, GRID_POINTS)]))
+            sd = _toppra_speeds(self, grid, vmax, amax)
+        if sd is None:              # (no motion, or none found)
+            grid, sd = self._trapezoid(vmax, amax)
+        ds = np.diff(grid)
+        self._grid, self._sd = grid, sd
+        self._sdd = (sd[1:] ** 2 - sd[:-1] ** 2) / (2 * np.maximum(ds, 1e-15))
+        self._grid_t = np.concatenate([[0.0], np.cumsum(2 * ds / np.maximum(sd[1:] + sd[:-1], 1e-12))])
+        self.duration = float(self._grid_t[-1])
+
+    def _trapezoid(self, vmax: float, amax: float) -> tuple[np.ndarray, np.ndarray]:
+        """Grid and speeds of a trapezoidal (or triangular) speed profile along s."""
+        dist = self.dist
+        if dist <= 0:
+            return np.array([0.0, 0.0]), np.zeros(2)
+        ramp = min(0.5 * vmax * vmax / amax, dist / 2)
+        grid = np.unique([0.0, ramp, dist - ramp, dist])
+        return grid, np.sqrt(np.maximum(0.0, 2 * amax * np.minimum(grid, dist - grid)))
 
     def _s(self, t):
         """Path parameter at time(s) t since the start (vectorised)."""
-        t = np.clip(t, 0.0, self.duration)
-        a, ta, v = self.amax, self.t_acc, self.vpeak
-        rest = self.duration - t
-        return np.where(t < ta, 0.5 * a * t * t,
-                        np.where(t < self.duration - ta, 0.5 * a * ta * ta + v * (t - ta), self.dist - 0.5 * a * rest * rest))
+        t = np.clip(np.asarray(t, float), 0.0, self.duration)
+        i = np.clip(np.searchsorted(self._grid_t, t, side="right") - 1, 0, len(self._grid) - 2)
+        tau = t - self._grid_t[i]
+        return np.minimum(self._grid[i] + self._sd[i] * tau + 0.5 * self._sdd[i] * tau * tau, self.dist)
 
     def _at(self, s) -> np.ndarray:
         s = np.minimum(np.atleast_1d(s), self.dist)
@@ -136,11 +157,12 @@ class JointPath:
     def time_at(self, s) -> np.ndarray:
         """When (s since the start) the path parameter reaches `s`: the inverse of the speed profile."""
         s = np.clip(np.atleast_1d(np.asarray(s, float)), 0.0, self.dist)
-        a, ta, v = self.amax, self.t_acc, self.vpeak
-        ramp = 0.5 * a * ta * ta
-        return np.where(s <= ramp, np.sqrt(2 * s / a),
-                        np.where(s <= self.dist - ramp, ta + (s - ramp) / max(v, 1e-12),
-                                 self.duration - np.sqrt(2 * np.maximum(self.dist - s, 0.0) / a)))
+        i = np.clip(np.searchsorted(self._grid, s, side="right") - 1, 0, len(self._grid) - 2)
+        d, sd, sdd = s - self._grid[i], self._sd[i], self._sdd[i]
+        root = np.sqrt(np.maximum(sd * sd + 2 * sdd * d, 0.0))
+        tau = np.where(np.abs(sdd) > 1e-12, (root - sd) / np.where(np.abs(sdd) > 1e-12, sdd, 1.0),
+                       d / np.maximum(sd, 1e-12))
+        return self._grid_t[i] + tau
 
     def waypoint_times(self, waypoints: list[dict[str, float]]) -> np.ndarray:
         """When (s since the start) the path passes each of `waypoints`, the ones it was built from
@@ -163,6 +185,69 @@ class JointPath:
 
     def done(self, t: float) -> bool:
         return t - self.t0 >= self.duration
+
+
+_TOPPRA: dict = {}       # toppra, its path class for a JointPath's curve, its constraints per (joints, vmax, amax)
+
+
+def _toppra():
+    """toppra and a toppra path class for a JointPath's own C1 cubic (imported on first use)."""
+    if not _TOPPRA:
+        import toppra
+        import toppra.algorithm
+        import toppra.constraint
+        from toppra.interpolator import AbstractGeometricPath
+        logging.getLogger("toppra").setLevel(logging.ERROR)    # a path it cannot time falls back, quietly
+
+        class Curve(AbstractGeometricPath):
+            """The cubic of a JointPath (`path`) and its first and second derivatives along s."""
+
+            def __init__(self, path: JointPath):
+                self.path = path
+
+            def __call__(self, ss, order=0):
+                p = self.path
+                ss = np.atleast_1d(np.asarray(ss, float))
+                i = np.clip(np.searchsorted(p.s, ss, side="right") - 1, 0, len(p.s) - 2)
+                h = (p.s[i + 1] - p.s[i])[:, None]
+                u = (ss[:, None] - p.s[i][:, None]) / h
+                if order == 0:
+                    b = [2 * u**3 - 3 * u**2 + 1, (u**3 - 2 * u**2 + u) * h, -2 * u**3 + 3 * u**2, (u**3 - u**2) * h]
+                elif order == 1:
+                    b = [(6 * u**2 - 6 * u) / h, 3 * u**2 - 4 * u + 1, (-6 * u**2 + 6 * u) / h, 3 * u**2 - 2 * u]
+                else:
+                    b = [(12 * u - 6) / h**2, (6 * u - 4) / h, (-12 * u + 6) / h**2, (6 * u - 2) / h]
+                return b[0] * p.q[i] + b[1] * p.tangent[i] + b[2] * p.q[i + 1] + b[3] * p.tangent[i + 1]
+
+            @property
+            def dof(self):
+                return self.path.q.shape[1]
+
+            @property
+            def path_interval(self):
+                return np.array([0.0, self.path.dist])
+
+        _TOPPRA.update(toppra=toppra, curve=Curve, limits={})
+    return _TOPPRA
+
+
+def _toppra_speeds(path: JointPath, grid: np.ndarray, vmax: float, amax: float) -> np.ndarray | None:
+    """toppra's time-optimal speeds along `path`'s curve at `grid`, from rest to rest; None where it
+    finds none."""
+    tp = _toppra()
+    toppra, n = tp["toppra"], path.q.shape[1]
+    limits = tp["limits"].get((n, vmax, amax))
+    if limits is None:          # (built once: toppra's constructors format their arrays for its log)
+        limits = tp["limits"][(n, vmax, amax)] = [
+            toppra.constraint.JointVelocityConstraint(np.array([[-vmax, vmax]] * n)),
+            toppra.constraint.JointAccelerationConstraint(np.array([[-amax, amax]] * n))]
+    try:
+        sd = toppra.algorithm.TOPPRA(limits, tp["curve"](path), gridpoints=grid).compute_parameterization(0.0, 0.0)[1]
+    except Exception:       # (toppra's solvers raise several kinds)
+        return None
+    if sd is None or not np.all(np.isfinite(sd)) or len(sd) != len(grid):
+        return None
+    return np.maximum(np.asarray(sd, float), 0.0)
 
 
 class JointLimiter:
