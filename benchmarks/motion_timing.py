@@ -28,21 +28,9 @@ PANGRAM = "The quick brown fox jumps over the lazy dog."
 
 def record_paths(keyboard: str, seed: int, randomize: bool, text: str):
     """The joint paths (start pose, waypoints) typing sends on this scene, calibration's excluded."""
-    from typist.calibrate import calibrate
-    from typist.drivers.robot_view import robot_view
-    from typist.drivers.sim import open_sim
-    from typist.editor import Editor
-    from typist.keyboard import builtin_keyboard
-    from typist.policies import get_policy
-    from typist.typewriter import Typewriter
-    kb = builtin_keyboard(keyboard)
-    driver, _ = open_sim(kb, seed, randomize=randomize)
+    from typing_bound import ready_to_type
+    driver, _, writer = ready_to_type(keyboard, seed, randomize)
     try:
-        robot = robot_view(driver)
-        cal = calibrate(robot, kb, get_policy("scripted"), save_camera=False)
-        editor = Editor(kb)
-        editor.feed(cal.events)
-        writer = Typewriter(robot, kb, cal.frame, editor)
         paths, send = [], driver.move_path
 
         def recorded(path, *args, **kwargs):
@@ -60,13 +48,15 @@ def record_paths(keyboard: str, seed: int, randomize: bool, text: str):
 
 @contextlib.contextmanager
 def trapezoid_timing():
-    """JointPath as it timed paths before toppra: its fallback, the trapezoid along s."""
+    """JointPath as it timed paths before toppra (b0e5183): its fallback, the trapezoid along s, slowed
+    with the margin it had then."""
     import typist.drivers.base as base
-    solver, base._toppra_speeds = base._toppra_speeds, lambda *args: None
+    solver, margin = base._toppra_speeds, base.RATE_MARGIN
+    base._toppra_speeds, base.RATE_MARGIN = (lambda *args: None), 1.01
     try:
         yield
     finally:
-        base._toppra_speeds = solver
+        base._toppra_speeds, base.RATE_MARGIN = solver, margin
 
 
 def peaks(q: np.ndarray, dt: float, vmax: float, amax: float) -> tuple[float, float]:

@@ -76,7 +76,9 @@ def bound_seconds(driver, typewriter, strokes) -> float:
     return float(last_down)      # from the start of typing, as typing time is counted
 
 
-def one(keyboard: str, seed: int, randomize: bool, text: str) -> dict:
+def ready_to_type(keyboard: str, seed: int, randomize: bool):
+    """A simulated scene calibrated with the defaults, as `typist type` has it before the text: the
+    driver, the robot's view of it and the typewriter (the computer showing what calibration typed)."""
     from typist.calibrate import calibrate
     from typist.drivers.robot_view import robot_view
     from typist.drivers.sim import open_sim
@@ -91,7 +93,16 @@ def one(keyboard: str, seed: int, randomize: bool, text: str) -> dict:
         cal = calibrate(robot, kb, get_policy("scripted"), save_camera=False)
         editor = Editor(kb)
         editor.feed(cal.events)             # the computer shows what calibration typed, as in `typist type`
-        writer = Typewriter(robot, kb, cal.frame, editor)
+        return driver, robot, Typewriter(robot, kb, cal.frame, editor)
+    except BaseException:
+        driver.close()
+        raise
+
+
+def one(keyboard: str, seed: int, randomize: bool, text: str) -> dict:
+    driver, robot, writer = ready_to_type(keyboard, seed, randomize)
+    editor = writer.editor
+    try:
         # The strokes typing makes, arms and all: calibration's keys erased, then the text.
         strokes = [writer.backspace] * len(editor.chars) + writer.plan(text)
         bound = bound_seconds(robot, writer, strokes)

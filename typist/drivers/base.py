@@ -66,6 +66,7 @@ def rest_to_rest(dq: float, vmax: float, amax: float) -> float:
 
 
 GRID_POINTS = 20            # toppra's grid along a path: its waypoints and this many evenly spaced points
+RATE_MARGIN = 1.002         # a path found past a limit at a tick is slowed this much more than it needs (rounding)
 
 
 class JointPath:
@@ -100,7 +101,7 @@ class JointPath:
             k = max(speed / vmax, float(np.sqrt(accel / amax)))
             if k <= 1.0:
                 break
-            k *= 1.002          # (rounding)
+            k *= RATE_MARGIN
             self._grid_t, self._sd, self._sdd = self._grid_t * k, self._sd / k, self._sdd / k ** 2
             self.duration = float(self._grid_t[-1])
 
