@@ -149,6 +149,34 @@ def test_the_arms_move_while_the_other_presses_and_never_touch(sim, name):
     assert seen["min"] > CLEARANCE_M - 0.002, f"the arms came {seen['min'] * 1000:.1f} mm apart"
 
 
+def test_a_lagging_arm_widens_the_time_slack_and_the_arms_still_never_touch(sim):
+    """An arm that falls behind its commands (the slow-arm fault: a first-order lag of 0.12 s) is seen
+    by its encoders: the time slack the two arms' timed paths are compared with grows by that lag
+    (Typewriter._behind), and the arms' collision shapes keep apart at every tick (PyBullet on the
+    URDF) while the text comes out exact. Without a lagging arm the slack stays at TIME_SLACK_S."""
+    from arm_clearance import ArmClearance
+
+    from typist.drivers.sim_faults import SimFaults, parse_fault
+    from typist.typewriter import Typewriter
+    kb = builtin_keyboard("A")
+    driver, cal, editor = calibrated(sim, kb, seed=2)
+    driver._world.faults = SimFaults(driver._world, [parse_fault("lag:left", kb)], seed=2)
+    writer = Typewriter(driver, kb, cal.frame, editor)
+    clearance, seen = ArmClearance(), {"min": 1.0, "left": 0.0, "right": 0.0}
+
+    def watch(d):
+        q = d.joint_positions()
+        seen["min"] = min(seen["min"], clearance.distance({n: q[n] for n in d.model.arm_joints}))
+        for arm in ("left", "right"):
+            seen[arm] = max(seen[arm], writer._behind(arm))
+
+    driver.add_tick_hook(watch)
+    assert writer.type_text(PANGRAM).exact
+    assert seen["left"] > 0.05, seen
+    assert seen["right"] < 0.03, seen
+    assert seen["min"] > CLEARANCE_M - 0.002, f"the arms came {seen['min'] * 1000:.1f} mm apart"
+
+
 def test_a_press_sets_off_as_its_arm_arrives_and_comes_down_on_its_key(sim, monkeypatch):
     """A press starts in its arm's last millimetres (within EARLY_PRESS_RADIUS_M of where the tip
     comes to rest, by the encoders), so the finger reaches the key tops only once the arm has

@@ -52,8 +52,9 @@ TYPING_HOVER_M = 0.006     # fingertip over the key tops between keys (a press s
 LANDING_M = 0.001           # a press that sets off while its arm still moves (_move_overlapped) has its
                            # fingertip this far above the key tops when the arm comes to rest
 EARLY_PRESS_RADIUS_M = 0.003   # ... and its fingertip (by the encoders) is this near its key's aim point
-TIME_SLACK_S = 0.15         # two arms' waypoints this far apart in time may meet (_keeps_clear): servo lag, a
-                           # slow arm (a first-order lag of 0.12 s), late control ticks
+TIME_SLACK_S = 0.06         # two arms' waypoints this far apart in time may meet (_keeps_clear): late control
+                           # ticks, servo noise; plus how far behind its commands either arm has lately been
+LAG_FORGET = 0.1           # ... that lag forgotten at this many seconds per second (_still_to_pass)
 STUCK_S = 0.5              # a key the robot is not holding that stays down this long is stuck
 
 
@@ -215,6 +216,7 @@ class Typewriter:
         self._distances: dict[tuple, np.ndarray] = {}           # see _keeps_clear
         self._times: dict[int, np.ndarray] = {}                 # id of a plan -> its waypoints' times (_timing)
         self._sent: dict[str, tuple[np.ndarray, float]] = {}    # arm -> its path's times, when it set off
+        self._lag: dict[str, tuple[float, float]] = {}          # arm -> how far behind its path it was (s), when
         self._judged: dict[tuple, bool] = {}                     # see plan
         self.wrong = 0
         self.corrections = 0
@@ -710,11 +712,19 @@ class Typewriter:
             return [{j: round(v, 4) for j, v in here.items()}], np.array([-np.inf]), np.array([np.inf])
         near = int(np.argmin([max(abs(w[j] - here[j]) for j in here) for w in path]))
         times, sent_at = self._sent[arm]
-        by_clock = times - (self.driver.time() - sent_at)
+        now = self.driver.time()
+        by_clock = times - (now - sent_at)
         by_encoders = times - times[near]
+        self._lag[arm] = (max(now - sent_at - float(times[near]), self._behind(arm)), now)
         by_encoders[:near] = -np.inf        # behind it
         early, late = np.minimum(by_clock, by_encoders), np.maximum(by_clock, by_encoders)
         return path, *_spans(early, late)
+
+    def _behind(self, arm: str) -> float:
+        """How far (s) `arm` has lately been behind its commands, by its encoders (a slow or lagging arm:
+        it will be late at the waypoints still to come too), forgotten at LAG_FORGET s a second."""
+        lag, at = self._lag.get(arm, (0.0, 0.0))
+        return max(lag - LAG_FORGET * (self.driver.time() - at), 0.0)
 
     def _timing(self, path: list[dict[str, float]]) -> np.ndarray:
         """When (s after it sets off from rest, where it is now) the arm passes each waypoint of `path`,
@@ -731,7 +741,8 @@ class Typewriter:
     def _keeps_clear(self, arm: str, goal: np.ndarray) -> bool:
         """Whether `arm`, going straight from where it is to `goal` now, keeps its collision shapes
         CLEARANCE_M from the other arm's at every waypoint of both that the two may pass within
-        TIME_SLACK_S of each other (the other's, for what is left of its path), or at all once one
+        TIME_SLACK_S (and the lag either arm has lately shown) of each other (the other's, for what is
+        left of its path), or at all once one
         has stopped (where the fingertips stay FAR_MM apart along the rows, without looking closer).
         Timing the two paths lets an arm set off towards where the other is leaving."""
         o = other(arm)
@@ -755,8 +766,8 @@ class Typewriter:
                 {torso: self.driver.joint_positions()[torso]}, path, their_path)
         times = self._timing(path)
         my_from, my_to = _spans(times, times)
-        meet = (my_from[:, None] - TIME_SLACK_S <= their_to[None, :]) & \
-            (their_from[None, :] - TIME_SLACK_S <= my_to[:, None])
+        slack = TIME_SLACK_S + max(self._behind(a) for a in ARMS)
+        meet = (my_from[:, None] - slack <= their_to[None, :]) & (their_from[None, :] - slack <= my_to[:, None])
         return not meet.any() or float(self._distances[key][meet].min()) >= CLEARANCE_M
 
     def _move_together(self, stroke: Stroke, arm: str, target: np.ndarray, idle: str,
