@@ -60,7 +60,8 @@ def trapezoid_timing():
 
 
 def peaks(q: np.ndarray, dt: float, vmax: float, amax: float) -> tuple[float, float]:
-    """Peak joint speed and acceleration of positions sampled every dt, from rest, as fractions."""
+    """Peak joint speed and acceleration of positions sampled every dt, from rest, as fractions (as
+    JointPath.peak_rates, for toppra's own trajectory)."""
     v = np.vstack([np.zeros((1, q.shape[1])), np.diff(q, axis=0) / dt])
     a = np.diff(v, axis=0) / dt
     return float(np.abs(v).max() / vmax), float(np.abs(a).max() / amax)
@@ -106,14 +107,12 @@ def main() -> None:
         t0 = time.perf_counter()
         ours = JointPath([start] + path, vmax, amax, 0.0, dt)
         solve += time.perf_counter() - t0
-        t = np.arange(0.0, ours.duration + dt, dt)
         with trapezoid_timing():
             before = JointPath([start] + path, vmax, amax, 0.0, dt)
-        t_before = np.arange(0.0, before.duration + dt, dt)
         bound = max(rest_to_rest(d, vmax, amax) for d in q[-1] - q[0])
-        rows.append((ours.duration, t_spline, bound, *peaks(ours._at(ours._s(t)), dt, vmax, amax),
-                     *peaks(q_spline, dt, vmax, amax), before.duration,
-                     *peaks(before._at(before._s(t_before)), dt, vmax, amax)))
+        fractions = lambda rates: (rates[0] / vmax, rates[1] / amax)
+        rows.append((ours.duration, t_spline, bound, *fractions(ours.peak_rates(dt)),
+                     *peaks(q_spline, dt, vmax, amax), before.duration, *fractions(before.peak_rates(dt))))
     r = np.array(rows)
     print(f"{args.keyboard} seed {args.seed}{' randomised' if args.randomize else ''}: {len(r)} paths typing sent "
           f"({'exact' if exact else 'NOT exact'}); sums of their durations:")

@@ -54,7 +54,7 @@ LANDING_M = 0.001           # a press that sets off while its arm still moves (_
 EARLY_PRESS_RADIUS_M = 0.003   # ... and its fingertip (by the encoders) is this near its key's aim point
 TIME_SLACK_S = 0.06         # two arms' waypoints this far apart in time may meet (_keeps_clear): late control
                            # ticks, servo noise; plus how far behind its commands either arm has lately been
-LAG_FORGET = 0.1           # ... that lag forgotten at this many seconds per second (_still_to_pass)
+LAG_FORGET = 0.1           # ... that lag forgotten at this many seconds per second (_behind)
 STUCK_S = 0.5              # a key the robot is not holding that stays down this long is stuck
 
 

@@ -78,9 +78,9 @@ class JointPath:
     so no joint's velocity jumps where two segments meet: straight segments did, at every waypoint
     (25.7 rad/s^2 against 20 on 1.5% of ticks). Along that curve the speed comes from toppra (Pham &
     Pham 2018: the time-optimal parametrisation of a path under per-joint speed and acceleration
-    limits, at its grid points; constant acceleration along s between them): 3% shorter than the
-    trapezoid along s it replaced, within 0.4% of bang-bang on each path's largest joint change
-    (benchmarks/motion_timing.py). Sampled every `dt` as the driver streams it, the whole path is then
+    limits, at its grid points; constant acceleration along s between them): on the 54 paths typing
+    sends on keyboard A seed 0, randomised, 1.053x bang-bang on each path's largest joint change, where
+    the trapezoid along s it replaced takes 1.212x (benchmarks/motion_timing.py). Sampled every `dt` as the driver streams it, the whole path is then
     slowed (time scaled by k: speeds fall as 1/k, accelerations as 1/k^2) until no joint exceeds
     either limit between the grid points too. Where toppra finds no parametrisation, a trapezoid
     along s (the joints' limits with |dq/ds| <= 1) times the path."""
@@ -695,19 +695,20 @@ class Driver(abc.ABC):
         """Extend the arm's press actuator with a force up to the cap (`force_fraction` of it), never
         below the dry-run floor."""
         force = float(np.clip(force_fraction, 0.0, 1.0)) * self.model.press_force
+        self._hw_press(arm, self._stroke_limit(arm), force)
+
+    def _stroke_limit(self, arm: str) -> float:
+        """How far the arm's press actuator may extend: its stroke, no lower than the dry-run floor."""
         stroke = self.model.press_stroke
         if self.floor_z is not None:
             stroke = float(np.clip(self.tip_positions()[arm][2] - self.floor_z, 0.0, stroke))
-        self._hw_press(arm, stroke, force)
+        return stroke
 
     def lower(self, arm: str, extension: float) -> None:
         """Extend the arm's press actuator by `extension` (m) and hold it there: a finger waiting low over
         its key, above the key tops, for its turn to press (a press goes on from there). Never past the
         stroke or the dry-run floor."""
-        stroke = self.model.press_stroke
-        if self.floor_z is not None:
-            stroke = float(np.clip(self.tip_positions()[arm][2] - self.floor_z, 0.0, stroke))
-        self._hw_lower(arm, float(np.clip(extension, 0.0, stroke)))
+        self._hw_lower(arm, float(np.clip(extension, 0.0, self._stroke_limit(arm))))
 
     def hold_press(self, arm: str) -> None:
         """The pressed key is to be held (Shift): no deeper than it needs. The simulated finger's
