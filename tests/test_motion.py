@@ -132,3 +132,65 @@ def test_a_motion_may_begin_outside_the_box_and_come_in_but_never_go_further_out
     lower = np.array([0.16, 0.3, -0.32])
     with pytest.raises(SafetyError, match="outside the workspace"):       # further out than it began
         monitor.check_pose({"left": lower, "right": right}, hands(lower))
+
+
+# Both arms as typing had them on keyboard A (seed 0, randomised scene) after calibration, and after
+# its first 'T': the left shoulder roll then 0.057 rad short of its limit (1.571).
+CALIBRATED = {"torso_y": -0.0489, "l_arm_sh_p1": -0.7468, "l_arm_sh_r": 1.1695, "l_arm_sh_p2": 1.4038,
+              "l_arm_el_y": -0.1019, "l_arm_wr_r": 0.8539, "l_arm_wr_y": 0.4359, "l_arm_wr_p": -1.3056,
+              "r_arm_sh_p1": 0.7605, "r_arm_sh_r": -1.0857, "r_arm_sh_p2": -1.3914, "r_arm_el_y": 0.0919,
+              "r_arm_wr_r": -0.8344, "r_arm_wr_y": -0.4569, "r_arm_wr_p": 1.2682}
+NEAR_A_LIMIT = {"torso_y": -0.0489, "l_arm_sh_p1": -0.7841, "l_arm_sh_r": 1.5141, "l_arm_sh_p2": 1.3965,
+                "l_arm_el_y": -0.4952, "l_arm_wr_r": 0.8458, "l_arm_wr_y": 0.3201, "l_arm_wr_p": -1.2901,
+                "r_arm_sh_p1": 0.6971, "r_arm_sh_r": -0.7965, "r_arm_sh_p2": -1.345, "r_arm_el_y": -0.0662,
+                "r_arm_wr_r": -0.8483, "r_arm_wr_y": -0.4876, "r_arm_wr_p": 1.1737}
+
+
+def _along(driver, path, arm):
+    """The fingertip at every control tick of `path` timed as the driver times it, from where it is."""
+    from typist.drivers.base import JointPath
+    q = driver.joint_positions()
+    m = driver.model
+    timed = JointPath([{n: q[n] for n in path[-1]}] + path, m.velocity_limit, m.acceleration_limit, 0.0,
+                      driver.control_dt)
+    pose = {n: q[n] for n in m.arm_joints}
+    tips = [driver.ik.tip_positions({**pose, **timed.sample(t)})[arm]
+            for t in np.arange(0.0, timed.duration + driver.control_dt, driver.control_dt)]
+    return timed.duration, np.array(tips)
+
+
+def test_typing_moves_the_quick_way_where_the_straight_line_drifts_into_a_joint_limit(sim):
+    """The move from 'T' to 'H' along a straight fingertip line (IK every 4 mm from the last solution)
+    runs the shoulder roll into its limit and the wrist turns fast for it: twice its largest joint
+    change's time. Typing's path (Typewriter._plan) takes a straight line in joint space to the pose
+    solved from where typing started instead, within 10% of that joint's time, its fingertip never
+    more than a millimetre below the straight line nor 5 mm beside it; and a joint line whose tip
+    would sag further is refused."""
+    from typist.drivers.base import rest_to_rest
+    from typist.keyframe import KeyFrame
+    from typist.motion import joint_line, plan_tips
+    from typist.typewriter import Typewriter
+    kb = builtin_keyboard("A")
+    driver, _ = sim(kb, seed=0)
+    driver.jump_to(CALIBRATED)
+    writer = Typewriter(driver, kb, KeyFrame(0.0, 0.0, 0.0, -0.153))   # typing starts from here
+    driver.jump_to(NEAR_A_LIMIT)
+    start = driver.tip_positions()["left"]
+    goal = start + np.array([-0.0184, -0.0243, 0.0])
+    writer.tips = dict(driver.tip_positions())
+    m = driver.model
+    straight, _ = _along(driver, plan_tips(driver, {"left": goal}, lock_torso=True), "left")
+    path = writer._plan("left", goal)
+    took, tips = _along(driver, path, "left")
+    change = max(abs(path[-1][n] - NEAR_A_LIMIT[n]) for n in path[-1])
+    shortest = rest_to_rest(change, m.velocity_limit, m.acceleration_limit)
+    assert straight > 1.8 * shortest, (straight, shortest)      # the drift this is about
+    assert took < 1.1 * shortest, (took, shortest)
+    line = start + np.linspace(0, 1, len(tips))[:, None] * (goal - start)
+    assert tips[:, 2].min() > start[2] - 0.0011
+    assert np.linalg.norm(tips[:, :2] - line[:, :2], axis=1).max() < 0.006     # (ticks vs. fractions of the way)
+    assert np.linalg.norm(tips[-1] - goal) < 5e-4
+    # The same line claimed to end 5 mm higher than its pose puts the tip: the tip sags under it.
+    pose = {**NEAR_A_LIMIT, **path[-1]}
+    assert joint_line(driver, "left", pose, goal + np.array([0.0, 0.0, 0.005])) is None
+    assert joint_line(driver, "left", pose, goal) is not None

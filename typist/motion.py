@@ -21,6 +21,9 @@ MIN_PRESS_EXTENSION_M = 0.5 * HOVER_M   # a finger extended less than this canno
 CLEAR_M = 0.004          # the finger counts as retracted once its tip is this far above the key tops
 PRESS_TIMEOUT_S = 0.6
 WAYPOINT_SPACING_M = 0.004   # IK waypoints along a straight fingertip path
+JOINT_STEP_RAD = 0.03        # waypoints of a joint-space line are at most this far apart in any joint
+LINE_SAG_M = 0.001           # a joint-space line's fingertip may pass this far below the straight one ...
+LINE_OFF_M = 0.005           # ... and this far beside it (on the way; both ends are on it)
 STALL_WINDOW_S = 0.03        # a press that extends less than STALL_TRAVEL_M in this long has stalled
 STALL_TRAVEL_M = 1e-4
 
@@ -66,6 +69,30 @@ def plan_tips(driver: Driver, targets: dict[str, np.ndarray], lock_torso: bool =
         q_prev = sol.q
         path.append({j: sol.q[j] for j in movers})
     return path
+
+
+def joint_line(driver: Driver, arm: str, goal_q: dict[str, float], goal_tip: np.ndarray,
+               at_least: int = 1) -> list[dict[str, float]] | None:
+    """Joint waypoints from where `arm` is to `goal_q` (its fingertip at `goal_tip`) along a straight
+    line in joint space: the quickest path at the joints' own limits (its largest joint change, rest
+    to rest). None where the fingertip on the way would pass more than LINE_SAG_M below the straight
+    fingertip line between the ends (into the keys) or LINE_OFF_M beside it, checked at every
+    waypoint and halfway between them. `at_least` waypoints (the straight line's own count keeps the
+    arms' clearance checks as dense)."""
+    q = driver.joint_positions()
+    names = list(driver.model.arms[arm].joints)
+    a = np.array([q[n] for n in names])
+    b = np.array([goal_q[n] for n in names])
+    n = max(at_least, int(np.ceil(np.max(np.abs(b - a)) / JOINT_STEP_RAD)), 1)
+    start_tip = driver.ik.tip_positions(q)[arm]
+    pose = dict(q)
+    for f in np.linspace(0.0, 1.0, 2 * n + 1)[1:-1]:
+        pose.update(zip(names, a + f * (b - a)))
+        tip = driver.ik.tip_positions(pose)[arm]
+        line = start_tip + f * (goal_tip - start_tip)
+        if tip[2] < line[2] - LINE_SAG_M or np.linalg.norm(tip[:2] - line[:2]) > LINE_OFF_M:
+            return None
+    return [dict(zip(names, map(float, a + f * (b - a)))) for f in np.linspace(0.0, 1.0, n + 1)[1:]]
 
 
 def move_tips(driver: Driver, targets: dict[str, np.ndarray], lock_torso: bool = False,

@@ -29,7 +29,7 @@ from .editor import Editor
 from .keyboard import Key, Keyboard, reference_keys
 from .keyframe import KeyFrame
 from .kinematics import IKError
-from .motion import CLEAR_M, WAYPOINT_SPACING_M, move_tips, other, plan_tips, press_once, wait_retracted
+from .motion import CLEAR_M, WAYPOINT_SPACING_M, joint_line, move_tips, other, plan_tips, press_once, wait_retracted
 from .perception.keyboard_detector import DetectionError
 from .robot_model import ARMS
 
@@ -210,6 +210,8 @@ class Typewriter:
         self._upcoming: tuple[str, Key, np.ndarray] | None = None   # the idle arm's next key, its hover point
         self._tops: dict[int, float] = {}        # key index -> its top's height (base frame) as its last press found it
         self._joints = {a: set(driver.model.arms[a].joints) for a in ARMS}
+        q = driver.joint_positions()       # each key's pose is solved from here (_plan)
+        self._home_pose = {n: q[n] for n in driver.model.arm_joints}
         self.clearance = ArmClearance(driver.model)
         self._plans: dict[tuple, list[dict[str, float]]] = {}   # see _plan
         self._paths: dict[str, list[dict[str, float]]] = {}     # arm -> the path it was last sent on
@@ -643,10 +645,16 @@ class Typewriter:
             pass        # out of reach with the torso held: the next stroke moves it with the torso
 
     def _plan(self, arm: str, goal: np.ndarray) -> list[dict[str, float]]:
-        """The arm's straight fingertip path from where it is to `goal`, the torso held: the joint
-        waypoints it will be sent on, kept while the arm stays where it is. Raises IKError where the
-        path winds (_winds: the IK jumping to another solution or turning a joint to and fro near the
-        edge of the arm's reach with the torso held): the motion with the torso free takes over."""
+        """The arm's path from where it is to `goal`, the torso held: the joint waypoints it will be
+        sent on, kept while the arm stays where it is. The quicker of two: the straight fingertip line
+        (IK every few millimetres from the last solution), and a straight line in joint space to the
+        arm's pose for `goal` as solved from where typing started (_home_pose), where its fingertip
+        keeps to the straight one (motion.joint_line). The first follows the IK's branch from pose to
+        pose and can drift into a joint's limit (the others then turning fast to make up for it: a
+        25 mm move timed at twice its largest joint change); the second comes back to one pose per
+        key. Raises IKError where neither will do (the straight line winds: the IK jumping to another
+        solution or turning a joint to and fro near the edge of the reach with the torso held): the
+        motion with the torso free takes over."""
         q = self.driver.joint_positions()
         joints = [self.driver.model.torso_joint, *self.driver.model.arms[arm].joints]
         key = (arm, *np.round(goal, 5), *(round(q[j], 4) for j in joints))
@@ -657,27 +665,47 @@ class Typewriter:
                 self._times.clear()
             try:
                 path = plan_tips(self.driver, {arm: goal}, lock_torso=True, start_tips=self.tips)
+                took = self._duration(q, path)
             except IKError as e:
-                path = str(e)
+                path, took = str(e), np.inf
             else:
-                if self._winds(q, path):
+                if self._winds(q, path, took):
                     path = f"the {arm} arm's path to {np.round(goal, 3).tolist()} m winds with the torso held"
+                    took = np.inf
+            line = self._joint_line(arm, goal, len(path) if not isinstance(path, str) else 1)
+            if line is not None and self._duration(q, line) < took:
+                path = line
             self._plans[key] = path         # a failure too (its message): it is asked for again every tick
         if isinstance(self._plans[key], str):
             raise IKError(self._plans[key])
         return self._plans[key]
 
-    def _winds(self, start: dict[str, float], path: list[dict[str, float]]) -> bool:
+    def _joint_line(self, arm: str, goal: np.ndarray, at_least: int) -> list[dict[str, float]] | None:
+        q = self.driver.joint_positions()
+        seed = {n: (self._home_pose[n] if n in self._joints[arm] else q[n]) for n in self.driver.model.arm_joints}
+        try:
+            pose = self.driver.ik.solve_or_raise({arm: goal}, seed, lock_torso=True).q
+        except IKError:
+            return None
+        return joint_line(self.driver, arm, pose, goal, at_least)
+
+    def _duration(self, start: dict[str, float], path: list[dict[str, float]]) -> float:
+        """The path's time from rest to rest at the joints' limits, from `start`."""
+        model = self.driver.model
+        names = list(path[-1])
+        return JointPath([{n: start[n] for n in names}] + path, model.velocity_limit, model.acceleration_limit,
+                         0.0, self.driver.control_dt).duration
+
+    def _winds(self, start: dict[str, float], path: list[dict[str, float]], took: float | None = None) -> bool:
         """Whether a joint path takes more than WINDING times as long as its largest joint change
         alone would at the joints' limits (rest to rest): where a straight fingertip line makes the IK
         jump or turn a joint back and forth. Typing's moves take within 1-15% of that time."""
         model = self.driver.model
         names = list(path[-1])
-        timed = JointPath([{n: start[n] for n in names}] + path, model.velocity_limit, model.acceleration_limit,
-                          0.0, self.driver.control_dt)
         change = max(abs(path[-1][n] - start[n]) for n in names)
         shortest = rest_to_rest(change, model.velocity_limit, model.acceleration_limit)
-        return timed.duration > WINDING * shortest + 0.05
+        took = self._duration(start, path) if took is None else took
+        return took > WINDING * shortest + 0.05
 
     def _smooth_between(self, arm: str, first: Key, then: Key) -> bool:
         """Whether `arm`, the torso held, goes from over `first` to over `then` without winding."""
