@@ -20,8 +20,11 @@ which key) from the same key frame, the same IK and the same limits:
 - an arm's move between its consecutive keys, and to its first key from where it starts: from rest to
   rest, no faster than its largest joint change allows at the joints' speed and acceleration limits
   (bang-bang on that joint; the IK's solutions for the hover points, torso held);
+- a capital's Shift: the other arm's press of it, a key-down before the key's, held until the key is
+  down (through a run of capitals on one Shift) and only then let go (the same press's way up);
 - key-downs in the text's order, one at a time; otherwise the arms are independent: the torso they
-  share, Shift, the hands' spacing and settling are left out, and each can only add time.
+  share, the hands' spacing and settling are left out, and each can only add time. (Copies of this
+  script before Shift was added, in December 2026, leave it out: their bounds are lower.)
 The bound is the longest path through those constraints. Prints a row per scene and the means.
 """
 from __future__ import annotations
@@ -44,7 +47,7 @@ PANGRAM = "The quick brown fox jumps over the lazy dog."
 
 def bound_seconds(driver, typewriter, strokes) -> float:
     from typist.drivers.base import rest_to_rest
-    from typist.motion import CLEAR_M
+    from typist.motion import CLEAR_M, other
     from typist.typewriter import LANDING_M, TYPING_HOVER_M
     model = driver.model
     act = typewriter.act
@@ -66,13 +69,26 @@ def bound_seconds(driver, typewriter, strokes) -> float:
     # are, at rest, the fingers up at their hover height
     free_at = {arm: (0.0, press_down, np.array([q0[j] for j in model.arms[arm].joints])) for arm in model.arms}
     last_down = -np.inf
-    for s in strokes:
-        here = pose(s.arm, s.key)
-        clear, descent, before = free_at[s.arm]
+    held = None                 # (arm, Shift key index) held down since an earlier stroke
+
+    def key_down(arm, key):
+        nonlocal last_down
+        here = pose(arm, key)
+        clear, descent, before = free_at[arm]
         move = max(rest_to_rest(d, model.velocity_limit, model.acceleration_limit) for d in here - before)
-        down = max(clear + move + landing, clear + descent, last_down + 1e-3)
-        free_at[s.arm] = (down + press_up, again, here)
-        last_down = down
+        last_down = max(clear + move + landing, clear + descent, last_down + 1e-3)
+        free_at[arm] = (last_down + press_up, again, here)
+
+    for s in strokes:
+        if s.shift is not None and held != (other(s.arm), s.shift.index):
+            key_down(other(s.arm), s.shift)      # Shift first, with the other arm
+            held = (other(s.arm), s.shift.index)
+        elif s.shift is None:
+            held = None
+        key_down(s.arm, s.key)
+        if held is not None:                     # Shift lets go once the key is down, not before
+            shift_arm = held[0]
+            free_at[shift_arm] = (last_down + press_up, again, free_at[shift_arm][2])
     return float(last_down)      # from the start of typing, as typing time is counted
 
 
@@ -178,6 +194,11 @@ def main() -> None:
               f"{r['ratio']:.2f}x the bound; peaks {r['peak_joint_speed']:.2f} / {r['peak_joint_accel']:.2f}{was}")
     if before:
         print(f"before ({args.baseline}): {summary(before)}")
+        # The scenes and strokes are the same, so the bound is too, but an older script may time it
+        # with less (see bound_seconds): both against today's.
+        ratios = [b["seconds"] / r["bound_seconds"] for b, r in zip(before, rows)]
+        print(f"before ({args.baseline}) against this bound: {np.mean(ratios):.2f}x its time "
+              f"({min(ratios):.2f}-{max(ratios):.2f})")
     print(f"{'now' if before else 'mean'}: {summary(rows)}; {time.perf_counter() - start:.0f} s with {args.jobs} jobs")
     if args.out:
         with open(args.out, "w") as f:
