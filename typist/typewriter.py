@@ -377,10 +377,13 @@ class Typewriter:
 
     def _raise(self, arm: str) -> None:
         """A lowered finger (_lower_waiting) goes back up unpressed, rising as a pressing one does: its arm
-        moves or presses elsewhere once it is clear."""
+        moves or presses elsewhere once it is clear. (A key its last press is still rising from in the
+        books keeps its record, clear by the stricter of the two extensions.)"""
         if self._lowered.pop(arm, None) is not None:
             self.driver.release(arm)
-            self._rising[arm] = _Rising(None, TYPING_HOVER_M - CLEAR_M, [])
+            clear_at, was = TYPING_HOVER_M - CLEAR_M, self._rising.get(arm)
+            self._rising[arm] = _Rising(None, clear_at, []) if was is None else \
+                replace(was, clear_at=min(was.clear_at, clear_at))
 
     def _lower_waiting(self) -> None:
         """The next stroke's arm, at rest over its key while this stroke's arm moves and presses: its
@@ -389,15 +392,18 @@ class Typewriter:
         been found by a press (_top_of): a tilted keyboard's rows and sculpted keycaps are not at the
         one height the key frame has. Presses still follow one another (which finger pressed
         is known: one at a time); a lowered finger is not clear of the key tops, so its arm moves only
-        once it is raised again (_raise)."""
+        once it is raised again (_raise). It may go down in its arm's last millimetres, as a press does
+        (_arrive_for_press), and once its last press's finger is clear (that press stays in the books
+        until the arm presses again: its key's bounces are not the other finger's)."""
         if self._upcoming is None:
             return
         arm, key, target = self._upcoming
         top = self._top_of(key)
-        if top is None or arm in self._lowered or arm in self._rising or self.holding[arm] is not None or \
-                any(a == arm for a, _ in self._pending) or self.driver.moving(self._joints[arm]) or \
+        if top is None or arm in self._lowered or not self._is_clear(arm) or self.holding[arm] is not None or \
+                any(a == arm for a, _ in self._pending) or \
+                self.driver.motion_left(self._joints[arm]) > self._press_lead() + 1e-9 or \
                 np.linalg.norm(self.tips.get(arm, target + 1) - target) >= 5e-4:
-            return
+            return      # (a finger on its way to the key sets off as a press would: its arm's last millimetres)
         tip = self.driver.tip_positions()[arm]
         if np.linalg.norm(tip[:2] - target[:2]) > EARLY_PRESS_RADIUS_M:
             return      # (an arm late on its commands, or blocked: it presses as it would have)
@@ -417,8 +423,13 @@ class Typewriter:
             return
         if wait:
             self._take(wait_retracted(self.driver, arm, r.clear_at, self._send_during_press))
+        self._retire(arm)
+
+    def _retire(self, arm: str) -> None:
+        """Close the books on `arm`'s last press (between presses: what the keyboard reported meanwhile
+        is taken), its key's events telling whether that switch chattered."""
         self._take(self.driver.keystrokes())
-        del self._rising[arm]
+        r = self._rising.pop(arm)
         if r.key is not None:
             self._check_chatter(r.key, r.events)
 
@@ -519,6 +530,8 @@ class Typewriter:
         lowered = self._lowered.get(stroke.arm)
         if lowered is not None and np.linalg.norm(lowered - self.hover(stroke.key, stroke.arm)) < 5e-4:
             del self._lowered[stroke.arm]
+            if stroke.arm in self._rising:       # (lowered only once that finger was clear)
+                self._retire(stroke.arm)
         else:
             self._settle(stroke.arm, wait=True)
         result = press_once(self.driver, stroke.arm, self.act, each_tick=self._send_during_press,
