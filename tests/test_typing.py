@@ -183,13 +183,15 @@ def test_a_press_sets_off_as_its_arm_arrives_and_comes_down_on_its_key(sim, monk
     stopped: no sideways travel at or below the key tops' height. Without the early start no press
     would begin while its arm still moves. An arm waiting over its key for the other's press has its
     finger lowered meanwhile, to LANDING_M above where presses found the key tops (its press then
-    takes only the last millimetres), and never moves with it lowered."""
+    takes only the last millimetres), starting in that arm's own last millimetres as a press would,
+    and never moves with it lowered."""
     from typist.robot_model import ARMS
     from typist.typewriter import EARLY_PRESS_RADIUS_M, TYPING_HOVER_M
     kb = builtin_keyboard("A")
     driver, cal, editor = calibrated(sim, kb, seed=2)
     ticks, presses = [], []     # per tick: fingertips (encoders, press included), extensions; presses sent
     acts = []                   # (what, arm) for each lowering, press, release and path sent
+    lowerings = []              # for each lowering, whether its arm was still moving
     press, move_path, lower, release = driver.press, driver.move_path, driver.lower, driver.release
 
     def logged_press(arm, *args, **kwargs):
@@ -206,6 +208,7 @@ def test_a_press_sets_off_as_its_arm_arrives_and_comes_down_on_its_key(sim, monk
 
     def logged_lower(arm, *args):
         acts.append(("lower", arm))
+        lowerings.append(driver.moving(set(driver.model.arms[arm].joints)))
         return lower(arm, *args)
 
     def logged_release(arm):
@@ -244,6 +247,8 @@ def test_a_press_sets_off_as_its_arm_arrives_and_comes_down_on_its_key(sim, monk
     after_lowering = [next((what for what, a in acts[i + 1:] if a == arm), None)
                       for i, (what, arm) in enumerate(acts) if what == "lower"]
     assert "move" not in after_lowering, "an arm set off with its finger lowered"
+    # (7 of 9 here; none before a finger could come down in its arm's last millimetres)
+    assert sum(lowerings) >= 3, f"{sum(lowerings)} of {len(lowerings)} lowerings in the arm's last millimetres"
 
 
 def test_shift_goes_down_while_the_keys_arm_is_still_on_its_way(sim, monkeypatch):
