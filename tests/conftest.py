@@ -1,4 +1,11 @@
+import os
+
 import pytest
+
+# The suite runs as two workers on two cores (`pytest -n 2`): one math thread each. Torch's default, a
+# thread per core in each worker, has the workers' threads fight over the cores (tests/test_agents.py:
+# 58 s with it, 41 s without, on 2 cores). Set before any test module imports torch.
+os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 from typist.drivers.sim import open_sim
 
