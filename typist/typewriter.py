@@ -678,16 +678,19 @@ class Typewriter:
                 self._times.clear()
             try:
                 path = plan_tips(self.driver, {arm: goal}, lock_torso=True, start_tips=self.tips)
-                took = self._duration(q, path)
+                timed = self._timed(q, path)
             except IKError as e:
-                path, took = str(e), np.inf
+                path, timed = str(e), None
             else:
-                if self._winds(q, path, took):
-                    path = f"the {arm} arm's path to {np.round(goal, 3).tolist()} m winds with the torso held"
-                    took = np.inf
-            line = self._joint_line(arm, goal, len(path) if not isinstance(path, str) else 1)
-            if line is not None and self._duration(q, line) < took:
-                path = line
+                if self._winds(q, path, timed.duration):
+                    path, timed = f"the {arm} arm's path to {np.round(goal, 3).tolist()} m winds with the torso held", None
+            line = self._joint_line(arm, goal, len(path) if timed is not None else 1)
+            if line is not None:
+                line_timed = self._timed(q, line)
+                if timed is None or line_timed.duration < timed.duration:
+                    path, timed = line, line_timed
+            if timed is not None and self.driver.speed_scale == 1.0:
+                self._times[id(path)] = timed.waypoint_times(path)     # as _timing would time it (from here)
             self._plans[key] = path         # a failure too (its message): it is asked for again every tick
         if isinstance(self._plans[key], str):
             raise IKError(self._plans[key])
@@ -702,12 +705,11 @@ class Typewriter:
             return None
         return joint_line(self.driver, arm, pose, goal, at_least)
 
-    def _duration(self, start: dict[str, float], path: list[dict[str, float]]) -> float:
-        """The path's time from rest to rest at the joints' limits, from `start`."""
+    def _timed(self, start: dict[str, float], path: list[dict[str, float]], scale: float = 1.0) -> JointPath:
+        """The path from `start` (at rest) timed as the driver times it, at `scale` of the joints' limits."""
         model = self.driver.model
-        names = list(path[-1])
-        return JointPath([{n: start[n] for n in names}] + path, model.velocity_limit, model.acceleration_limit,
-                         0.0, self.driver.control_dt).duration
+        return JointPath([{n: start[n] for n in path[-1]}] + path, model.velocity_limit * scale,
+                         model.acceleration_limit * scale, 0.0, self.driver.control_dt)
 
     def _winds(self, start: dict[str, float], path: list[dict[str, float]], took: float | None = None) -> bool:
         """Whether a joint path takes more than WINDING times as long as its largest joint change
@@ -717,7 +719,7 @@ class Typewriter:
         names = list(path[-1])
         change = max(abs(path[-1][n] - start[n]) for n in names)
         shortest = rest_to_rest(change, model.velocity_limit, model.acceleration_limit)
-        took = self._duration(start, path) if took is None else took
+        took = self._timed(start, path).duration if took is None else took
         return took > WINDING * shortest + 0.05
 
     def _smooth_between(self, arm: str, first: Key, then: Key) -> bool:
@@ -771,12 +773,8 @@ class Typewriter:
         """When (s after it sets off from rest, where it is now) the arm passes each waypoint of `path`,
         timed as the driver will time it."""
         if id(path) not in self._times:
-            model, scale = self.driver.model, self.driver.speed_scale
-            q = self.driver.joint_positions()
-            start = {n: q[n] for n in path[-1]}
-            timed = JointPath([start] + path, model.velocity_limit * scale, model.acceleration_limit * scale,
-                              0.0, self.driver.control_dt)
-            self._times[id(path)] = timed.waypoint_times(path)
+            self._times[id(path)] = self._timed(self.driver.joint_positions(), path,
+                                                self.driver.speed_scale).waypoint_times(path)
         return self._times[id(path)]
 
     def _keeps_clear(self, arm: str, goal: np.ndarray) -> bool:
