@@ -139,6 +139,42 @@ def test_same_seed_same_episode():
         b.close()
 
 
+def test_a_batched_vector_env_sees_and_scores_what_its_environments_alone_do():
+    """Two environments in one process, observed as one batch through the detector and the CAE, give
+    each step the states, rewards and ends the same two stepped alone give, and reset on the step after
+    an end (gymnasium's next-step autoreset)."""
+    from typist.learning.batched_env import BatchedReferenceKeys
+    batched = BatchedReferenceKeys(2, keyboards=["E", "A"])
+    alone = [ReferenceKeysEnv(keyboards=["E", "A"]) for _ in range(2)]
+    try:
+        obs, infos = batched.reset(seed=21)
+        assert obs.shape == (2, 40, 68) and batched.observation_space.shape == (2, 40, 68)
+        for i, env in enumerate(alone):
+            o, info = env.reset(seed=21 + i)
+            assert np.allclose(obs[i], o, atol=1e-5) and infos["keyboard"][i] == info["keyboard"]
+        assert not np.allclose(obs[0], obs[1], atol=1e-3)     # two different scenes
+        policies = [TrueKeyPolicy(env) for env in batched.envs]
+        ends, resets = 0, 0
+        for _ in range(40):
+            actions = np.stack([policy() for policy in policies])
+            ended = batched._ended.copy()
+            obs, rewards, term, trunc, infos = batched.step(actions)
+            for i, env in enumerate(alone):
+                if ended[i]:
+                    o, _ = env.reset()          # the batched one reset its environment on this step
+                    r, te, tr = 0.0, False, False
+                    resets += 1
+                else:
+                    o, r, te, tr, _ = env.step(actions[i])
+                assert np.allclose(obs[i], o, atol=1e-5) and rewards[i] == r and (term[i], trunc[i]) == (te, tr)
+                ends += te or tr
+        assert ends >= 2 and resets >= 2 and (rewards >= 0).all()
+    finally:
+        batched.close()
+        for env in alone:
+            env.close()
+
+
 def test_the_calibrated_start_is_the_one_typist_calibrate_gives():
     """`start="calibrated"` runs calibration's own aiming (camera self-calibration, table by touch,
     keyboard outline, closed-loop start) on a randomised scene with its unknowns, from the robot's

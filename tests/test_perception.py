@@ -102,6 +102,7 @@ def test_training_smoke_runs_and_round_trips(frames, tmp_path):
     b1, _ = det.predict_batch(frames.frames[:3])
     b2, _ = again.predict_batch(frames.frames[:3])
     assert np.allclose(b1, b2, atol=1e-4)          # batch norm folded on load: same boxes
+    assert again._compiled not in (None, False)    # ... from the compiled graph (oneDNN, packed weights)
     enc, history = train_cae(frames, frames, epochs=1, seed=0, width=8, log=lambda row: None)
     enc.save(tmp_path / "cae.pt", {"command": "test"})
     assert np.allclose(Encoder.load(tmp_path / "cae.pt").encode_batch(frames.frames[:2]),

@@ -24,7 +24,8 @@ from ..robot_model import ARMS, RobotModel
 FRAME_TRIES = 20            # a camera image that is missing, black or frozen is tried again this often ...
 FRAME_RETRY_S = 0.1        # ... this far apart (2 s in all)
 STALE_IMAGE_S = 0.3        # an image whose time stamp has not moved and is this old is a frozen camera's
-BLACK_LEVEL = 12           # an image whose brightest 1% stays below this is black
+BLACK_LEVEL = 12           # an image with under 1% of its values at this or above is black
+                           # (counted, not a percentile: this check runs on every frame)
 
 
 class DriverError(RuntimeError):
@@ -512,7 +513,7 @@ class Driver(abc.ABC):
             elif stamp is not None and self._last_stamp is not None and stamp <= self._last_stamp \
                     and self.time() - stamp > STALE_IMAGE_S:
                 problem = f"the same image again (time stamp {self.time() - stamp:.2f} s old)"
-            elif float(np.percentile(image[::4, ::4], 99)) < BLACK_LEVEL:
+            elif np.count_nonzero(image[::4, ::4] >= BLACK_LEVEL) < 0.01 * image[::4, ::4].size:
                 problem = "a black image"
             else:
                 if stamp is not None:

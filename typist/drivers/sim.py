@@ -473,6 +473,7 @@ class SimDriver(Driver):
         # The head's servos hold their pose too (they were left free, and the head swung with the torso
         # whenever the arms moved: the camera moved under a policy that looks while it moves).
         self._head_idx = {n: w.joint_index[n] for n in self.model.head_joints}
+        self._held_idx = [*self._arm_idx.values(), *self._head_idx.values()]
         self._press_idx = {arm: w.joint_index[self.model.arms[arm].press_joint] for arm in ARMS}
         self._all_idx = {n: i for n, i in w.joint_index.items()
                          if p.getJointInfo(w.robot, i, physicsClientId=c)[2] != p.JOINT_FIXED}
@@ -561,13 +562,13 @@ class SimDriver(Driver):
         at the head pose."""
         w = self._world
         offsets = w.unknowns.offsets
-        for name, idx in self._arm_idx.items():
-            p.resetJointState(w.robot, idx, self._q_arm[name] + offsets.get(name, 0.0), self._qd_cmd[name],
-                              physicsClientId=w.client)
+        # One call for all the joints (one resetJointState each cost as much as a physics step).
+        values = [[self._q_arm[n] + offsets.get(n, 0.0)] for n in self._arm_idx] + \
+                 [[self.head_q[n] + offsets.get(n, 0.0)] for n in self._head_idx]
+        speeds = [[self._qd_cmd[n]] for n in self._arm_idx] + [[0.0]] * len(self._head_idx)
+        p.resetJointStatesMultiDof(w.robot, self._held_idx, values, speeds, physicsClientId=w.client)
+        for name in self._arm_idx:
             self._qd_cmd[name] = 0.0
-        for name, idx in self._head_idx.items():
-            p.resetJointState(w.robot, idx, self.head_q[name] + offsets.get(name, 0.0), 0.0,
-                              physicsClientId=w.client)
 
     def _hw_press(self, arm: str, extension: float, force: float) -> None:
         w = self._world

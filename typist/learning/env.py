@@ -100,6 +100,11 @@ class ReferenceKeysEnv(gym.Env):
         return self._worlds[label]
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        info = self.reset_world(seed=seed, options=options)
+        return self._observe(), info
+
+    def reset_world(self, *, seed: int | None = None, options: dict | None = None) -> dict:
+        """`reset` without the observation (`BatchedReferenceKeys` observes its environments together)."""
         super().reset(seed=seed)
         rng = self.np_random
         labels = list(self.keyboards)
@@ -136,9 +141,8 @@ class ReferenceKeysEnv(gym.Env):
         ref = reference_keys(self.keyboard)
         self._ref = {arm: self._truth.key_centre(k.index) for arm, k in zip(ARMS, ref)}
         start_err = {arm: float(np.linalg.norm(self._tips[arm][:2] - self._ref[arm][:2]) * 1000) for arm in ARMS}
-        return self._observe(), {"keyboard": self.label, "start_error_mm": start_err, "critic_state": self._critic_state(),
-                                 "teacher_state": self._teacher_state(),
-                                 "controller_state": self._controller_state_vector()}
+        return {"keyboard": self.label, "start_error_mm": start_err, "critic_state": self._critic_state(),
+                "teacher_state": self._teacher_state(), "controller_state": self._controller_state_vector()}
 
     def _calibrated_start(self) -> None:
         from ..calibrate import aim_reference_presses
@@ -181,6 +185,11 @@ class ReferenceKeysEnv(gym.Env):
         d.jump_to(self._q)
 
     def step(self, action):
+        reward, terminated, truncated, info = self.step_world(action)
+        return self._observe(), reward, terminated, truncated, info
+
+    def step_world(self, action) -> tuple[float, bool, bool, dict]:
+        """`step` without the observation (`BatchedReferenceKeys` observes its environments together)."""
         if self.driver is None:
             raise RuntimeError("call reset() before step()")
         a = np.clip(np.asarray(action, np.float32).reshape(6), self.action_space.low, self.action_space.high)
@@ -216,7 +225,7 @@ class ReferenceKeysEnv(gym.Env):
         reward = eq8(dist_cm["left"], dist_cm["right"])
         terminated = all(self._done.values())
         truncated = not terminated and self._steps >= self.max_steps
-        return self._observe(), reward, terminated, truncated, self._info()
+        return reward, terminated, truncated, self._info()
 
     def _info(self) -> dict:
         success = self._pressed == {"left": "a", "right": "l"} and sorted(self._keys) == ["a", "l"]

@@ -60,8 +60,22 @@ def observe(driver, kind: str, detector=None, encoder=None) -> np.ndarray:
         return small.astype(np.float32) / 255.0
     if kind != "hddpg":
         raise ValueError(f"observation must be one of {', '.join(OBSERVATIONS)}, not '{kind}'")
-    boxes = detector(frame).all()
-    return apply_roi(encoder(frame), boxes, frame.shape[:2]).astype(np.float32)
+    return hddpg_states(frame[None], detector, encoder)[0]
+
+
+def observe_batch(drivers, kind: str, detector=None, encoder=None) -> np.ndarray:
+    """`observe` for several drivers at once: the detector and the CAE each take all their "hddpg"
+    frames in one batch (the same states as one at a time, to float precision; cheaper per frame)."""
+    if kind != "hddpg":
+        return np.stack([observe(d, kind, detector, encoder) for d in drivers])
+    return hddpg_states(np.stack([learning_frame(d) for d in drivers]), detector, encoder)
+
+
+def hddpg_states(frames: np.ndarray, detector, encoder) -> np.ndarray:
+    """N learning frames -> N "hddpg" states: each CAE code times its frame's ROI mask."""
+    codes = encoder.encode_batch(frames)
+    return np.stack([apply_roi(code, boxes.all(), frames.shape[1:3]).astype(np.float32)
+                     for code, boxes in zip(codes, detector.detect_batch(frames))])
 
 
 def fovea_regions(driver, px: tuple[int, int] = FOVEA_PX) -> dict[str, tuple[int, int, int, int]]:

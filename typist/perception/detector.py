@@ -8,6 +8,7 @@ class is its detection.
 """
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -43,9 +44,23 @@ class GridDetector(nn.Module):
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         """Bx3xHxW in [0, 1] -> B x classes x 5 x gh x gw (objectness logit, dx, dy, log w, log h)."""
-        out = self.head(self.backbone(x - 0.5))
-        b, _, gh, gw = out.shape
-        return out.view(b, len(CLASSES), 5, gh, gw)
+        return as_grid(self.head(self.backbone(x - 0.5)))
+
+
+def as_grid(out: torch.Tensor) -> torch.Tensor:
+    """The head's B x (classes * 5) x gh x gw output as B x classes x 5 x gh x gw."""
+    b, _, gh, gw = out.shape
+    return out.view(b, len(CLASSES), 5, gh, gw)
+
+
+class _Ungridded(nn.Module):
+    """A GridDetector's forward before `as_grid` (what gets compiled: the convolutions alone)."""
+    def __init__(self, net: GridDetector):
+        super().__init__()
+        self.net = net
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.net.head(self.net.backbone(x - 0.5))
 
 
 def to_tensor(frames: np.ndarray) -> torch.Tensor:
@@ -106,9 +121,39 @@ class Boxes:
         return [b for b in (self.keyboard, self.left_hand, self.right_hand) if b is not None]
 
 
+def compiled_for_cpu(net: GridDetector) -> nn.Module | None:
+    """The folded network's layers as a frozen TorchScript graph: oneDNN convolutions with their weights
+    packed once and each ReLU fused into its convolution (eager PyTorch repacks the weights at every
+    call): about twice as fast at one frame a call on one core (benchmarks/env_speed.py). None where
+    TorchScript is gone (it is deprecated) or its outputs differ from eager ones beyond float precision."""
+    probe = torch.rand(2, 3, FRAME_SIZE[1], FRAME_SIZE[0], generator=torch.Generator().manual_seed(0))
+    eager = _Ungridded(net).eval()
+    try:
+        with warnings.catch_warnings(), torch.inference_mode():
+            warnings.simplefilter("ignore")
+            graph = torch.jit.optimize_for_inference(torch.jit.freeze(torch.jit.trace(eager, probe[:1])))
+            if not torch.allclose(graph(probe), eager(probe), atol=1e-4):
+                return None
+    except Exception:       # noqa: BLE001 - any failure of the optional fast path leaves eager in use
+        return None
+    return graph
+
+
 class Detector(SavedNet):
     """A trained GridDetector for frames of FRAME_SIZE."""
     kind, net_class, default_file, how_to_get = KIND, GridDetector, "detector.pt", HOW_TO_GET
+    _compiled: nn.Module | bool | None = None   # None: not built yet; False: eager (no compiled graph)
+
+    def __getstate__(self) -> dict:     # (a TorchScript graph does not pickle: rebuilt where unpickled)
+        return {k: v for k, v in self.__dict__.items() if k != "_compiled"}
+
+    def _raw(self, x: torch.Tensor) -> torch.Tensor:
+        """GridDetector.forward, through the compiled graph where the network is folded for inference."""
+        if not getattr(self.net, "inference_only", False):
+            return self.net(x)
+        if self._compiled is None:
+            self._compiled = compiled_for_cpu(self.net) or False
+        return as_grid(self._compiled(x)) if self._compiled is not False else self.net(x)
 
     @staticmethod
     def for_inference(net: GridDetector) -> GridDetector:
@@ -134,14 +179,18 @@ class Detector(SavedNet):
         if frames.shape[1:3] != (FRAME_SIZE[1], FRAME_SIZE[0]):
             raise ValueError(f"the detector takes {FRAME_SIZE[0]}x{FRAME_SIZE[1]} frames, got "
                              f"{frames.shape[2]}x{frames.shape[1]}")
-        boxes, prob = decode(self.net(to_tensor(frames)))
+        boxes, prob = decode(self._raw(to_tensor(frames)))
         return boxes.numpy(), prob.numpy()
 
+    def detect_batch(self, frames: np.ndarray) -> list[Boxes]:
+        """N frames -> each frame's detections, in its pixels."""
+        boxes, prob = self.predict_batch(frames)
+        scale = np.array([frames.shape[2], frames.shape[1]] * 2)
+        return [Boxes(*(b[i] * scale if p[i] > PRESENT_THRESHOLD else None for i in range(len(CLASSES))))
+                for b, p in zip(boxes, prob)]
+
     def __call__(self, frame: np.ndarray) -> Boxes:
-        boxes, prob = self.predict_batch(frame[None])
-        scale = np.array([frame.shape[1], frame.shape[0]] * 2)
-        out = [boxes[0, i] * scale if prob[0, i] > PRESENT_THRESHOLD else None for i in range(len(CLASSES))]
-        return Boxes(*out)
+        return self.detect_batch(frame[None])[0]
 
 
 def box_iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
