@@ -28,7 +28,16 @@ SIMULATOR_STATE = {"_world", "_truth", "appearance", "unknowns", "camera_error",
 
 
 class Tripwire:
+    """Stands in for the world's truth: any read raises, and is recorded (a read whose error something
+    caught and went on without still shows)."""
+
+    def __init__(self):
+        self.read = []
+
     def __getattr__(self, name):
+        if name == "read":                  # (before __init__ has set it: copy, pickle)
+            raise AttributeError(name)
+        self.read.append(name)
         raise AssertionError(f"the typing path read the ground truth ({name})")
 
 
@@ -88,20 +97,20 @@ def test_a_bumped_keyboard_is_found_again_through_the_robot_view(sim):
 
 @pytest.mark.parametrize("policy", policy_names())
 def test_every_policy_calibrates_with_the_ground_truth_cut_off(sim, policy):
-    """The trained agents see only camera frames: with the truth behind a tripwire they still run (and
-    press exactly as they do with it, same seed)."""
+    """The trained agents see only camera frames: with the truth behind a tripwire they still run, both
+    arms press, and nothing read the truth (not even a read whose error was caught: the tripwire keeps
+    count, so the run is the one it would be with the truth there)."""
     kb = builtin_keyboard("D")
-    runs = []
-    for cut in (False, True):
-        driver, _ = sim(kb, seed=5)
-        world = driver._world
-        saved = world._truth
-        if cut:
-            world._truth = Tripwire()
+    driver, _ = sim(kb, seed=5)
+    world = driver._world
+    saved, world._truth = world._truth, Tripwire()
+    try:
         cal = calibrate(robot_view(driver), kb, get_policy(policy), save_camera=False)
+        read = world._truth.read
+    finally:
         world._truth = saved
-        runs.append((cal.pressed, {a: None if r.tip is None else r.tip.round(6).tolist() for a, r in cal.presses.items()}))
-    assert runs[0] == runs[1]
+    assert read == [] and set(cal.presses) == {"left", "right"}
+    assert all(r.tip is not None for r in cal.presses.values())
 
 
 @pytest.mark.parametrize("module", TYPING_PATH)
