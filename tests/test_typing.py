@@ -317,3 +317,40 @@ def test_keys_too_close_across_the_split_go_to_one_arm(sim):
     for s, was in zip(after, before):
         assert s.arm == was.arm or abs(s.key.center[0] - split_x(kb)) <= kb.pitch[0] or s.char == " "
     assert writer.type_text(text).exact
+
+
+def test_an_arm_whose_way_runs_past_the_other_finger_waiting_lowered_does_not_wait_forever(sim, monkeypatch):
+    """The other arm at rest over its next key, its finger lowered there to wait for this press, and
+    this arm's way to its key running past that hand: neither will make way, so both move together
+    (_PathsCross) at once, not after waiting for ever (E seed 61 randomised hung there on "pay $"). And
+    an arm that waits for its way for WAIT_FOR_WAY_S, whatever holds it, moves with the other too."""
+    from typist.typewriter import TYPING_HOVER_M, WAIT_FOR_WAY_S, Typewriter, _PathsCross
+    kb = builtin_keyboard("E")
+    driver, cal, editor = calibrated(sim, kb, seed=61)
+    tw = Typewriter(driver, kb, cal.frame, editor)
+    space, key = kb.find("space"), kb.find("n")
+    left_goal, right_goal = tw.hover(space, "left"), tw.hover(key, "right")
+    tw._move({"left": left_goal, "right": tw.hover(kb.find("p"), "right")})
+    tw._tops[space.index] = float(left_goal[2]) - TYPING_HOVER_M          # as if a press had found it
+    tw._upcoming = ("left", space, left_goal)
+    tw._lower_waiting()
+    assert "left" in tw._lowered
+    monkeypatch.setattr(tw, "_keeps_clear", lambda arm, goal: False)    # its way runs past the left hand
+    advance, ticks = driver.advance, []
+
+    def counted(dt):
+        ticks.append(dt)
+        assert len(ticks) < 2000, "the arm waited on for its way"
+        return advance(dt)
+
+    monkeypatch.setattr(driver, "advance", counted)
+    with pytest.raises(_PathsCross):
+        tw._move_overlapped("right", right_goal, "left", None, False)
+    assert len(ticks) <= 1 and tw._pending == []
+    # Whatever else holds it (here: the left finger never clear), it moves on after WAIT_FOR_WAY_S.
+    tw._lowered.clear()
+    monkeypatch.setattr(tw, "_is_clear", lambda arm: arm != "left")
+    start = driver.time()
+    with pytest.raises(_PathsCross):
+        tw._move_overlapped("right", right_goal, "left", None, False)
+    assert WAIT_FOR_WAY_S <= driver.time() - start <= WAIT_FOR_WAY_S + 0.05

@@ -56,6 +56,7 @@ TIME_SLACK_S = 0.06         # two arms' waypoints this far apart in time may mee
                            # ticks, servo noise; plus how far behind its commands either arm has lately been
 LAG_FORGET = 0.1           # ... that lag forgotten at this many seconds per second (_behind)
 STUCK_S = 0.5              # a key the robot is not holding that stays down this long is stuck
+WAIT_FOR_WAY_S = 3.0       # an arm that has waited this long to set off moves with the other (_move_together)
 
 
 def _spans(early: np.ndarray, late: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -605,14 +606,21 @@ class Typewriter:
             pending.append((idle, idle_goal))
         self._pending = [(who, goal) for who, goal in pending if np.linalg.norm(self.tips.get(who, goal + 1) - goal) >= 5e-4]
         lead = self._press_lead()
+        waiting, since = len(self._pending), driver.time()
         while self._pending:
             self._send_pending()
             if not self._pending or (not shift_first and self._pending[0][0] == idle and
                                      driver.motion_left(joints[arm]) <= lead + 1e-9):
                 break
-            if not driver.moving() and all(self._is_clear(a) for a in ARMS):
+            if len(self._pending) < waiting:
+                waiting, since = len(self._pending), driver.time()
+            # Each waits for the other, nothing will make way: both at rest, their fingers clear or one
+            # lowered over its next key (it waits for this press, and this arm's way runs past it).
+            # Or an arm has waited on for whatever reason: the moves together never wait on a way.
+            if (not driver.moving() and all(self._is_clear(a) or a in self._lowered for a in ARMS)) or \
+                    driver.time() - since > WAIT_FOR_WAY_S:
                 self._pending = []
-                raise _PathsCross()          # each waits for the other: nothing will make way
+                raise _PathsCross()
             driver.advance(driver.control_dt)
 
     def _press_lead(self) -> float:
