@@ -354,3 +354,24 @@ def test_an_arm_whose_way_runs_past_the_other_finger_waiting_lowered_does_not_wa
     with pytest.raises(_PathsCross):
         tw._move_overlapped("right", right_goal, "left", None, False)
     assert WAIT_FOR_WAY_S <= driver.time() - start <= WAIT_FOR_WAY_S + 0.05
+
+
+def test_going_home_from_over_the_keys_lifts_the_fingers_before_it_sweeps_them_home(sim):
+    """Home is a joint-space move; from just over the keys it swept the left finger through 'd', 's',
+    'a' and caps lock (laptop-b, seed 19 randomised, after "The quick b": where typing goes home to look
+    for a bumped keyboard again). Fingertips near the table go straight up first: nothing registers."""
+    from typist.motion import LOW_M, go_home
+    from typist.typewriter import Typewriter
+    kb = builtin_keyboard("laptop-b")
+    driver, _ = sim(kb, seed=19, randomize=True)
+    cal = calibrate(driver, kb, get_policy("scripted"), save_camera=False)
+    editor = Editor(kb)
+    editor.feed(cal.events)
+    Typewriter(driver, kb, cal.frame, editor).type_text("The quick b")
+    driver.keystrokes()
+    tips = driver.tip_positions()
+    assert all(tips[arm][2] < driver.table_z + LOW_M for arm in tips)       # typing's hover: low
+    go_home(driver)
+    assert [e.name for e in driver.keystrokes() if e.down] == []
+    home = driver.ik.tip_positions(driver.ik.home().q)
+    assert all(np.linalg.norm(driver.tip_positions()[arm] - home[arm]) < 2e-3 for arm in home)

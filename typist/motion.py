@@ -13,7 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .drivers.base import Driver, DriverError, KeyEvent
+from .drivers.base import Driver, DriverError, KeyEvent, SafetyError
+from .kinematics import IKError
 from .robot_model import ARMS
 
 HOVER_M = 0.010          # fingertip height above the (estimated) key tops while moving
@@ -26,6 +27,8 @@ LINE_SAG_M = 0.001           # a joint-space line's fingertip may pass this far 
 LINE_OFF_M = 0.005           # ... and this far beside it (on the way; both ends are on it)
 STALL_WINDOW_S = 0.03        # a press that extends less than STALL_TRAVEL_M in this long has stalled
 STALL_TRAVEL_M = 1e-4
+LOW_M = 0.05                 # a fingertip this near the table height is low (keyboards are 10-40 mm tall) ...
+LIFT_M = 0.03                # ... and go_home lifts it this far straight up before its joint-space move
 
 
 @dataclass
@@ -182,7 +185,17 @@ def wait_retracted(driver: Driver, arm: str, clear_at: float = 0.0, each_tick=No
 
 
 def go_home(driver: Driver) -> None:
-    """Both arms to the home pose (hands beside the keyboard, out of the camera's way)."""
+    """Both arms to the home pose (hands beside the keyboard, out of the camera's way). A fingertip
+    within LOW_M of the table (over the keys, or on the table) first goes LIFT_M straight up: a move
+    in joint space from just over the keys swept a finger through them (caps lock, 'a', 's' and 'd'
+    typed on the way to looking for a bumped keyboard again)."""
+    tips = driver.tip_positions()
+    low = [arm for arm in ARMS if tips[arm][2] < driver.table_z + LOW_M]
+    if low:
+        try:
+            move_tips_and_wait(driver, {arm: tips[arm] + np.array([0.0, 0.0, LIFT_M]) for arm in low})
+        except (IKError, SafetyError):
+            pass            # out of reach straight up (or of the safe workspace): home as before
     driver.move_joints(driver.ik.home().q)
     driver.wait_motion()
 
