@@ -93,17 +93,21 @@ def batched(observation: str, policy: str, steps: int, n: int, seed: int) -> dic
     envs.reset(seed=seed)
     policies = [TrueKeyPolicy(env) for env in envs.envs]
     low, high = envs.single_action_space.low, envs.single_action_space.high
-    rounds = max(1, steps // n)
+    done, episodes = 0, 0
     start = time.perf_counter()
-    for _ in range(rounds):
+    while done < steps:
+        # Steps that apply an action; a step that resets an ended environment (gymnasium's next-step
+        # autoreset) is timed but not counted, as the single rows time their resets between steps.
+        done += int((~envs.resetting).sum())
         actions = np.stack([p() for p in policies]) if policy == "true-key" else \
             rng.uniform(low, high, (n, 6)).astype(np.float32)
-        envs.step(actions)
+        _, _, term, trunc, _ = envs.step(actions)
+        episodes += int((term | trunc).sum())
     seconds = time.perf_counter() - start
     envs.close()
     return {"observation": observation, "policy": policy, "env": f"batched {n}", "processes": 1,
-            "steps": rounds * n, "seconds": round(seconds, 2), "steps_per_s": round(rounds * n / seconds, 1),
-            "steps_per_s_per_core": round(rounds * n / seconds, 1)}
+            "steps": done, "episodes": episodes, "seconds": round(seconds, 2),
+            "steps_per_s": round(done / seconds, 1), "steps_per_s_per_core": round(done / seconds, 1)}
 
 
 def components(n: int, seed: int) -> dict:

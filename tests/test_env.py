@@ -157,7 +157,7 @@ def test_a_batched_vector_env_sees_and_scores_what_its_environments_alone_do():
         ends, resets = 0, 0
         for _ in range(40):
             actions = np.stack([policy() for policy in policies])
-            ended = batched._ended.copy()
+            ended = batched.resetting
             obs, rewards, term, trunc, infos = batched.step(actions)
             for i, env in enumerate(alone):
                 if ended[i]:

@@ -61,6 +61,11 @@ class BatchedReferenceKeys(gym.vector.VectorEnv):
         self._ended = terminated | truncated
         return self._observe(), rewards, terminated, truncated, infos
 
+    @property
+    def resetting(self) -> np.ndarray:
+        """Which environments the next step resets (they ended on the last one): their actions are ignored."""
+        return self._ended.copy()
+
     def _observe(self) -> np.ndarray:
         return observe_batch([env.driver for env in self.envs], self._kind, self._detector, self._encoder)
 
