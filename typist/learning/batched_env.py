@@ -14,8 +14,6 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
-from ..perception.cae import Encoder
-from ..perception.detector import Detector
 from .env import ReferenceKeysEnv
 from .observation import observe_batch
 
@@ -24,18 +22,16 @@ class BatchedReferenceKeys(gym.vector.VectorEnv):
     def __init__(self, num_envs: int, **env_kwargs):
         if num_envs < 1:
             raise ValueError(f"num_envs must be at least 1, not {num_envs}")
-        # One detector and one CAE for all: the batch goes through them together.
-        kind = env_kwargs.get("observation", "hddpg")
-        detector = env_kwargs.pop("detector", None) or Detector.load()
-        encoder = env_kwargs.pop("encoder", None) or (Encoder.load() if kind == "hddpg" else None)
-        self.envs = [ReferenceKeysEnv(**env_kwargs, detector=detector, encoder=encoder) for _ in range(num_envs)]
+        # One detector and one CAE for all (the first environment's): the batch goes through them together.
+        first = ReferenceKeysEnv(**env_kwargs)
+        shared = {**env_kwargs, "detector": first.detector, "encoder": first.encoder}
+        self.envs = [first] + [ReferenceKeysEnv(**shared) for _ in range(num_envs - 1)]
         self.num_envs = num_envs
         self.metadata = {**ReferenceKeysEnv.metadata, "autoreset_mode": AutoresetMode.NEXT_STEP}
         self.single_observation_space = self.envs[0].observation_space
         self.single_action_space = self.envs[0].action_space
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)
-        self._kind, self._detector, self._encoder = kind, detector, encoder
         self._ended = np.zeros(num_envs, bool)
 
     def reset(self, *, seed: int | list[int] | None = None, options: dict | None = None):
@@ -67,7 +63,8 @@ class BatchedReferenceKeys(gym.vector.VectorEnv):
         return self._ended.copy()
 
     def _observe(self) -> np.ndarray:
-        return observe_batch([env.driver for env in self.envs], self._kind, self._detector, self._encoder)
+        first = self.envs[0]
+        return observe_batch([env.driver for env in self.envs], first.observation_kind, first.detector, first.encoder)
 
     def close_extras(self, **kwargs):
         for env in self.envs:

@@ -44,7 +44,11 @@ class GridDetector(nn.Module):
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         """Bx3xHxW in [0, 1] -> B x classes x 5 x gh x gw (objectness logit, dx, dy, log w, log h)."""
-        return as_grid(self.head(self.backbone(x - 0.5)))
+        return as_grid(self.features(x))
+
+    def features(self, x: torch.Tensor) -> torch.Tensor:
+        """`forward` before `as_grid`: the convolutions alone (what `compiled_for_cpu` compiles)."""
+        return self.head(self.backbone(x - 0.5))
 
 
 def as_grid(out: torch.Tensor) -> torch.Tensor:
@@ -54,13 +58,13 @@ def as_grid(out: torch.Tensor) -> torch.Tensor:
 
 
 class _Ungridded(nn.Module):
-    """A GridDetector's forward before `as_grid` (what gets compiled: the convolutions alone)."""
+    """A GridDetector's `features` as a module's forward (what TorchScript traces)."""
     def __init__(self, net: GridDetector):
         super().__init__()
         self.net = net
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return self.net.head(self.net.backbone(x - 0.5))
+        return self.net.features(x)
 
 
 def to_tensor(frames: np.ndarray) -> torch.Tensor:
