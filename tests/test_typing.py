@@ -331,7 +331,7 @@ def test_an_arm_whose_way_runs_past_the_other_finger_waiting_lowered_does_not_wa
     space, key = kb.find("space"), kb.find("n")
     left_goal, right_goal = tw.hover(space, "left"), tw.hover(key, "right")
     tw._move({"left": left_goal, "right": tw.hover(kb.find("p"), "right")})
-    tw._tops[space.index] = float(left_goal[2]) - TYPING_HOVER_M          # as if a press had found it
+    tw._tops["left"][space.index] = float(left_goal[2]) - TYPING_HOVER_M         # as if a press had found it
     tw._upcoming = ("left", space, left_goal)
     tw._lower_waiting()
     assert "left" in tw._lowered
@@ -375,3 +375,24 @@ def test_going_home_from_over_the_keys_lifts_the_fingers_before_it_sweeps_them_h
     assert [e.name for e in driver.keystrokes() if e.down] == []
     home = driver.ik.tip_positions(driver.ik.home().q)
     assert all(np.linalg.norm(driver.tip_positions()[arm] - home[arm]) < 2e-3 for arm in home)
+
+
+def test_a_waiting_finger_comes_down_by_its_own_arms_key_heights(sim):
+    """Each arm's forward kinematics carries its own joints' zero offsets: on laptop-a, seed 131
+    randomised, the right arm's presses put the home row's tops about 2 mm lower than the left arm's
+    do. The left finger, waiting over 's' while the right arm typed "'", came down by the right arm's
+    heights, pressed 's' before its turn, and did so again on every retry (the run stopped). Lowered
+    by its own arm's heights only, "l's" types exactly."""
+    from typist.typewriter import Typewriter
+    kb = builtin_keyboard("laptop-a")
+    driver, _ = sim(kb, seed=131, randomize=True)
+    cal = calibrate(driver, kb, get_policy("scripted"), save_camera=False)
+    editor = Editor(kb)
+    editor.feed(cal.events)
+    tw = Typewriter(driver, kb, cal.frame, editor)
+    report = tw.type_text("l's")
+    assert report.typed == "l's" and report.exact, report
+    assert report.wrong_keystrokes == 0 and report.corrections == 0
+    # The premise: the two arms measured the same row's tops apart by more than the landing margin.
+    left, right = tw._tops["left"][kb.find("s").index], tw._tops["right"][kb.find("l").index]
+    assert abs(left - right) > 1.5e-3

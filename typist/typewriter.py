@@ -209,7 +209,9 @@ class Typewriter:
         self._rising: dict[str, _Rising] = {}    # arm -> its finger's last press, on its way up
         self._lowered: dict[str, np.ndarray] = {}   # arm -> the hover point its finger waits low over (_lower_waiting)
         self._upcoming: tuple[str, Key, np.ndarray] | None = None   # the idle arm's next key, its hover point
-        self._tops: dict[int, float] = {}        # key index -> its top's height (base frame) as its last press found it
+        # arm -> key index -> its top's height (base frame) as that arm's last press of it found it. Per
+        # arm: each arm's encoders carry their own zero offsets, so one arm's heights are not the other's.
+        self._tops: dict[str, dict[int, float]] = {a: {} for a in ARMS}
         self._joints = {a: set(driver.model.arms[a].joints) for a in ARMS}
         q = driver.joint_positions()       # each key's pose is solved from here (_plan)
         self._home_pose = {n: q[n] for n in driver.model.arm_joints}
@@ -366,13 +368,16 @@ class Typewriter:
         r = self._rising.get(arm)
         return arm not in self._lowered and (r is None or self.driver.press_extension(arm) <= r.clear_at + 1e-4)
 
-    def _top_of(self, key: Key) -> float | None:
-        """The height of `key`'s top as the presses found it: its own last press's, else the highest
-        of the keys pressed in its row (keyboards tilt, and keycaps are sculpted, row by row); None
-        where no press has told."""
-        if key.index in self._tops:
-            return self._tops[key.index]
-        row = [z for i, z in self._tops.items()
+    def _top_of(self, key: Key, arm: str) -> float | None:
+        """The height of `key`'s top as `arm`'s presses found it: its own last press's, else the highest
+        of the keys that arm pressed in its row (keyboards tilt, and keycaps are sculpted, row by row);
+        None where no press of that arm has told. Only `arm`'s own: the other arm's forward kinematics
+        puts the same key top millimetres higher or lower (laptop-a seed 131 randomised: 2.1 mm), and a
+        finger lowered by the other arm's height pressed its key before its turn."""
+        tops = self._tops[arm]
+        if key.index in tops:
+            return tops[key.index]
+        row = [z for i, z in tops.items()
                if abs(self.keyboard.keys[i].center[1] - key.center[1]) < 0.5 * self.keyboard.pitch[1]]
         return max(row) if row else None
 
@@ -399,7 +404,7 @@ class Typewriter:
         if self._upcoming is None:
             return
         arm, key, target = self._upcoming
-        top = self._top_of(key)
+        top = self._top_of(key, arm)
         if top is None or arm in self._lowered or not self._is_clear(arm) or self.holding[arm] is not None or \
                 any(a == arm for a, _ in self._pending) or \
                 self.driver.motion_left(self._joints[arm]) > self._press_lead() + 1e-9 or \
@@ -539,7 +544,7 @@ class Typewriter:
                             wait_clear=False, foreign=frozenset(self._foreign(stroke.arm)))
         self._take(result.events)
         if result.event is not None and result.event.key_index == stroke.key.index and result.tip is not None:
-            self._tops[stroke.key.index] = float(result.tip[2]) + self.act    # it registers `act` below its top
+            self._tops[stroke.arm][stroke.key.index] = float(result.tip[2]) + self.act   # it registers `act` below its top
         if result.event is not None:     # its key's events until it is clear say whether it chattered
             self._rising[stroke.arm] = _Rising(stroke.key, result.clear_at,
                                                [e for e in result.events if e.key_index == stroke.key.index])
