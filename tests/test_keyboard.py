@@ -169,6 +169,20 @@ def test_unlabelled_space_must_be_wide_and_bottom(tmp_path):
     assert small.unshifted is None
 
 
+def test_an_ortholinear_boards_blank_2u_key_is_its_space_bar(tmp_path):
+    """A Planck's bottom row as keyboard-layout-editor's preset has it: its space bar is a blank 2u key
+    among 1u ones (and a blank 1u key in the same row stays a key that types nothing)."""
+    rows = [["Tab", "Q", "W", "E", "R", "T", "Y", "U", "I", "O", "P", "Back Space"],
+            ["Esc", "A", "S", "D", "F", "G", "H", "J", "K", "L", ";", "'"],
+            ["Shift", "Z", "X", "C", "V", "B", "N", "M", ",", ".", "/", "Return"],
+            ["", "Ctrl", "Alt", "Super", "&dArr;", {"w": 2}, "", "&uArr;", "&larr;", "&darr;", "&uarr;", "&rarr;"]]
+    kb = load_keyboard(write_layout(tmp_path, rows))
+    space, = kb.key_for_char(" ")[:1]
+    assert space.size[0] == pytest.approx(2 * kb.pitch[0]) and space.name == "space"
+    assert kb.keys[36].unshifted is None                 # the bottom row's blank 1u key
+    assert kb.unsupported_chars("hello world; it's done.\n") == []
+
+
 def test_reference_keys_need_a_and_l(tmp_path):
     kb = load_keyboard(write_layout(tmp_path, [["Q", "W", "L"]]))
     assert_one_line_error(lambda: reference_keys(kb), "has no 'A' key")

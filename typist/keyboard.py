@@ -33,7 +33,7 @@ seen from above. KLE's y grows downward, so it is flipped, and KLE's clockwise `
 Characters: a single-letter legend types the lower-case letter, and the upper-case one with Shift; a legend
 of two or more lines ("!\\n1") types its second non-empty line, and its first with Shift, each only when it
 is a single printable ASCII character (so "£\\n3" still types '3'); any other single printable character
-legend ("5", "/") types itself. ``Space`` or an unlabelled key at least 4u wide with no key below it types
+legend ("5", "/") types itself. ``Space`` or an unlabelled key at least 2u wide with no key below it types
 ' ', ``Enter``/``Return`` '\\n', ``Tab`` '\\t'; other legends name keys that type nothing.
 """
 
@@ -452,7 +452,8 @@ def _finish(keys: list[Key], shift: Point, pitch_x: float) -> list[Key]:
             shifted, unshifted = (ch if _printable_char(ch) else None for ch in lines[:2])
             name = unshifted.lower() if unshifted else " ".join(lines).lower()
         elif not lines:
-            wide = key.size[0] >= 4 * pitch_x - 1e-6
+            # 2u: an ortholinear board's space bar (Planck's) is a blank 2u key; a full-size one's is 6.25u.
+            wide = key.size[0] >= 2 * pitch_x - 1e-6
             name = "space" if wide and not any(_below(o, key) for o in keys) else ""
         elif _printable_char(lines[0]):
             unshifted = lines[0].lower()
