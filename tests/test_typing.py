@@ -396,3 +396,29 @@ def test_a_waiting_finger_comes_down_by_its_own_arms_key_heights(sim):
     # The premise: the two arms measured the same row's tops apart by more than the landing margin.
     left, right = tw._tops["left"][kb.find("s").index], tw._tops["right"][kb.find("l").index]
     assert abs(left - right) > 1.5e-3
+
+
+def test_a_waiting_finger_that_puts_its_key_down_early_goes_up_and_waits_higher(sim, monkeypatch):
+    """Should a waiting finger's height for its key still be too low (here, as it was before the test
+    above's fix: the left arm given the right arm's height for 's', 2 mm too low), the early key-down
+    is the lowered finger's, not the other arm's press: the finger goes up at once, its arm takes that
+    key's top from where it registered, and the editor erases the early character. Without that the
+    finger came down early on every retry and the run stopped."""
+    from typist.typewriter import Typewriter
+    kb = builtin_keyboard("laptop-a")
+    driver, _ = sim(kb, seed=131, randomize=True)
+    cal = calibrate(driver, kb, get_policy("scripted"), save_camera=False)
+    editor = Editor(kb)
+    editor.feed(cal.events)
+    tw = Typewriter(driver, kb, cal.frame, editor)
+    own_top, s, l = tw._top_of, kb.find("s"), kb.find("l")
+
+    def too_low_for_s(key, arm):
+        if arm == "left" and key.index == s.index and s.index not in tw._tops["left"]:
+            return tw._tops["right"].get(l.index)
+        return own_top(key, arm)
+    monkeypatch.setattr(tw, "_top_of", too_low_for_s)
+    report = tw.type_text("l's")
+    assert report.typed == "l's" and report.exact, report
+    assert report.corrections >= 1                      # it did come down early, and was erased
+    assert tw._tops["left"][s.index] > tw._tops["right"][l.index] + 1.5e-3   # and learnt its height

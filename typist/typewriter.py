@@ -208,6 +208,7 @@ class Typewriter:
         self._pending: list[tuple[str, np.ndarray]] = []   # (arm, goal) waiting for its way to be clear
         self._rising: dict[str, _Rising] = {}    # arm -> its finger's last press, on its way up
         self._lowered: dict[str, np.ndarray] = {}   # arm -> the hover point its finger waits low over (_lower_waiting)
+        self._lowered_over: dict[str, Key] = {}    # arm -> the key it waits low over, while in _lowered
         self._upcoming: tuple[str, Key, np.ndarray] | None = None   # the idle arm's next key, its hover point
         # arm -> key index -> its top's height (base frame) as that arm's last press of it found it. Per
         # arm: each arm's encoders carry their own zero offsets, so one arm's heights are not the other's.
@@ -297,9 +298,13 @@ class Typewriter:
                         and all(e.key_index != d.key_index for d in downs)]
 
     def _foreign(self, arm: str) -> set[int]:
-        """The key the other finger is rising from: its events are not `arm`'s press's."""
-        r = self._rising.get(other(arm))
-        return {r.key.index} if r is not None and r.key is not None else set()
+        """The key the other finger is rising from, or waits low over: its events are not `arm`'s press's."""
+        o = other(arm)
+        r = self._rising.get(o)
+        keys = {r.key.index} if r is not None and r.key is not None else set()
+        if o in self._lowered and o in self._lowered_over:
+            keys.add(self._lowered_over[o].index)
+        return keys
 
     def note(self, what: str) -> None:
         self.driver.note(what)
@@ -335,6 +340,24 @@ class Typewriter:
                 self._down_since.setdefault(ev.key_index, ev.time)
             else:
                 self._down_since.pop(ev.key_index, None)
+            if ev.down:
+                self._caught_early(ev)
+
+    def _caught_early(self, ev: KeyEvent) -> None:
+        """A finger waiting low over its key (_lower_waiting) put that key down before its turn: its
+        arm's height for the key was too low. It goes up at once, and that arm's top for the key is
+        taken from where it registered, so that it waits higher from now on (the editor erases the
+        early character, as any wrong one)."""
+        for arm, key in self._lowered_over.items():
+            rising = self._rising.get(other(arm))
+            if rising is not None and rising.key is not None and rising.key.index == key.index:
+                continue        # that key's events are the other finger's, rising from it
+            if arm in self._lowered and ev.key_index == key.index:
+                tip = self.driver.tip_positions(pressing=True)[arm]
+                self._tops[arm][key.index] = max(float(tip[2]) + self.act, self._tops[arm].get(key.index, -np.inf))
+                self.note(f"the {arm} finger waiting over '{key.name}' put it down before its turn; it waits higher")
+                self._raise(arm)
+                return
 
     def _heard(self, key: Key, result) -> None:
         """What a press of `key` says about the keyboard itself: a press that registered nothing at all
@@ -417,6 +440,7 @@ class Typewriter:
         if depth > 1e-3:
             self.driver.lower(arm, depth)
             self._lowered[arm] = target
+            self._lowered_over[arm] = key
 
     def _settle(self, arm: str, wait: bool) -> None:
         """Done with `arm`'s rising finger once it is clear (waited for, with `wait`): what the keyboard
@@ -572,7 +596,9 @@ class Typewriter:
         self._release_unwanted(stroke.shift, arm, wait=False)
         after = strokes[position + 1] if position + 1 < len(strokes) and strokes[position] is stroke else None
         self._upcoming = None
-        if after is not None and after.arm == idle and after.shift is None and stroke.shift is None:
+        # (Not over the key this stroke presses, a space bar both arms use: that key's events are this press's.)
+        if after is not None and after.arm == idle and after.shift is None and stroke.shift is None and \
+                after.key.index != stroke.key.index:
             self._upcoming = (idle, after.key, self.hover(after.key, idle))
         idle_goal = None
         shift_first = stroke.shift is not None and self.holding[idle] is None    # a Shift to press first
