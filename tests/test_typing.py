@@ -377,19 +377,25 @@ def test_going_home_from_over_the_keys_lifts_the_fingers_before_it_sweeps_them_h
     assert all(np.linalg.norm(driver.tip_positions()[arm] - home[arm]) < 2e-3 for arm in home)
 
 
-def test_a_waiting_finger_comes_down_by_its_own_arms_key_heights(sim):
-    """Each arm's forward kinematics carries its own joints' zero offsets: on laptop-a, seed 131
-    randomised, the right arm's presses put the home row's tops about 2 mm lower than the left arm's
-    do. The left finger, waiting over 's' while the right arm typed "'", came down by the right arm's
-    heights, pressed 's' before its turn, and did so again on every retry (the run stopped). Lowered
-    by its own arm's heights only, "l's" types exactly."""
+def laptop_a_seed_131(sim):
+    """laptop-a, seed 131 randomised, calibrated: its arms' forward kinematics put the home row's key
+    tops about 2 mm apart."""
     from typist.typewriter import Typewriter
     kb = builtin_keyboard("laptop-a")
     driver, _ = sim(kb, seed=131, randomize=True)
     cal = calibrate(driver, kb, get_policy("scripted"), save_camera=False)
     editor = Editor(kb)
     editor.feed(cal.events)
-    tw = Typewriter(driver, kb, cal.frame, editor)
+    return kb, Typewriter(driver, kb, cal.frame, editor)
+
+
+def test_a_waiting_finger_comes_down_by_its_own_arms_key_heights(sim):
+    """Each arm's forward kinematics carries its own joints' zero offsets: on laptop-a, seed 131
+    randomised, the right arm's presses put the home row's tops about 2 mm lower than the left arm's
+    do. The left finger, waiting over 's' while the right arm typed "'", came down by the right arm's
+    heights, pressed 's' before its turn, and did so again on every retry (the run stopped). Lowered
+    by its own arm's heights only, "l's" types exactly."""
+    kb, tw = laptop_a_seed_131(sim)
     report = tw.type_text("l's")
     assert report.typed == "l's" and report.exact, report
     assert report.wrong_keystrokes == 0 and report.corrections == 0
@@ -404,13 +410,7 @@ def test_a_waiting_finger_that_puts_its_key_down_early_goes_up_and_waits_higher(
     is the lowered finger's, not the other arm's press: the finger goes up at once, its arm takes that
     key's top from where it registered, and the editor erases the early character. Without that the
     finger came down early on every retry and the run stopped."""
-    from typist.typewriter import Typewriter
-    kb = builtin_keyboard("laptop-a")
-    driver, _ = sim(kb, seed=131, randomize=True)
-    cal = calibrate(driver, kb, get_policy("scripted"), save_camera=False)
-    editor = Editor(kb)
-    editor.feed(cal.events)
-    tw = Typewriter(driver, kb, cal.frame, editor)
+    kb, tw = laptop_a_seed_131(sim)
     own_top, s, l = tw._top_of, kb.find("s"), kb.find("l")
 
     def too_low_for_s(key, arm):
@@ -422,3 +422,23 @@ def test_a_waiting_finger_that_puts_its_key_down_early_goes_up_and_waits_higher(
     assert report.typed == "l's" and report.exact, report
     assert report.corrections >= 1                      # it did come down early, and was erased
     assert tw._tops["left"][s.index] > tw._tops["right"][l.index] + 1.5e-3   # and learnt its height
+
+
+
+def test_a_waiting_finger_trusts_the_highest_top_its_arm_found_in_the_row():
+    """One press whose keystroke came late (its fingertip already deeper) puts that key's top low: on
+    laptop-b seed 501 randomised, 'm' 1.1 mm under 'n', 'b', ',' and '.', and the finger waiting over
+    'm' pressed it early. The height a finger waits at is its arm's highest in the row, its own key's
+    included; the other arm's heights are never used."""
+    from types import SimpleNamespace
+
+    from typist.typewriter import Typewriter
+    kb = builtin_keyboard("laptop-b")
+    idx = {name: kb.find(name).index for name in ("m", "n", ",", "v", "a", "l")}
+    tw = SimpleNamespace(keyboard=kb, _tops={"right": {idx["m"]: -0.14513, idx["n"]: -0.14401, idx[","]: -0.14402},
+                                            "left": {idx["v"]: -0.1430}})
+    top_of = Typewriter._top_of
+    assert top_of(tw, kb.find("m"), "right") == pytest.approx(-0.14401)     # not its own -0.14513
+    assert top_of(tw, kb.find("b"), "right") == pytest.approx(-0.14401)     # the row's, never the left arm's
+    assert top_of(tw, kb.find("l"), "right") is None                        # no press of the right arm in that row
+    assert top_of(tw, kb.find("a"), "left") is None

@@ -392,15 +392,15 @@ class Typewriter:
         return arm not in self._lowered and (r is None or self.driver.press_extension(arm) <= r.clear_at + 1e-4)
 
     def _top_of(self, key: Key, arm: str) -> float | None:
-        """The height of `key`'s top as `arm`'s presses found it: its own last press's, else the highest
-        of the keys that arm pressed in its row (keyboards tilt, and keycaps are sculpted, row by row);
-        None where no press of that arm has told. Only `arm`'s own: the other arm's forward kinematics
-        puts the same key top millimetres higher or lower (laptop-a seed 131 randomised: 2.1 mm), and a
-        finger lowered by the other arm's height pressed its key before its turn."""
-        tops = self._tops[arm]
-        if key.index in tops:
-            return tops[key.index]
-        row = [z for i, z in tops.items()
+        """The height of `key`'s top as `arm`'s presses found it: the highest of the keys that arm pressed
+        in its row, its own last press included (keyboards tilt, and keycaps are sculpted, row by row);
+        None where no press of that arm has told. The row's highest, not the key's own alone: a press
+        whose keystroke came late (the fingertip already deeper) puts its key's top low (laptop-b seed
+        501 randomised: 'm' 1.1 mm under the four keys beside it, and the finger waiting over it pressed
+        it early). Only `arm`'s own: the other arm's forward kinematics puts the same key top
+        millimetres higher or lower (laptop-a seed 131 randomised: 2.1 mm), and a finger lowered by the
+        other arm's height pressed its key before its turn."""
+        row = [z for i, z in self._tops[arm].items()
                if abs(self.keyboard.keys[i].center[1] - key.center[1]) < 0.5 * self.keyboard.pitch[1]]
         return max(row) if row else None
 
