@@ -442,3 +442,16 @@ def test_a_waiting_finger_trusts_the_highest_top_its_arm_found_in_the_row():
     assert top_of(tw, kb.find("b"), "right") == pytest.approx(-0.14401)     # the row's, never the left arm's
     assert top_of(tw, kb.find("l"), "right") is None                        # no press of the right arm in that row
     assert top_of(tw, kb.find("a"), "left") is None
+
+
+def test_a_run_of_spaces_the_arms_take_in_turns_reports_no_chattering(sim):
+    """Four spaces typed by the two arms in turn: each press's keystroke is its own, not a second one
+    of the other arm's press on the same space bar (which `recovered` reported as a chattering switch
+    on a clean run)."""
+    kb = builtin_keyboard("A")
+    driver, cal, editor = calibrated(sim, kb, seed=1)
+    report = type_text(driver, kb, cal.frame, "if x:    y", editor)
+    assert report.exact and report.corrections == 0
+    arms = [s.arm for s in plan_strokes(kb, "if x:    y") if s.key.name == "space"]
+    assert len(set(arms)) == 2                     # the premise: both arms press the space bar
+    assert not [i for i in driver.incidents if "chattering" in i["what"]], driver.incidents
