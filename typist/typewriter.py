@@ -564,11 +564,15 @@ class Typewriter:
                 self._retire(stroke.arm)
         else:
             self._settle(stroke.arm, wait=True)
-        rising = self._rising.get(other(stroke.arm))
+        o = other(stroke.arm)
+        rising = self._rising.get(o)
         if rising is not None and rising.key is not None and rising.key.index == stroke.key.index:
             # The other finger is rising from this key (a run of spaces, the arms taking turns): its
-            # press's books close now, or this press's keystroke would read as that one's chattering.
-            self._retire(other(stroke.arm))
+            # press's events close now, or this press's keystroke would read as that one's chattering;
+            # its finger is still waited for (its clear height stays).
+            self._take(self.driver.keystrokes())
+            self._check_chatter(rising.key, rising.events)
+            self._rising[o] = replace(rising, key=None, events=[])
         result = press_once(self.driver, stroke.arm, self.act, each_tick=self._send_during_press,
                             wait_clear=False, foreign=frozenset(self._foreign(stroke.arm)))
         self._take(result.events)
