@@ -207,8 +207,7 @@ class Typewriter:
         self.tips: dict[str, np.ndarray] = {}      # where each arm's tip is meant to be (hover)
         self._pending: list[tuple[str, np.ndarray]] = []   # (arm, goal) waiting for its way to be clear
         self._rising: dict[str, _Rising] = {}    # arm -> its finger's last press, on its way up
-        self._lowered: dict[str, np.ndarray] = {}   # arm -> the hover point its finger waits low over (_lower_waiting)
-        self._lowered_over: dict[str, Key] = {}    # arm -> the key it waits low over, while in _lowered
+        self._lowered: dict[str, tuple[Key, np.ndarray]] = {}   # arm -> the key and hover point its finger waits low over (_lower_waiting)
         self._upcoming: tuple[str, Key, np.ndarray] | None = None   # the idle arm's next key, its hover point
         # arm -> key index -> its top's height (base frame) as that arm's last press of it found it. Per
         # arm: each arm's encoders carry their own zero offsets, so one arm's heights are not the other's.
@@ -302,8 +301,8 @@ class Typewriter:
         o = other(arm)
         r = self._rising.get(o)
         keys = {r.key.index} if r is not None and r.key is not None else set()
-        if o in self._lowered and o in self._lowered_over:
-            keys.add(self._lowered_over[o].index)
+        if o in self._lowered:
+            keys.add(self._lowered[o][0].index)
         return keys
 
     def note(self, what: str) -> None:
@@ -348,11 +347,8 @@ class Typewriter:
         arm's height for the key was too low. It goes up at once, and that arm's top for the key is
         taken from where it registered, so that it waits higher from now on (the editor erases the
         early character, as any wrong one)."""
-        for arm, key in self._lowered_over.items():
-            rising = self._rising.get(other(arm))
-            if rising is not None and rising.key is not None and rising.key.index == key.index:
-                continue        # that key's events are the other finger's, rising from it
-            if arm in self._lowered and ev.key_index == key.index:
+        for arm, (key, _) in list(self._lowered.items()):
+            if ev.key_index == key.index:
                 tip = self.driver.tip_positions(pressing=True)[arm]
                 self._tops[arm][key.index] = max(float(tip[2]) + self.act, self._tops[arm].get(key.index, -np.inf))
                 self.note(f"the {arm} finger waiting over '{key.name}' put it down before its turn; it waits higher")
@@ -439,8 +435,7 @@ class Typewriter:
         depth = min(float(tip[2]) - top - LANDING_M, TYPING_HOVER_M - LANDING_M)
         if depth > 1e-3:
             self.driver.lower(arm, depth)
-            self._lowered[arm] = target
-            self._lowered_over[arm] = key
+            self._lowered[arm] = (key, target)
 
     def _settle(self, arm: str, wait: bool) -> None:
         """Done with `arm`'s rising finger once it is clear (waited for, with `wait`): what the keyboard
@@ -558,7 +553,7 @@ class Typewriter:
         while it rises; this arm waits for it before it moves or presses again). A finger lowered
         over the key (_lower_waiting) presses on from there."""
         lowered = self._lowered.get(stroke.arm)
-        if lowered is not None and np.linalg.norm(lowered - self.hover(stroke.key, stroke.arm)) < 5e-4:
+        if lowered is not None and np.linalg.norm(lowered[1] - self.hover(stroke.key, stroke.arm)) < 5e-4:
             del self._lowered[stroke.arm]
             if stroke.arm in self._rising:       # (lowered only once that finger was clear)
                 self._retire(stroke.arm)
@@ -570,9 +565,8 @@ class Typewriter:
             # The other finger is rising from this key (a run of spaces, the arms taking turns): its
             # press's events close now, or this press's keystroke would read as that one's chattering;
             # its finger is still waited for (its clear height stays).
-            self._take(self.driver.keystrokes())
-            self._check_chatter(rising.key, rising.events)
-            self._rising[o] = replace(rising, key=None, events=[])
+            self._retire(o)
+            self._rising[o] = _Rising(None, rising.clear_at, [])
         result = press_once(self.driver, stroke.arm, self.act, each_tick=self._send_during_press,
                             wait_clear=False, foreign=frozenset(self._foreign(stroke.arm)))
         self._take(result.events)
