@@ -59,15 +59,20 @@ def main() -> None:
         for (_, label, seed), fut in zip(runs, futures):
             row = fut.result()
             rows.append(row)
+            if "error" in row:       # refused before moving (a bad keyboard file, characters it lacks)
+                print(f"{label:16s} seed {seed}: error (exit {row['exit_code']}): {row['error']}", flush=True)
+                continue
             print(f"{label:16s} seed {seed}: exact={row['exact']!s:5s} wpm={row['wpm']} keystrokes={row['keystrokes']} "
                   f"wrong={row['wrong_keystrokes']} corrections={row['corrections']} "
                   f"reference first press={row.get('reference_success')} retries={row.get('retries')} "
                   f"wall={row['wall_seconds']} s{' stopped: ' + row['stopped'] if row.get('stopped') else ''} "
                   f"typed={row['typed']!r}", flush=True)
-    exact = sum(r["exact"] for r in rows)
-    wpms = [r["wpm"] for r in rows if r["wpm"]]
-    print(f"exact {exact}/{len(rows)}; wrong keystrokes {sum(r['wrong_keystrokes'] for r in rows)}, corrections "
-          f"{sum(r['corrections'] for r in rows)}, reference retries {sum(r.get('retries') or 0 for r in rows)}; "
+    exact = sum(r.get("exact", False) for r in rows)
+    wpms = [r["wpm"] for r in rows if r.get("wpm")]
+    refused = sum("error" in r for r in rows)
+    print(f"exact {exact}/{len(rows)}{f' ({refused} refused)' if refused else ''}; wrong keystrokes "
+          f"{sum(r.get('wrong_keystrokes', 0) for r in rows)}, corrections "
+          f"{sum(r.get('corrections', 0) for r in rows)}, reference retries {sum(r.get('retries') or 0 for r in rows)}; "
           f"WPM mean {sum(wpms) / max(len(wpms), 1):.1f}, min {min(wpms, default=0):.1f}, max {max(wpms, default=0):.1f}; "
           f"wall {time.perf_counter() - start:.0f} s ({args.jobs} jobs)")
     if args.out:

@@ -1,8 +1,10 @@
 """What the computer makes of the keystrokes: the text a plain text editor would show.
 
 Fed with keystroke events in order, it applies them as an editor does: a character key types its
-character (the shifted one while a Shift key is down), Backspace deletes the last character, other
-keys type nothing. Typing is judged against this, never against where the fingers went.
+character (the shifted one while a Shift key is down), Caps Lock turns letters into capitals until it
+is pressed again (Shift then gives the small letter, as on Linux and Windows), Backspace deletes the
+last character, other keys type nothing. Typing is judged against this, never against where the
+fingers went.
 """
 from __future__ import annotations
 
@@ -17,6 +19,7 @@ class Editor:
         self.chars: list[str] = list(text)
         self.low_water = len(self.chars)     # the shortest the text has been since a reader last reset this
         self.shift_down: set[int] = set()
+        self.caps_lock = False         # the computer's Caps Lock, taken to be off at the start
         self.keystrokes = 0            # key-down events seen
 
     @property
@@ -38,12 +41,15 @@ class Editor:
             if not ev.down:
                 continue
             self.keystrokes += 1
+            if key.name == "caps lock":
+                self.caps_lock = not self.caps_lock
+                continue
             if key.name == "backspace":
                 if self.chars:
                     self.chars.pop()
                     self.low_water = min(self.low_water, len(self.chars))
                 continue
-            ch = key.shifted if self.shifted else key.unshifted
+            ch = key.shifted if self.shifted != (self.caps_lock and key.is_letter) else key.unshifted
             if ch is None and self.shifted:
                 ch = key.unshifted     # e.g. Shift + Space still types a space
             if ch is not None:

@@ -87,6 +87,12 @@ class Key:
     color: tuple[float, float, float, float] | None = None
     """The keycap's colour (RGBA, 0-1) from KLE's ``c``; None where the file gives none."""
 
+    @property
+    def is_letter(self) -> bool:
+        """Whether Caps Lock changes what this key types: a letter, its capital on the shifted layer."""
+        u = self.unshifted
+        return u is not None and len(u) == 1 and u.isalpha() and self.shifted == u.upper() != u
+
     def rects(self) -> list[tuple[Point, Point]]:
         """The key's rectangles as (centre, size), all turned by ``angle_deg`` about their own centres."""
         return [(self.center, self.size)] + ([self.secondary] if self.secondary else [])

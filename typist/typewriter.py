@@ -100,6 +100,7 @@ class Stroke:
     key: Key
     arm: str
     shift: Key | None          # the Shift key the other arm holds, if the character needs one
+    caps: bool = False         # a letter typed with Caps Lock on: a capital with no Shift on the other side
 
 
 @dataclass
@@ -143,6 +144,7 @@ def plan_strokes(keyboard: Keyboard, text: str, avoid: frozenset[int] = frozense
         shown = ", ".join(repr(c) for c in missing)
         raise TypingError(f"the keyboard '{keyboard.name}' cannot type {shown}")
     shifts = sorted((k for k in keyboard.named("shift") if k.index not in avoid), key=lambda k: k.center[0])
+    caps_lock = any(k.index not in avoid for k in keyboard.named("caps lock"))
     cache: dict[str, Stroke] = {}
     for ch in dict.fromkeys(text):
         ways = []
@@ -154,6 +156,9 @@ def plan_strokes(keyboard: Keyboard, text: str, avoid: frozenset[int] = frozense
             if needs_shift:
                 side = [s for s in shifts if arm_for(keyboard, s) == other(arm)]
                 if not side:
+                    # One finger an arm: a letter whose only Shift is on its own side is typed with Caps Lock.
+                    if key.is_letter and caps_lock:
+                        ways.append(Stroke(ch, key, arm, None, caps=True))
                     continue
                 shift = side[0] if other(arm) == "left" else side[-1]
             ways.append(Stroke(ch, key, arm, shift))
@@ -162,7 +167,7 @@ def plan_strokes(keyboard: Keyboard, text: str, avoid: frozenset[int] = frozense
             why = f" (the '{dead[0]}' key does not register)" if dead else ""
             raise TypingError(f"{ch!r} needs a Shift key on the other arm's side of '{keyboard.name}'{why}"
                               if not dead else f"no working key types {ch!r} on '{keyboard.name}'{why}")
-        cache[ch] = ways[0]
+        cache[ch] = next((w for w in ways if not w.caps), ways[0])
     strokes = [cache[ch] for ch in text]
     # A key with a key's width on each side of the split (the space bar) is pressed by either arm:
     # by the one that neither pressed the character before nor presses the next, where there is one,
@@ -225,10 +230,14 @@ class Typewriter:
         self._judged: dict[tuple, bool] = {}                     # see plan
         self.wrong = 0
         self.corrections = 0
+        self._caps_tries = 0                      # presses to leave Caps Lock off at the end (_caps_to_turn_off)
+        self._caps_ours = False                   # whether Caps Lock is on because the text's capitals asked for it
         self.events: list[KeyEvent] = []
         self.act = keyboard.actuation_mm / 1000
         backspace = keyboard.find("backspace")
         self.backspace = Stroke("\b", backspace, arm_for(keyboard, backspace), None)
+        caps = keyboard.named("caps lock")
+        self.caps_lock = Stroke("", caps[0], arm_for(keyboard, caps[0]), None) if caps else None
 
     # -- geometry -------------------------------------------------------------------------------
     def aim(self, key: Key, arm: str | None = None) -> np.ndarray:
@@ -939,6 +948,8 @@ class Typewriter:
         q = {n: q[n] for n in self.driver.model.arm_joints}
         needed = {(s.arm, s.key.index) for s in strokes} | {(self.backspace.arm, self.backspace.key.index)}
         needed |= {(other(s.arm), s.shift.index) for s in strokes if s.shift is not None}
+        if self.caps_lock is not None and any(s.caps for s in strokes):
+            needed.add((self.caps_lock.arm, self.caps_lock.key.index))
         for arm, index in sorted(needed):
             key = self.keyboard.keys[index]
             try:
@@ -984,6 +995,8 @@ class Typewriter:
                 cleaning = False
             right = self._right_now(text)
             if not cleaning and right == n == len(text):
+                if self._caps_to_turn_off():
+                    continue
                 break
             if n != last_len:
                 last_len = n
@@ -1010,7 +1023,13 @@ class Typewriter:
                     self._finish()
                     raise TypingAborted(str(e), self.editor.text) from None
             if not cleaning and right == n:
-                self._stroke(strokes[n], strokes, n)
+                if self._caps_wrong_for(strokes[n]):
+                    if not strokes[n].caps and not self._caps_ours:
+                        self.note("Caps Lock was on (a press not meant for it); it was pressed off")
+                    self._caps_ours = strokes[n].caps
+                    self._stroke(self.caps_lock, strokes, n)
+                else:
+                    self._stroke(strokes[n], strokes, n)
             else:
                 self.corrections += not cleaning
                 self._stroke(self.backspace, strokes, n)
@@ -1019,6 +1038,22 @@ class Typewriter:
             progress(self.editor.text)
         return TypingReport(text, self.editor.text, self.editor.keystrokes - keystrokes_before, self.wrong,
                             self.corrections, self.driver.time() - start, list(self.events), begun_at)
+
+    def _caps_wrong_for(self, stroke: Stroke) -> bool:
+        """Whether Caps Lock must be pressed before `stroke`: its letter wants Caps Lock the other way
+        from the computer's (the text's capitals with no Shift on the other side; Caps Lock put on by
+        a stray press, which would turn every later letter into a capital)."""
+        return self.caps_lock is not None and stroke.key.is_letter and self.editor.caps_lock != stroke.caps
+
+    def _caps_to_turn_off(self) -> bool:
+        """At the end, Caps Lock is left off, as the computer was found: one more press, a few tries."""
+        if self.caps_lock is None or not self.editor.caps_lock or self._caps_tries >= MAX_TRIES_PER_CHAR:
+            return False
+        if not self._caps_ours and not self._caps_tries:
+            self.note("Caps Lock was on (a press not meant for it); it was pressed off")
+        self._caps_tries += 1
+        self._stroke(self.caps_lock, [], 0)
+        return True
 
     def _erase_back_to(self, length: int) -> None:
         """Before giving up, take back what is wrong (a few Backspaces, as far as they reach), so the
