@@ -183,6 +183,19 @@ def test_an_ortholinear_boards_blank_2u_key_is_its_space_bar(tmp_path):
     assert kb.unsupported_chars("hello world; it's done.\n") == []
 
 
+def test_legends_are_read_by_their_place_on_the_keycap(tmp_path):
+    # As in the public Kinesis Advantage preset: a keypad digit on the front face is not what the key
+    # types; names sit in the centre (line 7, or line 1 with a = 5), with HTML line breaks and entities.
+    rows = [["U\n\n\n\n7", "&\n7\n\n\nNm Lk", "\n\n\n\n\n\nCaps<br>Lock", "\nEsc"],
+            [{"a": 5}, "\n\n\n\n\n\nBack<br>Space", "&larr;", {"a": 4}, "|\n\\\n\n\nInsert"]]
+    kb = load_keyboard(write_layout(tmp_path, rows))
+    assert [(k.name, k.unshifted, k.shifted) for k in kb.keys] == [
+        ("u", "u", "U"), ("7", "7", "&"), ("caps lock", None, None), ("esc", None, None),
+        ("backspace", None, None), ("\u2190", None, None), ("\\", "\\", "|")]
+    assert kb.keys[0].legend == "U\n\n\n\n7"          # the file's legend, as it was
+    assert_one_line_error(lambda: load_keyboard(write_layout(tmp_path, [[{"a": 9}, "A"]])), "'a'", "alignment")
+
+
 def test_reference_keys_need_a_and_l(tmp_path):
     kb = load_keyboard(write_layout(tmp_path, [["Q", "W", "L"]]))
     assert_one_line_error(lambda: reference_keys(kb), "has no 'A' key")

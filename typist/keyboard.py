@@ -39,8 +39,10 @@ legend ("5", "/") types itself. ``Space`` or an unlabelled key at least 2u wide 
 
 from __future__ import annotations
 
+import html
 import json
 import math
+import re
 import string
 from dataclasses import dataclass, replace
 from functools import cached_property
@@ -62,6 +64,19 @@ _KEY_RESET = (1.0, 1.0, 0.0, 0.0, None, None)  # w, h, x2, y2, w2, h2 after each
 _ALIASES = {"return": "enter", "escape": "esc", "control": "ctrl", "bksp": "backspace",
             "back space": "backspace", "spacebar": "space", "capslock": "caps lock"}
 _NAMED_CHARS = {"space": " ", "enter": "\n", "tab": "\t"}
+# KLE's legend places, in the order its format numbers them: rows top, centre, bottom (each left, centre,
+# right), then the front face. A legend's n-th line goes to place _LABEL_PLACES[a][n] for the alignment `a`
+# (KLE's property, default 4, kept from key to key), or nowhere (-1). A format fact of KLE's serialisation.
+_LABEL_PLACES = (
+    (0, 6, 2, 8, 9, 11, 3, 5, 1, 4, 7, 10),
+    (1, 7, -1, -1, 9, 11, 4, -1, -1, -1, -1, 10),
+    (3, -1, 5, -1, 9, 11, -1, -1, 4, -1, -1, 10),
+    (4, -1, -1, -1, 9, 11, -1, -1, -1, -1, -1, 10),
+    (0, 6, 2, 8, 10, -1, 3, 5, 1, 4, 7, -1),
+    (1, 7, -1, -1, 10, -1, 4, -1, -1, -1, -1, -1),
+    (3, -1, 5, -1, 10, -1, -1, -1, 4, -1, -1, -1),
+    (4, -1, -1, -1, 10, -1, -1, -1, -1, -1, -1, -1),
+)
 
 Point = tuple[float, float]
 
@@ -86,6 +101,8 @@ class Key:
     """(centre, size) of KLE's second rectangle (ISO Enter, stepped keys), rotated like the key."""
     color: tuple[float, float, float, float] | None = None
     """The keycap's colour (RGBA, 0-1) from KLE's ``c``; None where the file gives none."""
+    labels: tuple[str, ...] = ()
+    """The legend's labels by place on the keycap (_LABEL_PLACES), as KLE's ``a`` (alignment) puts them."""
 
     @property
     def is_letter(self) -> bool:
@@ -324,8 +341,8 @@ def _check_overlaps(keys: list[Key], source: str) -> None:
     np.fill_diagonal(overlap, False)
     if overlap.any():
         i, j = map(int, np.argwhere(overlap)[0])
-        raise KeyboardError(f"{source}: keys {flat[i].legend.splitlines()[0] if flat[i].legend else flat[i].name!r} "
-                            f"and {flat[j].legend.splitlines()[0] if flat[j].legend else flat[j].name!r} lie on top "
+        shown = [(_main_legends(k.labels) or [f"blank key no. {k.index + 1}"])[0] for k in (flat[i], flat[j])]
+        raise KeyboardError(f"{source}: keys {shown[0]!r} and {shown[1]!r} lie on top "
                             "of each other")
 
 
@@ -375,6 +392,7 @@ def _layout(rows: list, pitch: Point, source: str) -> list[Key]:
     px, py = pitch
     x = y = r = rx = ry = 0.0
     colour = None
+    align = 4
     w, h, x2, y2, w2, h2 = _KEY_RESET
     keys: list[Key] = []
     for row_no, row in enumerate(rows, 1):
@@ -391,7 +409,12 @@ def _layout(rows: list, pitch: Point, source: str) -> list[Key]:
                 if (x2, y2, sw, sh) != (0, 0, w, h):
                     sc = _rotate(((x + x2 + sw / 2) * px, -(y + y2 + sh / 2) * py), origin, angle)
                     secondary = (sc, (sw * px, sh * py))
-                keys.append(Key(len(keys), item, "", center, (w * px, h * py), angle, None, None, secondary, colour))
+                labels = [""] * 12
+                for line, place in zip(item.split("\n"), _LABEL_PLACES[align]):
+                    if place >= 0:
+                        labels[place] = line
+                keys.append(Key(len(keys), item, "", center, (w * px, h * py), angle, None, None, secondary, colour,
+                                tuple(labels)))
                 x += w
                 w, h, x2, y2, w2, h2 = _KEY_RESET
             elif isinstance(item, dict):
@@ -406,6 +429,11 @@ def _layout(rows: list, pitch: Point, source: str) -> list[Key]:
                                         "before the row's first key")
                 if "c" in item:
                     colour = _colour(item["c"], f"{source}: row {row_no}, item {pos + 1}: 'c'")
+                if "a" in item:
+                    if item["a"] not in range(8) or isinstance(item["a"], bool):
+                        raise KeyboardError(f"{source}: row {row_no}, item {pos + 1}: 'a' must be an alignment "
+                                            f"0-7, not {item['a']!r}")
+                    align = item["a"]
                 r = props.get("r", r)
                 if "rx" in props or "ry" in props:
                     rx, ry = props.get("rx", rx), props.get("ry", ry)
@@ -452,7 +480,7 @@ def _finish(keys: list[Key], shift: Point, pitch_x: float) -> list[Key]:
 
     out = []
     for key in keys:
-        lines = [line.strip() for line in key.legend.split("\n") if line.strip()]
+        lines = _main_legends(key.labels)
         unshifted = shifted = None
         if len(lines) >= 2:
             shifted, unshifted = (ch if _printable_char(ch) else None for ch in lines[:2])
@@ -472,6 +500,19 @@ def _finish(keys: list[Key], shift: Point, pitch_x: float) -> list[Key]:
         out.append(replace(key, name=name, unshifted=unshifted, shifted=shifted, center=move(key.center),
                            secondary=secondary))
     return out
+
+
+def _main_legends(labels: tuple[str, ...]) -> list[str]:
+    """What the key types, by where its legends sit: [shifted, unshifted] for one on the top row and
+    one on the bottom row (left or centre), else the one main legend, else none. Legends on the right
+    (AltGr's) and on the front face (a layer's: a keypad, Fn) are not what the key types by itself.
+    KLE's HTML line breaks and entities are read as text ("Caps<br>Lock", "&larr;")."""
+    clean = [" ".join(html.unescape(re.sub(r"<br\s*/?>", " ", t, flags=re.I)).split()) for t in labels]
+    top, middle, bottom = (next((clean[i] for i in row if clean[i]), "") for row in ((0, 1), (3, 4), (6, 7)))
+    if top and bottom:
+        return [top, bottom]
+    main = top or middle or bottom
+    return [main] if main else []
 
 
 def _printable_char(text: str) -> bool:
