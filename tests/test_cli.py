@@ -57,6 +57,7 @@ def no_robot(monkeypatch):
     (["calibrate", "--keyboard-file", "{two_a}"], "has 2 'A' keys"),
     (["calibrate", "--keyboard-file", "{stacked}"], "lie on top of each other"),
     (["type", "hi", "--keyboard-file", "{wide}"], "the arms reach keys up to 320 mm"),
+    (["type", "hi", "--keyboard-file", "{no_backspace}"], "has no Backspace key"),
     (["type", "a\x00b"], "cannot type '\\x00'"),
     (["type", "a\x1b[31mb"], "cannot type '\\x1b'"),
     (["type", "a" * 100_001], "typist types at most 100000"),
@@ -78,7 +79,8 @@ def test_bad_input_is_one_line_and_exit_2(capsys, tmp_path, no_robot, args, mess
              "nan": f'[[{{"w": NaN}}, {home}]]', "inf": f'[[{{"x": Infinity}}, {home}]]',
              "negative": f'[[{{"w": -1}}, {home}]]', "two_a": f'[[{home}, "A"]]',
              "stacked": '[["A", {"x": -1}, "S", "D", "F", "G", "H", "J", "K", "L"]]',
-             "wide": '[["A", "S", "D", "F", {"x": 60}, "G", "H", "J", "K", "L"]]'}
+             "wide": '[["A", "S", "D", "F", {"x": 60}, "G", "H", "J", "K", "L"]]',
+             "no_backspace": f'[["Y", "U", "I"], [{home}]]'}
     paths = {}
     for name, text in files.items():
         paths[name] = tmp_path / f"{name}.json"

@@ -143,6 +143,9 @@ def plan_strokes(keyboard: Keyboard, text: str, avoid: frozenset[int] = frozense
     if missing:
         shown = ", ".join(repr(c) for c in missing)
         raise TypingError(f"the keyboard '{keyboard.name}' cannot type {shown}")
+    if not keyboard.named("backspace"):
+        raise TypingError(f"the keyboard '{keyboard.name}' has no Backspace key, which typing needs to correct "
+                          "a wrong keystroke (label one in the layout)")
     shifts = sorted((k for k in keyboard.named("shift") if k.index not in avoid), key=lambda k: k.center[0])
     caps_lock = any(k.index not in avoid for k in keyboard.named("caps lock"))
     cache: dict[str, Stroke] = {}
