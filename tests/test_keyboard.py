@@ -196,6 +196,22 @@ def test_legends_are_read_by_their_place_on_the_keycap(tmp_path):
     assert_one_line_error(lambda: load_keyboard(write_layout(tmp_path, [[{"a": 9}, "A"]])), "'a'", "alignment")
 
 
+def test_turned_keys_on_top_of_each_other_are_refused_and_turned_neighbours_are_not(tmp_path):
+    # A thumb cluster's turned keys are checked as the rest are (they were not: a key laid over 'K'
+    # by a hand-made split layout's cluster made every press for 'K' land on Enter).
+    assert_one_line_error(lambda: load_keyboard(write_layout(tmp_path, [[{"r": 30}, "A"], [{"y": -1}, "S"]])),
+                          "'A' and 'S' lie on top of each other")
+    # A key turned 45 degrees beside an upright one, its corner `poke` mm into it: accepted up to the
+    # 1 mm allowed; a turned cluster's own rows, edge to edge, too.
+    def beside(poke):
+        centre = 1 + 2 ** 0.5 / 2 - poke / 19.05            # key units: the corner reaches 1 - poke
+        return [["Q"], [{"r": 45, "rx": centre, "ry": 0.5, "x": -0.5, "y": -0.5}, "W"],
+                [{"r": 10, "rx": 4, "ry": 0}, "E", "R"], ["D", "F"]]
+    kb = load_keyboard(write_layout(tmp_path, beside(0.9)))
+    assert [k.name for k in kb.keys] == ["q", "w", "e", "r", "d", "f"]
+    assert_one_line_error(lambda: load_keyboard(write_layout(tmp_path, beside(1.5))), "'Q' and 'W' lie on top")
+
+
 def test_reference_keys_need_a_and_l(tmp_path):
     kb = load_keyboard(write_layout(tmp_path, [["Q", "W", "L"]]))
     assert_one_line_error(lambda: reference_keys(kb), "has no 'A' key")

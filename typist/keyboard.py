@@ -328,20 +328,30 @@ def _build(data: Any, source: str, default_name: str) -> Keyboard:
 
 
 def _check_overlaps(keys: list[Key], source: str) -> None:
-    """Refuse keys lying on top of each other (a press could not say which one it hit). Keys are
-    compared by their main rectangles, unrotated ones only; touching edges are fine."""
-    flat = [k for k in keys if abs(k.angle_deg) < 1e-9]
-    if len(flat) < 2:
+    """Refuse keys lying on top of each other (a press could not say which one it hit), turned ones
+    (a split board's thumb cluster) included. Keys are compared by their main rectangles: two overlap
+    where they reach more than 1 mm into each other along every axis that could separate them (each
+    rectangle's two edge directions); touching edges are fine."""
+    if len(keys) < 2:
         return
-    c = np.array([k.center for k in flat])
-    h = np.array([k.size for k in flat]) / 2
-    gap_x = np.abs(c[:, None, 0] - c[None, :, 0]) - (h[:, None, 0] + h[None, :, 0])
-    gap_y = np.abs(c[:, None, 1] - c[None, :, 1]) - (h[:, None, 1] + h[None, :, 1])
-    overlap = (gap_x < -1.0) & (gap_y < -1.0)          # more than 1 mm into each other both ways
+    c = np.array([k.center for k in keys])
+    h = np.array([k.size for k in keys]) / 2
+    a = np.radians([k.angle_deg for k in keys])
+    u = np.stack([np.cos(a), np.sin(a)], 1)          # each key's own x and y directions
+    v = np.stack([-np.sin(a), np.cos(a)], 1)
+    d = c[None, :, :] - c[:, None, :]
+    depth = np.full((len(keys), len(keys)), np.inf)
+    for axes in (u[:, None, :], v[:, None, :], u[None, :, :], v[None, :, :]):   # i's two, then j's two
+        axes = np.broadcast_to(axes, d.shape)
+        def reach(k_u, k_v, k_h):
+            return (k_h[..., 0] * np.abs(np.sum(k_u * axes, -1)) + k_h[..., 1] * np.abs(np.sum(k_v * axes, -1)))
+        both = reach(u[:, None, :], v[:, None, :], h[:, None, :]) + reach(u[None, :, :], v[None, :, :], h[None, :, :])
+        depth = np.minimum(depth, both - np.abs(np.sum(d * axes, -1)))
+    overlap = depth > 1.0                              # more than 1 mm into each other
     np.fill_diagonal(overlap, False)
     if overlap.any():
         i, j = map(int, np.argwhere(overlap)[0])
-        shown = [(_main_legends(k.labels) or [f"blank key no. {k.index + 1}"])[0] for k in (flat[i], flat[j])]
+        shown = [(_main_legends(k.labels) or [f"blank key no. {k.index + 1}"])[0] for k in (keys[i], keys[j])]
         raise KeyboardError(f"{source}: keys {shown[0]!r} and {shown[1]!r} lie on top "
                             "of each other")
 
