@@ -340,13 +340,14 @@ def _check_overlaps(keys: list[Key], source: str) -> None:
     u = np.stack([np.cos(a), np.sin(a)], 1)          # each key's own x and y directions
     v = np.stack([-np.sin(a), np.cos(a)], 1)
     d = c[None, :, :] - c[:, None, :]
+    def reach(k_u, k_v, k_h, axis):       # a rectangle's half extent along `axis`
+        return k_h[..., 0] * np.abs(np.sum(k_u * axis, -1)) + k_h[..., 1] * np.abs(np.sum(k_v * axis, -1))
+
     depth = np.full((len(keys), len(keys)), np.inf)
-    for axes in (u[:, None, :], v[:, None, :], u[None, :, :], v[None, :, :]):   # i's two, then j's two
-        axes = np.broadcast_to(axes, d.shape)
-        def reach(k_u, k_v, k_h):
-            return (k_h[..., 0] * np.abs(np.sum(k_u * axes, -1)) + k_h[..., 1] * np.abs(np.sum(k_v * axes, -1)))
-        both = reach(u[:, None, :], v[:, None, :], h[:, None, :]) + reach(u[None, :, :], v[None, :, :], h[None, :, :])
-        depth = np.minimum(depth, both - np.abs(np.sum(d * axes, -1)))
+    for axis in (u[:, None, :], v[:, None, :], u[None, :, :], v[None, :, :]):   # i's two, then j's two
+        both = reach(u[:, None, :], v[:, None, :], h[:, None, :], axis) + \
+            reach(u[None, :, :], v[None, :, :], h[None, :, :], axis)
+        depth = np.minimum(depth, both - np.abs(np.sum(d * axis, -1)))
     overlap = depth > 1.0                              # more than 1 mm into each other
     np.fill_diagonal(overlap, False)
     if overlap.any():
