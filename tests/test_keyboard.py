@@ -212,6 +212,13 @@ def test_turned_keys_on_top_of_each_other_are_refused_and_turned_neighbours_are_
     assert_one_line_error(lambda: load_keyboard(write_layout(tmp_path, beside(1.5))), "'Q' and 'W' lie on top")
 
 
+def test_a_decal_is_a_printed_label_not_a_key(tmp_path):
+    # KLE's 'd': a logo or caption drawn over the case; it takes its room in the row and nothing else.
+    kb = load_keyboard(write_layout(tmp_path, [["Q", {"d": True, "w": 3}, "typist", "W"], [{"x": 1}, "A"]]))
+    assert [k.name for k in kb.keys] == ["q", "w", "a"]
+    assert kb.find("w").center[0] - kb.find("q").center[0] == pytest.approx(4 * 19.05)
+
+
 def test_reference_keys_need_a_and_l(tmp_path):
     kb = load_keyboard(write_layout(tmp_path, [["Q", "W", "L"]]))
     assert_one_line_error(lambda: reference_keys(kb), "has no 'A' key")

@@ -404,6 +404,7 @@ def _layout(rows: list, pitch: Point, source: str) -> list[Key]:
     x = y = r = rx = ry = 0.0
     colour = None
     align = 4
+    decal = False          # KLE's 'd': the next "key" is a printed label on the case, not a key
     w, h, x2, y2, w2, h2 = _KEY_RESET
     keys: list[Key] = []
     for row_no, row in enumerate(rows, 1):
@@ -411,7 +412,11 @@ def _layout(rows: list, pitch: Point, source: str) -> list[Key]:
             where = "the metadata object must be the first element" if isinstance(row, dict) else "not a list"
             raise KeyboardError(f"{source}: row {row_no}: {where}")
         for pos, item in enumerate(row):
-            if isinstance(item, str):
+            if isinstance(item, str) and decal:
+                x += w
+                w, h, x2, y2, w2, h2 = _KEY_RESET
+                decal = False
+            elif isinstance(item, str):
                 angle = -r + 0.0  # clockwise on KLE's y-down screen is negative here; + 0.0 avoids -0.0
                 origin = (rx * px, -ry * py)
                 center = _rotate(((x + w / 2) * px, -(y + h / 2) * py), origin, angle)
@@ -440,6 +445,7 @@ def _layout(rows: list, pitch: Point, source: str) -> list[Key]:
                                         "before the row's first key")
                 if "c" in item:
                     colour = _colour(item["c"], f"{source}: row {row_no}, item {pos + 1}: 'c'")
+                decal = decal or bool(item.get("d", False))
                 if "a" in item:
                     if item["a"] not in range(8) or isinstance(item["a"], bool):
                         raise KeyboardError(f"{source}: row {row_no}, item {pos + 1}: 'a' must be an alignment "
