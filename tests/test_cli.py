@@ -191,7 +191,7 @@ def test_record_writes_a_video(capsys, tmp_path):
 
 def test_text_from_standard_input(capsys, monkeypatch):
     import io
-    monkeypatch.setattr("sys.stdin", io.StringIO("a\tb\n"))
+    monkeypatch.setattr("sys.stdin", io.StringIO("a\tb\r\n"))     # a file with Windows line ends
     code, out, err = run(capsys, "type", "-", "--keyboard", "C", "--json")
     assert code == 0, err
     assert json.loads(out)["typed"] == "a\tb\n"

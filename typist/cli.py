@@ -465,8 +465,8 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
     from .kinematics import IKError
     from .policies import get_policy
     from .typewriter import Typewriter, TypingAborted, plan_strokes
-    if text == "-":
-        text = sys.stdin.read()
+    if text == "-":     # a file's line ends as Windows or old Macs write them are newlines (Enter)
+        text = sys.stdin.read().replace("\r\n", "\n").replace("\r", "\n")
     if escapes:
         text = text.replace("\\\\", "\0").replace("\\n", "\n").replace("\\t", "\t").replace("\0", "\\")
     if not text:
