@@ -1,7 +1,9 @@
 """Typing text with both arms, checked keystroke by keystroke against what the computer received.
 
 The keyboard is split between the arms at its middle (halfway between the reference keys 'A' and 'L');
-a character that needs Shift gets it from the other arm, which holds the Shift key on its own side;
+a character that needs Shift gets it from the other arm, which holds the Shift key on its own side
+(a capital whose only Shift is on its own side is typed with Caps Lock, and Caps Lock is kept as each
+letter wants it, whoever put it on);
 the space bar goes to whichever arm its neighbours in the text leave free, and where two keys in a row
 by the split are too close for both hands at once ('t' then 'h'), one arm presses both. The arms move each on their
 own with the torso held: while one presses, the other is already on its way to the next key it will
