@@ -1025,6 +1025,8 @@ class Typewriter:
                     if self.backspace.key.index in avoid:
                         raise TypingError("the Backspace key does not register")
                 except TypingError as e:
+                    if self.backspace.key.index not in avoid:    # (the wrong try before a dead key was found)
+                        self._erase_back_to(right)
                     self._finish()
                     raise TypingAborted(str(e), self.editor.text) from None
             if not cleaning and right == n:

@@ -40,7 +40,7 @@ MAX_BUMP_DEG = 10.0
 
 _SPEC = re.compile(r"""^(?:
       bump@(?P<bump_at>\d+):(?P<mm>[-+0-9.eE]+),(?P<deg>[-+0-9.eE]+)
-    | (?P<keykind>dead|sticky|chatter):(?P<key>[^@\s]+)
+    | (?P<keykind>dead|sticky|chatter):(?P<key>[^@\s](?:[^@]*[^@\s])?)
     | (?P<eventkind>lose|late)@(?P<event_at>\d+)
     | camera:(?P<camera>black|frozen|none)@(?P<camera_at>\d+)
     | stall:(?P<stall_arm>left|right)@(?P<stall_at>\d+)
