@@ -189,6 +189,24 @@ def test_a_press_descends_until_the_keystroke_and_returns(robot):
     assert np.allclose(driver.tip_positions(pressing=True)["left"], rest, atol=2e-4)
 
 
+def test_keyboard_reports_name_the_key_that_went_down(robot):
+    # Keyboard A has two Shifts, two Enters and two each of '5', '-', '/': every report must name the
+    # key that moved (one name-to-key map had the left Shift's and the main '5', '-', '/' and Enter's
+    # reports name the right Shift and the keypad's keys, so a press on them read as a wrong key).
+    fake, driver = robot
+    kb = builtin_keyboard("A")
+    left_shift, right_shift = kb.named("shift")
+    fake.pending = [("KEY_LEFTSHIFT", True, 0.0), ("KEY_5", True, 0.1), ("KEY_KP5", True, 0.2),
+                    ("KEY_ENTER", True, 0.3), ("KEY_KPENTER", True, 0.4), ("KEY_CAPSLOCK", True, 0.5),
+                    ("KEY_RIGHTSHIFT", True, 0.6), ("KEY_F13", True, 0.7), ("#42", True, 0.8), ("g", True, 0.9)]
+    got = [e.key_index for e in driver.keystrokes()]
+    main_5, pad_5 = sorted(kb.named("5"), key=kb.main_distance)
+    main_enter, pad_enter = sorted(kb.named("enter"), key=kb.main_distance)
+    assert got == [left_shift.index, main_5.index, pad_5.index, main_enter.index, pad_enter.index,
+                   kb.find("caps lock").index, right_shift.index, 42, kb.find("g").index]
+    assert pad_5.center[0] > 100 and left_shift.center[0] < right_shift.center[0]
+
+
 def test_out_of_limit_targets_publish_nothing(robot):
     fake, driver = robot
     fake.published.clear()

@@ -153,7 +153,9 @@ class Keyboard:
         xs, ys = zip(*letters)
         return ((min(xs) + max(xs)) / 2, (min(ys) + max(ys)) / 2)
 
-    def _distance(self, key: Key) -> float:
+    def main_distance(self, key: Key) -> float:
+        """How far `key` lies from the letter block: of two keys that type the same, the nearer is the
+        main block's (the main row's '1', not the keypad's)."""
         return math.dist(key.center, self._block_center)
 
     @cached_property
@@ -165,7 +167,7 @@ class Keyboard:
                 if ch is None:
                     continue
                 old = best.get(ch)
-                if old is None or (shift, self._distance(key)) < (old[1], self._distance(old[0])):
+                if old is None or (shift, self.main_distance(key)) < (old[1], self.main_distance(old[0])):
                     best[ch] = (key, shift)
         return best
 
@@ -187,7 +189,7 @@ class Keyboard:
             for ch, shift in ((key.unshifted, False), (key.shifted, True)):
                 if ch is not None:
                     ways.setdefault(ch, []).append((key, shift))
-        return {ch: sorted(w, key=lambda kw: (kw[1], self._distance(kw[0]))) for ch, w in ways.items()}
+        return {ch: sorted(w, key=lambda kw: (kw[1], self.main_distance(kw[0]))) for ch, w in ways.items()}
 
     def unsupported_chars(self, text: str) -> list[str]:
         """Distinct characters of ``text`` this keyboard cannot type, in order of first appearance."""
@@ -202,7 +204,7 @@ class Keyboard:
         keys = self.named(name)
         if not keys:
             raise KeyboardError(f"{self.name} has no {name!r} key")
-        return min(keys, key=self._distance)
+        return min(keys, key=self.main_distance)
 
 
 def reference_keys(kb: Keyboard) -> tuple[Key, Key]:

@@ -36,7 +36,7 @@ from typing import Callable, Protocol
 
 import numpy as np
 
-from ..keyboard import Keyboard
+from ..keyboard import Key, Keyboard
 from ..robot_model import ARMS, RobotModel, load_robot
 from .base import Driver, DriverError, KeyEvent, fit_frame
 
@@ -71,17 +71,56 @@ class RosBus(Protocol):
 
 class KeyInput(Protocol):
     def poll(self) -> list[tuple[str, bool, float]]:
-        """(key name as typist names keys, down?, time on this driver's clock) since the last poll."""
+        """(the key as `key_reports` reads it, down?, time on this driver's clock) since the last poll."""
 
 
-# Linux input key codes (linux/input-event-codes.h) of the keys typist types with, by typist's names.
-EVDEV_NAMES = {
+# Linux input key codes (linux/input-event-codes.h) of the keys typist types with: what each is on a
+# QWERTY layout, a key's name or the character it types. evdev reports where a key sits, not what its
+# legend says: a layout whose letters lie elsewhere (AZERTY, Dvorak) is not told apart (docs/real-robot.md).
+_EVDEV = {
     **{f"KEY_{c.upper()}": c for c in "abcdefghijklmnopqrstuvwxyz1234567890"},
     "KEY_SPACE": "space", "KEY_ENTER": "enter", "KEY_TAB": "tab", "KEY_BACKSPACE": "backspace",
-    "KEY_LEFTSHIFT": "shift", "KEY_RIGHTSHIFT": "shift", "KEY_MINUS": "-", "KEY_EQUAL": "=",
-    "KEY_LEFTBRACE": "[", "KEY_RIGHTBRACE": "]", "KEY_BACKSLASH": "\\", "KEY_SEMICOLON": ";",
+    "KEY_CAPSLOCK": "caps lock", "KEY_LEFTSHIFT": "shift", "KEY_RIGHTSHIFT": "shift", "KEY_MINUS": "-",
+    "KEY_EQUAL": "=", "KEY_LEFTBRACE": "[", "KEY_RIGHTBRACE": "]", "KEY_BACKSLASH": "\\", "KEY_SEMICOLON": ";",
     "KEY_APOSTROPHE": "'", "KEY_GRAVE": "`", "KEY_COMMA": ",", "KEY_DOT": ".", "KEY_SLASH": "/",
+    **{f"KEY_KP{d}": d for d in "0123456789"}, "KEY_KPMINUS": "-", "KEY_KPPLUS": "+", "KEY_KPASTERISK": "*",
+    "KEY_KPSLASH": "/", "KEY_KPDOT": ".", "KEY_KPENTER": "enter",
 }
+
+
+def key_reports(keyboard: Keyboard) -> Callable[[str], Key | None]:
+    """What a keyboard report names, as a key of the layout: "#N" the key of index N (the emulator
+    knows it), "KEY_..." a Linux key code, else a key's name. Where several keys fit (a full-size
+    board's two Shifts, two Enters, two '5's), a left or right code is the leftmost or rightmost, a
+    keypad code the one farthest from the letters, any other the one nearest them: the main block's
+    (one map for every key of a layout kept the last of each name, so the left Shift's and the main
+    '5', '-', '/' and Enter's reports named another key)."""
+    def fitting(what: str) -> list[Key]:
+        if len(what) == 1:
+            return [k for k in keyboard.keys if what in (k.name, k.unshifted, k.shifted)]
+        return keyboard.named(what)
+
+    def resolve(ref: str) -> Key | None:
+        if ref.startswith("#") and ref[1:].isdigit():
+            i = int(ref[1:])
+            return keyboard.keys[i] if i < len(keyboard.keys) else None
+        keys = fitting(_EVDEV.get(ref, ref)) if ref.startswith("KEY_") else fitting(ref)
+        if not keys or (ref.startswith("KEY_") and ref not in _EVDEV):
+            return None
+        if ref.startswith("KEY_LEFT") or ref.startswith("KEY_RIGHT"):
+            return min(keys, key=lambda k: k.center[0]) if ref.startswith("KEY_LEFT") else \
+                max(keys, key=lambda k: k.center[0])
+        if ref.startswith("KEY_KP"):        # (a layout with no keypad sends no keypad codes)
+            return max(keys, key=keyboard.main_distance) if len(keys) > 1 else None
+        return min(keys, key=keyboard.main_distance)
+
+    table: dict[str, Key | None] = {}
+
+    def cached(ref: str) -> Key | None:
+        if ref not in table:
+            table[ref] = resolve(ref)
+        return table[ref]
+    return cached
 
 
 class EvdevKeyInput:
@@ -101,9 +140,11 @@ class EvdevKeyInput:
         try:
             for ev in self.device.read():
                 if ev.type == self._evdev.ecodes.EV_KEY and ev.value in (0, 1):
-                    name = EVDEV_NAMES.get(self._evdev.ecodes.KEY.get(ev.code, ""))
-                    if name:
-                        out.append((name, ev.value == 1, self.clock()))
+                    code = self._evdev.ecodes.KEY.get(ev.code, "")
+                    if isinstance(code, list):      # (codes with two names: the first)
+                        code = code[0]
+                    if code:
+                        out.append((code, ev.value == 1, self.clock()))
         except BlockingIOError:
             pass
         return out
@@ -176,7 +217,7 @@ class Thormang3Driver(Driver):
         self._image_time = -1.0
         self._done: list[str] = []          # /robotis/movement_done, in order
         self._press = {arm: _Press() for arm in ARMS}
-        self._names = {k.name: k for k in keyboard.keys}
+        self._key_for = key_reports(keyboard)
         self._streamed = list(self.model.arm_joints)
         self._off_since: dict[str, float] = {}     # joints far behind their goals, since when
         self._sent: tuple[float, np.ndarray] | None = None     # a command waiting for its echo, and when it left
@@ -329,8 +370,8 @@ class Thormang3Driver(Driver):
 
     def _hw_keystrokes(self) -> list[KeyEvent]:
         events = []
-        for name, down, t in self.key_input.poll():
-            key = self._names.get(name)
+        for ref, down, t in self.key_input.poll():
+            key = self._key_for(ref)
             if key is not None:
                 events.append(KeyEvent(key.index, key.name, down, t))
         return events

@@ -28,8 +28,8 @@ robot's graph has no `/use_sim_time`, and ROS time is wall time there.
 
 The real setup reads keystrokes from the keyboard's Linux input device; the emulator reports its
 simulated keyboard's switches on a topic of its own (KEY_TOPIC, std_msgs/String, JSON {"name",
-"down"}). For tests, FAULT_TOPIC injects faults: "stall" (joint states stop), "stuck JOINT" (that
-joint ignores its goals), "clear". The robot has no press actuator: the simulated finger stays
+"down", "index"}: the key's index in the layout, since names repeat). For tests, FAULT_TOPIC injects
+faults: "stall" (joint states stop), "stuck JOINT" (that joint ignores its goals), "clear". The robot has no press actuator: the simulated finger stays
 retracted and a press is the arm's own motion, as on the real robot.
 """
 from __future__ import annotations
@@ -256,7 +256,8 @@ class FrameworkEmulator:
 
     def _publish_keys(self) -> None:
         for ev in self.sim.keystrokes():
-            self.pub_keys.publish(self.String(data=json.dumps({"name": ev.name, "down": ev.down})))
+            self.pub_keys.publish(self.String(data=json.dumps({"name": ev.name, "down": ev.down,
+                                                               "index": ev.key_index})))
 
     def spin(self, until=None) -> None:
         """Run in simulated time: physics every 1/240 s, a control cycle (and the joint states) every

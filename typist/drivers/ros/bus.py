@@ -156,8 +156,9 @@ class RospyBus:
 
 
 class TopicKeyInput:
-    """Key events from a topic (std_msgs/String, JSON {"name", "down"}): the framework emulator's
-    keyboard report (a real keyboard is read from its Linux input device: EvdevKeyInput)."""
+    """Key events from a topic (std_msgs/String, JSON {"name", "down"}, and "index", the key's index in
+    the layout, where the sender knows it): the framework emulator's keyboard report (a real keyboard
+    is read from its Linux input device: EvdevKeyInput)."""
 
     def __init__(self, bus, topic: str, clock: Callable[[], float]):
         self.clock = clock
@@ -168,7 +169,8 @@ class TopicKeyInput:
     def _on_event(self, msg: dict) -> None:
         event = json.loads(msg["data"])
         with self._lock:
-            self._events.append((event["name"], bool(event["down"]), self.clock()))
+            ref = f"#{event['index']}" if isinstance(event.get("index"), int) else event["name"]
+            self._events.append((ref, bool(event["down"]), self.clock()))
 
     def poll(self) -> list[tuple[str, bool, float]]:
         with self._lock:
