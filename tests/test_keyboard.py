@@ -212,6 +212,15 @@ def test_turned_keys_on_top_of_each_other_are_refused_and_turned_neighbours_are_
     assert_one_line_error(lambda: load_keyboard(write_layout(tmp_path, beside(1.5))), "'Q' and 'W' lie on top")
 
 
+def test_a_keypad_key_types_its_digit_as_with_num_lock_on():
+    # '7' over 'Home': Num Lock on (as a computer starts), the keypad's 7 types '7' without Shift (with
+    # it, a computer gives Home): a stand-in for a dead main-row '7' must not hold Shift.
+    kb = builtin_keyboard("A")
+    (main, main_shift), (pad, pad_shift) = kb.keys_for_char("7")
+    assert not main_shift and not pad_shift and main.center[0] < pad.center[0]
+    assert kb.key_for_char(".")[0].center[0] < 100           # the main block's still comes first
+
+
 def test_a_decal_is_a_printed_label_not_a_key(tmp_path):
     # KLE's 'd': a logo or caption drawn over the case; it takes its room in the row and nothing else.
     kb = load_keyboard(write_layout(tmp_path, [["Q", {"d": True, "w": 3}, "typist", "W"], [{"x": 1}, "A"]]))

@@ -503,6 +503,10 @@ def _finish(keys: list[Key], shift: Point, pitch_x: float) -> list[Key]:
         unshifted = shifted = None
         if len(lines) >= 2:
             shifted, unshifted = (ch if _printable_char(ch) else None for ch in lines[:2])
+            if shifted and not unshifted:
+                # A keypad key ('7' over 'Home'): it types its character with Num Lock on, as a computer
+                # starts; its function (Shift's, there) types nothing.
+                shifted, unshifted = None, shifted
             name = unshifted.lower() if unshifted else " ".join(lines).lower()
         elif not lines:
             # 2u: an ortholinear board's space bar (Planck's) is a blank 2u key; a full-size one's is 6.25u.
