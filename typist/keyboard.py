@@ -6,8 +6,9 @@ The geometry follows KLE itself: ``x``/``y`` move the cursor, ``w``/``h`` size t
 ``w2``/``h2`` give it a second rectangle (ISO Enter), ``r`` rotates keys (degrees, clockwise on screen) about
 (``rx``, ``ry``); setting ``rx`` or ``ry`` moves the cursor to (rx, ry), and rotation persists until changed.
 ``c`` is the keycap colour (``#rgb`` or ``#rrggbb``; it applies to the keys that follow until changed, as in
-KLE) and the metadata's ``backcolor`` the case's: the simulator paints them. Other properties (``a``, ``f``,
-``t``, ...) only style KLE's drawing and are ignored.
+KLE) and the metadata's ``backcolor`` the case's: the simulator paints them. ``a`` (alignment) places each
+line of a legend on the keycap (below); ``d`` makes the next item a decal, a label printed on the case and
+no key. Other properties (``f``, ``t``, ...) only style KLE's drawing and are ignored.
 
 Metadata keys read by typist (all optional; unknown keys such as KLE's ``author`` are ignored):
 
@@ -30,11 +31,14 @@ Keyboard frame: millimetres, origin at the case centre, x to the right along the
 them, y toward the back (the function row has larger y than the space bar), z up; angles counter-clockwise
 seen from above. KLE's y grows downward, so it is flipped, and KLE's clockwise ``r`` becomes ``-r``.
 
-Characters: a single-letter legend types the lower-case letter, and the upper-case one with Shift; a legend
-of two or more lines ("!\\n1") types its second non-empty line, and its first with Shift, each only when it
-is a single printable ASCII character (so "£\\n3" still types '3'); any other single printable character
-legend ("5", "/") types itself. ``Space`` or an unlabelled key at least 2u wide with no key below it types
-' ', ``Enter``/``Return`` '\\n', ``Tab`` '\\t'; other legends name keys that type nothing.
+Characters, from the legends in the keycap's left and centre columns (the right column's, AltGr's, and
+the front face's, a keypad or Fn layer's, are not typed; KLE's HTML is read as text): a
+single-letter legend types the lower-case letter, and the upper-case one with Shift; a legend on the top
+row and one on the bottom ("!\\n1") type the bottom one, and the top one with Shift, each only when it is a
+single printable ASCII character (so "£\\n3" still types '3'; a keypad's "7\\nHome" types '7', as with Num
+Lock on); any other single printable character legend ("5", "/") types itself. ``Space`` or an unlabelled
+key at least 2u wide with no key below it types ' ', ``Enter``/``Return`` '\\n', ``Tab`` '\\t'; other
+legends name keys that type nothing.
 """
 
 from __future__ import annotations
