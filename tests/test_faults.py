@@ -2,9 +2,9 @@
 with one line and the arms lifted; `typed` is always what the computer received, never a silent wrong
 character. (The simulator's side of each fault: typist/drivers/sim_faults.py.)"""
 import json
-from pathlib import Path
 
 import pytest
+from layouts import no_caps_lock_60
 
 from typist import cli
 from typist.drivers.sim_faults import FaultSpecError, parse_fault
@@ -64,22 +64,16 @@ def test_a_dead_key_with_another_way_is_typed_that_way(capsys):
 def test_a_dead_shift_is_typed_around_with_caps_lock(capsys):
     """Keyboard A's left Shift dead: 'H' has no Shift left on the other arm's side, and is typed with
     Caps Lock (it stopped there before, the wrong small 'h' left standing)."""
-    code, run = typist_type(capsys, "--fault", "dead:shift", text="Hello World", keyboard="A", seed=1)
+    code, run = typist_type(capsys, "--fault", "dead:shift", text="Hi W", keyboard="A", seed=1)
     assert code == 0 and run["exact"], run
     assert any("'shift' key registered nothing in 2 presses" in r["what"] for r in run["recovered"])
 
 
 def test_a_stop_on_a_dead_key_takes_back_the_wrong_try_before_it(capsys, tmp_path):
-    # The public 60% preset without Caps Lock, its left Shift dead: once the dead Shift is found no way
-    # is left to type 'H', and the small 'h' its press gave is erased before the run stops (it stayed).
-    preset = Path(__file__).resolve().parents[2] / "shared" / "reference" / "kle" / "standard-60.json"
-    if not preset.exists():
-        pytest.skip("shared/reference/kle is not beside this checkout")
-    rows = json.loads(preset.read_text())
-    rows[2][1] = "Ctrl"
-    layout = tmp_path / "no-caps-60.json"
-    layout.write_text(json.dumps(rows))
-    code = cli.main(["type", "Hello", "--keyboard-file", str(layout), "--seed", "0", "--json", "--fault", "dead:shift"])
+    # A 60% board without Caps Lock, its left Shift dead: once the dead Shift is found no way is left
+    # to type 'H', and the small 'h' its press gave is erased before the run stops (it stayed).
+    layout = no_caps_lock_60(tmp_path)
+    code = cli.main(["type", "Hi", "--keyboard-file", str(layout), "--seed", "0", "--json", "--fault", "dead:shift"])
     run = json.loads(capsys.readouterr().out)
     assert code == 1 and "needs a Shift key" in run["stopped"], run
     assert run["typed"] == "", run

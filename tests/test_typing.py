@@ -1,9 +1,9 @@
 """Exact typing on every built-in keyboard and on a public KLE preset, checked by the editor."""
-import json
 from pathlib import Path
 
 import numpy as np
 import pytest
+from layouts import one_shift_60
 
 from typist.calibrate import calibrate
 from typist.drivers.base import KeyEvent
@@ -459,31 +459,7 @@ def test_a_run_of_spaces_the_arms_take_in_turns_reports_no_chattering(sim):
     assert not [i for i in driver.incidents if "chattering" in i["what"]], driver.incidents
 
 
-def test_caps_lock_put_on_by_a_stray_press_is_turned_off_before_the_letters(sim):
-    # The computer's Caps Lock is on (a press the typing did not mean): every letter would come out a
-    # capital, and retyping it would not help. It is pressed off first, and off it stays.
-    kb = builtin_keyboard("A")
-    driver, cal, editor = calibrated(sim, kb, seed=2)
-    caps = kb.find("caps lock")
-    editor.feed([KeyEvent(caps.index, caps.name, True, driver.time()), KeyEvent(caps.index, caps.name, False, driver.time())])
-    report = type_text(driver, kb, cal.frame, "Hi 5", editor)
-    assert report.typed == "Hi 5" and not editor.caps_lock
-    assert [e.name for e in report.events if e.down].count("caps lock") == 1
-    assert any("Caps Lock was on" in i["what"] for i in driver.incidents)
-
-
-def one_shift_60(tmp_path):
-    """The public 60% preset with its right Shift taken out (a key that types nothing in its place)."""
-    rows = json.loads((KLE / "standard-60.json").read_text())
-    rows[3][-1] = "Fn"
-    path = tmp_path / "one-shift-60.json"
-    path.write_text(json.dumps(rows))
-    return load_keyboard(path)
-
-
 def test_a_capital_with_its_only_shift_on_its_own_side_is_typed_with_caps_lock(tmp_path):
-    if not (KLE / "standard-60.json").exists():
-        pytest.skip("shared/reference/kle is not beside this checkout")
     kb = one_shift_60(tmp_path)
     by_char = {s.char: s for s in plan_strokes(kb, "Hi All")}
     assert by_char["H"].shift is not None and not by_char["H"].caps     # the left arm holds Shift for 'H'
@@ -493,12 +469,17 @@ def test_a_capital_with_its_only_shift_on_its_own_side_is_typed_with_caps_lock(t
         plan_strokes(kb, "A", avoid=frozenset({caps.index}))
 
 
-def test_typing_with_caps_lock_on_a_one_shift_keyboard(sim, tmp_path):
-    if not (KLE / "standard-60.json").exists():
-        pytest.skip("shared/reference/kle is not beside this checkout")
+def test_caps_lock_is_kept_as_each_letter_wants_it(sim, tmp_path):
+    # On a 60% board with no right Shift, Caps Lock already on (a press the typing did not mean: every
+    # letter would come out a capital, and retyping one would not help): it is pressed off before 'H'
+    # (with a note), on for "ALL" (no Shift on the left arm's other side), off for the last 'a', and
+    # left off at the end.
     kb = one_shift_60(tmp_path)
     driver, cal, editor = calibrated(sim, kb, seed=4)
+    caps = kb.find("caps lock")
+    editor.feed([KeyEvent(caps.index, caps.name, True, driver.time()), KeyEvent(caps.index, caps.name, False, driver.time())])
     report = type_text(driver, kb, cal.frame, "Hi ALL a", editor)
-    assert report.typed == "Hi ALL a" and not editor.caps_lock      # and left off at the end
+    assert report.typed == "Hi ALL a" and not editor.caps_lock
     downs = [e.name for e in report.events if e.down]
-    assert downs.count("caps lock") == 2 and report.corrections == 0
+    assert downs.count("caps lock") == 3 and report.corrections == 0
+    assert [i["what"] for i in driver.incidents].count("Caps Lock was on (a press not meant for it); it was pressed off") == 1
