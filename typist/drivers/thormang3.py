@@ -30,6 +30,7 @@ THORMANG3 (tests/test_ros_e2e.py, .ci/ros-e2e); not yet on the robot itself.
 from __future__ import annotations
 
 import base64
+import functools
 import threading
 from dataclasses import dataclass, field
 from typing import Callable, Protocol
@@ -100,27 +101,24 @@ def key_reports(keyboard: Keyboard) -> Callable[[str], Key | None]:
             return [k for k in keyboard.keys if what in (k.name, k.unshifted, k.shifted)]
         return keyboard.named(what)
 
+    @functools.cache
     def resolve(ref: str) -> Key | None:
         if ref.startswith("#") and ref[1:].isdigit():
             i = int(ref[1:])
             return keyboard.keys[i] if i < len(keyboard.keys) else None
-        keys = fitting(_EVDEV.get(ref, ref)) if ref.startswith("KEY_") else fitting(ref)
-        if not keys or (ref.startswith("KEY_") and ref not in _EVDEV):
+        if ref.startswith("KEY_") and ref not in _EVDEV:
             return None
-        if ref.startswith("KEY_LEFT") or ref.startswith("KEY_RIGHT"):
-            return min(keys, key=lambda k: k.center[0]) if ref.startswith("KEY_LEFT") else \
-                max(keys, key=lambda k: k.center[0])
+        keys = fitting(_EVDEV.get(ref, ref))
+        if not keys:
+            return None
+        if ref.startswith("KEY_LEFT"):
+            return min(keys, key=lambda k: k.center[0])
+        if ref.startswith("KEY_RIGHT"):
+            return max(keys, key=lambda k: k.center[0])
         if ref.startswith("KEY_KP"):        # (a layout with no keypad sends no keypad codes)
             return max(keys, key=keyboard.main_distance) if len(keys) > 1 else None
         return min(keys, key=keyboard.main_distance)
-
-    table: dict[str, Key | None] = {}
-
-    def cached(ref: str) -> Key | None:
-        if ref not in table:
-            table[ref] = resolve(ref)
-        return table[ref]
-    return cached
+    return resolve
 
 
 class EvdevKeyInput:
