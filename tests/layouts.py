@@ -18,9 +18,10 @@ def ansi_60_rows() -> list:
     ]
 
 
-def layout_file(tmp_path: Path, rows: list, name: str) -> Path:
-    path = tmp_path / f"{name}.json"
-    path.write_text(json.dumps([{"name": name}, *rows]))
+def write_layout(tmp_path: Path, data, name: str = "kb.json") -> Path:
+    """A layout file: `data` as JSON (or as the text given)."""
+    path = tmp_path / name
+    path.write_text(data if isinstance(data, str) else json.dumps(data), encoding="utf-8")
     return path
 
 
@@ -28,11 +29,11 @@ def one_shift_60(tmp_path: Path) -> Keyboard:
     """The 60% board with its right Shift taken out (a key that types nothing in its place)."""
     rows = ansi_60_rows()
     rows[3][-1] = "Fn"
-    return load_keyboard(layout_file(tmp_path, rows, "one-shift-60"))
+    return load_keyboard(write_layout(tmp_path, [{"name": "one-shift-60"}, *rows], "one-shift-60.json"))
 
 
 def no_caps_lock_60(tmp_path: Path) -> Path:
     """The 60% board with Caps Lock taken out."""
     rows = ansi_60_rows()
     rows[2][1] = "Ctrl"
-    return layout_file(tmp_path, rows, "no-caps-60")
+    return write_layout(tmp_path, [{"name": "no-caps-60"}, *rows], "no-caps-60.json")

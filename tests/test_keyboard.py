@@ -1,10 +1,10 @@
 """Tests for typist.keyboard: KLE parsing on real-world presets, the built-in keyboards, and bad input."""
 
-import json
 import math
 from pathlib import Path
 
 import pytest
+from layouts import write_layout
 
 from typist.keyboard import (
     BUILTIN_NAMES,
@@ -27,12 +27,6 @@ def preset(name: str) -> Keyboard:
     if not path.exists():
         pytest.skip(f"public KLE preset {path} is not present (shared/reference/kle missing)")
     return load_keyboard(path)
-
-
-def write_layout(tmp_path: Path, data, name: str = "kb.json") -> Path:
-    path = tmp_path / name
-    path.write_text(data if isinstance(data, str) else json.dumps(data), encoding="utf-8")
-    return path
 
 
 def relative(key, other) -> tuple[float, float]:
