@@ -44,6 +44,8 @@ WINDING = 2.0              # a path timed at more than this times its largest jo
 PLAUSIBLE_MARGIN_MM = 15.0 # a registered key this far beyond the fingertip was not pressed by it
 BORDER_MARGIN_MM = 4.0     # a second key down in one press counts if the tip was this close to it
 MAX_TRIES_PER_CHAR = 4
+# The note where typing presses off a Caps Lock the text did not put on.
+STRAY_CAPS_LOCK = "Caps Lock was on (a press not meant for it); it was pressed off"
 DEAD_AFTER = 2             # presses on a key that register nothing at all before it counts as dead
 KEY_BOTTOM_TOL_M = 0.002   # a finger that stopped this close to a pressed key's bottom pressed a key
 MAX_LOOKS = 3              # times one text may look for a moved keyboard with the camera
@@ -1032,7 +1034,7 @@ class Typewriter:
             if not cleaning and right == n:
                 if self._caps_wrong_for(strokes[n]):
                     if not strokes[n].caps and not self._caps_ours:
-                        self.note("Caps Lock was on (a press not meant for it); it was pressed off")
+                        self.note(STRAY_CAPS_LOCK)
                     self._caps_ours = strokes[n].caps
                     self._stroke(self.caps_lock, strokes, n)
                 else:
@@ -1057,7 +1059,7 @@ class Typewriter:
         if self.caps_lock is None or not self.editor.caps_lock or self._caps_tries >= MAX_TRIES_PER_CHAR:
             return False
         if not self._caps_ours and not self._caps_tries:
-            self.note("Caps Lock was on (a press not meant for it); it was pressed off")
+            self.note(STRAY_CAPS_LOCK)
         self._caps_tries += 1
         self._stroke(self.caps_lock, [], 0)
         return True

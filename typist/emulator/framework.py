@@ -29,8 +29,9 @@ robot's graph has no `/use_sim_time`, and ROS time is wall time there.
 The real setup reads keystrokes from the keyboard's Linux input device; the emulator reports its
 simulated keyboard's switches on a topic of its own (KEY_TOPIC, std_msgs/String, JSON {"name",
 "down", "index"}: the key's index in the layout, since names repeat). For tests, FAULT_TOPIC injects
-faults: "stall" (joint states stop), "stuck JOINT" (that joint ignores its goals), "clear". The robot has no press actuator: the simulated finger stays
-retracted and a press is the arm's own motion, as on the real robot.
+faults: "stall" (joint states stop), "stuck JOINT" (that joint ignores its goals), "clear". The robot
+has no press actuator: the simulated finger stays retracted and a press is the arm's own motion, as on
+the real robot.
 """
 from __future__ import annotations
 
