@@ -31,6 +31,7 @@ def no_robot(monkeypatch):
     (["type", "hi", "--policy", "nope"], "unknown policy 'nope'"),
     (["bench", "--trials", "-1"], "--trials must be a positive number"),
     (["bench", "--trials", "many"], "Invalid value for '--trials'"),
+    (["type", "hi", "--seed", "-1"], "Invalid value for '--seed'"),     # (was numpy's traceback)
     (["type", "hi", "--yaw-range", "40"], "--yaw-range must be between 0 and 15"),
     (["type", "hi", "--record", "out.avi"], ".mp4"),
     (["type", ""], "nothing to type"),

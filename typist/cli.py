@@ -142,7 +142,8 @@ def _faults(specs: list[str] | None, kb, robot: str, text_length: int | None = N
         raise InputError(str(e)) from None
 
 
-SeedOpt = Annotated[int, typer.Option("--seed", help="Seed of the scene (keyboard pose) and everything random.")]
+SeedOpt = Annotated[int, typer.Option("--seed", min=0,     # numpy's generators take no negative seed
+                                       help="Seed of the scene (keyboard pose) and everything random.")]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print exactly one JSON object on stdout, nothing else.")]
 KeyboardOpt = Annotated[Optional[str], typer.Option(
     "--keyboard", help=f"Built-in keyboard: {', '.join(BUILTIN_NAMES)} (after the paper's Table 3).")]
