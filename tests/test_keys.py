@@ -73,3 +73,43 @@ def test_pressed_keys_change_colour(sim):
     driver.release("right")
     run(driver, 0.3)
     assert np.allclose(colour(), rest)
+
+
+class _EveryKey(set):
+    """Stands in for the world's set of keys to read: every key, every tick (as before keys slept)."""
+
+    def discard(self, _):
+        pass
+
+
+def test_keys_at_rest_asleep_and_unread_give_the_keystrokes_of_keys_always_awake_and_read(sim):
+    """Keys at rest sleep in the physics and are not read until the robot touches them: presses,
+    a held key, its release and its travel are those of a keyboard whose every key is awake and read
+    at every tick."""
+    from typist.drivers._pybullet import p
+
+    def presses(awake):
+        driver, truth = sim(KB, seed=2)
+        world = driver._world
+        if awake:
+            for body in world.key_bodies:
+                p.changeDynamics(body, -1, activationState=p.ACTIVATION_STATE_WAKE_UP, physicsClientId=world.client)
+                p.changeDynamics(body, -1, activationState=p.ACTIVATION_STATE_DISABLE_SLEEPING,
+                                 physicsClientId=world.client)
+            world._keys_moving = _EveryKey(range(len(KB.keys)))
+        keys = [KB.find(n) for n in ("g", "t")]
+        events, travel = [], []
+        for key in keys:
+            move_tips_and_wait(driver, {"left": over(truth, key)})
+            driver.press("left")
+            for _ in range(40):
+                driver.advance(driver.control_dt)
+                events += driver.keystrokes()
+                travel.append(round(world.key_travel(key.index), 9))
+            driver.release("left")
+            events += wait_retracted(driver, "left") + run(driver, 0.1)
+        return [(e.name, e.down, round(e.time, 9)) for e in events], travel
+
+    asleep, awake = presses(False), presses(True)
+    assert [(n, d) for n, d, _ in asleep[0]] == [("g", True), ("g", False), ("t", True), ("t", False)]
+    assert asleep == awake

@@ -42,6 +42,7 @@ KEY_COLOR = (0.16, 0.16, 0.18, 1)
 PRESSED_COLOR = (0.1, 0.75, 0.3, 1)
 EVENT_TIPS_KEPT = 256          # true fingertips kept for the latest key-downs (scoring needs the last few)
 DEBOUNCE_S = 0.005             # keyboard firmware: a switch change is final for 5 ms (contact bounce)
+KEY_AT_REST_M = 1e-4           # a key this near its rest position, still, up and untouched, is not read
 CASE_COLOR = (0.08, 0.08, 0.09, 1)
 TABLE_COLOR = (0.78, 0.72, 0.62, 1)
 
@@ -150,8 +151,11 @@ class SimWorld:
         centres = keyboard_to_base(truth.pose, np.array([k.center for k in kb.keys]))
         for key, xy in zip(kb.keys, centres):
             self.key_bodies.append(self._key_body(key, xy, self._key_z))
+        self._key_of_body = {body: i for i, body in enumerate(self.key_bodies)}
+        self._keys_asleep()
         self.key_down = [False] * len(kb.keys)
         self.key_changed = [-1.0] * len(kb.keys)
+        self._keys_moving: set[int] = set()     # keys touched, or not back at rest since (_scan_switches)
         self.events: list[KeyEvent] = []
         self._event_tips: dict[KeyEvent, dict[str, np.ndarray]] = {}
         # Broken switches, set by injected faults (sim_faults): never register, stay down, register twice.
@@ -176,11 +180,13 @@ class SimWorld:
         self._place_keyboard(pose)
         for body in self.key_bodies:
             p.resetJointState(body, 0, 0.0, 0.0, physicsClientId=c)
+        self._keys_asleep()
         for i in range(len(kb.keys)):
             if self.key_down[i]:
                 p.changeVisualShape(self.key_bodies[i], 0, rgbaColor=self._key_rgba[i], physicsClientId=c)
         self.key_down = [False] * len(kb.keys)
         self.key_changed = [-1.0] * len(kb.keys)
+        self._keys_moving = set()
         self.events = []
         self._event_tips = {}
 
@@ -251,6 +257,18 @@ class SimWorld:
                                 positionGain=0.5, velocityGain=1.0, maxVelocity=KEY_RETURN_M_S, physicsClientId=c)
         return body
 
+    def _keys_asleep(self) -> None:
+        """Every key at rest goes to sleep in the physics, and may sleep again once back at rest: Bullet
+        then skips it (a tick costs a third: 0.48 against 1.6 ms on keyboard D) until something awake
+        touches it, the robot's finger, which wakes it (the robot itself never sleeps). Put to sleep
+        here, where every key was just set at rest, so a scene's physics is the same however it came
+        to be (built, or restored by set_pose)."""
+        c = self.client
+        for body in self.key_bodies:
+            for link in (-1, 0):
+                p.changeDynamics(body, link, activationState=p.ACTIVATION_STATE_ENABLE_SLEEPING, physicsClientId=c)
+            p.changeDynamics(body, -1, activationState=p.ACTIVATION_STATE_SLEEP, physicsClientId=c)
+
     def step(self) -> None:
         p.stepSimulation(physicsClientId=self.client)
         self.steps += 1
@@ -268,23 +286,32 @@ class SimWorld:
 
     def _scan_switches(self) -> None:
         """The keyboard's electronics: travel past actuation -> down; back above the hysteresis -> up;
-        each change reported at once and then held for the debounce time, as keyboard firmware does."""
+        each change reported at once and then held for the debounce time, as keyboard firmware does.
+        Only a key the robot touches in this tick, or one not back at rest since, can have travelled:
+        the others are not read (reading all 100 cost 0.8 ms a tick)."""
         kb, c = self.keyboard, self.client
         act, rel = kb.actuation_mm / 1000, (kb.actuation_mm - kb.hysteresis_mm) / 1000
         stop = kb.travel_mm / 1000
-        for i, body in enumerate(self.key_bodies):
-            travel = -p.getJointState(body, 0, physicsClientId=c)[0]
+        touched = {self._key_of_body.get(contact[2]) for contact in p.getContactPoints(bodyA=self.robot, physicsClientId=c)}
+        touched.discard(None)
+        for i in sorted(touched | self._keys_moving):
+            body = self.key_bodies[i]
+            position, speed = p.getJointState(body, 0, physicsClientId=c)[:2]
+            travel = -position
             if travel > stop:
                 # Bullet's joint limits are soft (a pushed key sinks ~1 mm past them and bounces);
                 # a real switch's bottom is rigid and absorbs the impact.
                 p.resetJointState(body, 0, -stop, 0.0, physicsClientId=c)
                 travel = stop
+            self._keys_moving.add(i)
             if self.time - self.key_changed[i] < DEBOUNCE_S:
                 continue
             if not self.key_down[i] and travel >= act:
                 self._switch(i, True)
             elif self.key_down[i] and travel < rel and i not in self.sticky_keys:
                 self._switch(i, False)
+            if i not in touched and not self.key_down[i] and travel < KEY_AT_REST_M and abs(speed) < 1e-3:
+                self._keys_moving.discard(i)
 
     def _switch(self, i: int, down: bool) -> None:
         self.key_down[i] = down
