@@ -17,6 +17,20 @@ def test_joint_path_respects_speed_and_acceleration_limits():
     assert path.done(path.duration) and not path.done(path.duration / 2)
 
 
+def test_a_ticks_sample_is_the_vectorised_paths_to_the_bit():
+    """JointPath.sample (one time a tick, in plain floats) gives exactly what its vectorised form,
+    which the limit checks sample, gives: on random paths, toppra's and the trapezoid's, at times
+    before, on, between and after their grid points."""
+    rng = np.random.default_rng(7)
+    for n in range(12):
+        wps = [dict(zip("abcdefg", row)) for row in np.cumsum(rng.normal(0, 0.05, (int(rng.integers(2, 9)), 7)), axis=0)]
+        path = JointPath(wps, 3.0, 20.0, t0=0.25, dt=1 / 240 if n % 2 else None)
+        ts = np.concatenate([rng.uniform(-0.1, path.duration + 0.1, 200), path._grid_t, [0.0, path.duration]])
+        for t in ts + 0.25:
+            vectorised = path._at(float(path._s(t - path.t0)))[0]     # (the sample of before)
+            assert np.array_equal(np.array(list(path.sample(t).values())), vectorised), (n, t)
+
+
 def _saturation(path, names, vmax, amax, dt):
     """Per tick, the largest joint speed or acceleration as a fraction of its limit."""
     ts = np.arange(0, path.duration + dt, dt)

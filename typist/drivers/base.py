@@ -11,6 +11,7 @@ force cap. Subclasses only implement the `_hw_*` hooks.
 from __future__ import annotations
 
 import abc
+import bisect
 import logging
 from dataclasses import dataclass
 
@@ -183,7 +184,31 @@ class JointPath:
     def sample(self, t: float) -> dict[str, float]:
         if self.dist <= 0:
             return dict(zip(self.names, self.q[-1].tolist()))
-        return dict(zip(self.names, self._at(float(self._s(t - self.t0)))[0].tolist()))
+        return dict(zip(self.names, self._at_one(self._s_one(t - self.t0)).tolist()))
+
+    # One time a tick: _s and _at's arithmetic, operation for operation, in plain floats (their numpy
+    # calls on one value cost 0.4 ms a tick, more than the physics; tests/test_motion.py checks the
+    # two agree to the bit).
+    def _s_one(self, t: float) -> float:
+        if not hasattr(self, "_lists"):
+            self._lists = (self._grid_t.tolist(), self._grid.tolist(), self._sd.tolist(), self._sdd.tolist(),
+                           self.s.tolist())
+        grid_t, grid, sd, sdd, _ = self._lists
+        t = min(max(float(t), 0.0), self.duration)
+        i = min(max(bisect.bisect_right(grid_t, t) - 1, 0), len(grid) - 2)
+        tau = t - grid_t[i]
+        return min(grid[i] + sd[i] * tau + 0.5 * sdd[i] * tau * tau, self.dist)
+
+    def _at_one(self, s: float) -> np.ndarray:
+        knots = self._lists[4]
+        s = min(s, self.dist)
+        i = min(max(bisect.bisect_right(knots, s) - 1, 0), len(knots) - 2)
+        h = knots[i + 1] - knots[i]
+        u = (s - knots[i]) / h
+        uu = np.array([u])              # (numpy's own powers, as _at's: its pow differs from the C
+        u2, u3 = float((uu ** 2)[0]), float((uu ** 3)[0])     # library's in the last bit)
+        return ((2 * u3 - 3 * u2 + 1) * self.q[i] + (u3 - 2 * u2 + u) * h * self.tangent[i]
+                + (-2 * u3 + 3 * u2) * self.q[i + 1] + (u3 - u2) * h * self.tangent[i + 1])
 
     def done(self, t: float) -> bool:
         return t - self.t0 >= self.duration
