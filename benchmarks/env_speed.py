@@ -16,15 +16,16 @@ cannot run (no batched environment before it existed) are left out for it.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+from revision import revision_tree
 
 KEYBOARDS = ["A", "B", "C", "D", "E", "laptop-a", "laptop-b"]
 
@@ -185,24 +186,14 @@ def main() -> None:
         specs.append({"env": "async", "observation": obs, "policy": "random", "n": args.envs, **common})
     specs += [{"env": "batched", "observation": "hddpg", "policy": p, "n": args.batch, **common}
               for p in ("random", "true-key")]
-    root = Path(__file__).resolve().parents[1]
     rows, before = [], []
-    with tempfile.TemporaryDirectory() as tmp:
-        tree = None
-        if args.baseline:
-            tree = Path(tmp) / "tree"
-            subprocess.run(["git", "-C", str(root), "worktree", "add", "--detach", str(tree), args.baseline],
-                           check=True, capture_output=True)
-        try:
-            for spec in specs:
-                if tree is not None:
-                    before.append(run_row(spec, tree))
-                    print("before", before[-1], flush=True)
-                rows.append(run_row(spec))
-                print("now   ", rows[-1], flush=True)
-        finally:
+    with revision_tree(args.baseline) if args.baseline else contextlib.nullcontext() as tree:
+        for spec in specs:
             if tree is not None:
-                subprocess.run(["git", "-C", str(root), "worktree", "remove", "--force", str(tree)], check=False)
+                before.append(run_row(spec, tree))
+                print("before", before[-1], flush=True)
+            rows.append(run_row(spec))
+            print("now   ", rows[-1], flush=True)
     head = f"{'observation':<12}{'policy':<10}{'env':<11}{'procs':>6}{'steps':>7}"
     print(f"\n{head}{'steps/s':>10}{'per core':>10}" + (f"{'before':>10}{'ratio':>7}" if args.baseline else ""))
     for i, r in enumerate(rows):

@@ -18,6 +18,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from revision import ROOT, revision_tree
+
 PANGRAM = "The quick brown fox jumps over the lazy dog."
 JOBS = {
     "calibrate E": ["calibrate", "--keyboard", "E", "--seed", "3", "--randomize"],
@@ -55,25 +57,18 @@ def main() -> None:
     ap.add_argument("--jobs", nargs="*", default=list(JOBS), help=f"which of: {', '.join(JOBS)}")
     ap.add_argument("--out", type=Path)
     args = ap.parse_args()
-    root = Path(__file__).resolve().parents[1]
     times: dict[str, dict[str, list[float]]] = {j: {"before": [], "now": []} for j in args.jobs}
     same: dict[str, bool] = {}
-    with tempfile.TemporaryDirectory() as tmp:
-        tree = Path(tmp) / "tree"
-        subprocess.run(["git", "-C", str(root), "worktree", "add", "--detach", str(tree), args.baseline],
-                       check=True, capture_output=True)
-        try:
-            for r in range(args.rounds):
-                for job in args.jobs:
-                    t0, before = run(tree, JOBS[job])
-                    t1, now = run(root, JOBS[job])
-                    times[job]["before"].append(t0)
-                    times[job]["now"].append(t1)
-                    same[job] = same.get(job, True) and _scene_only(before) == _scene_only(now)
-                    print(f"round {r + 1} {job:18s} {args.baseline}: {t0:6.1f} s   now: {t1:6.1f} s   "
-                          f"same JSON: {same[job]}", flush=True)
-        finally:
-            subprocess.run(["git", "-C", str(root), "worktree", "remove", "--force", str(tree)], capture_output=True)
+    with revision_tree(args.baseline) as tree:
+        for r in range(args.rounds):
+            for job in args.jobs:
+                t0, before = run(tree, JOBS[job])
+                t1, now = run(ROOT, JOBS[job])
+                times[job]["before"].append(t0)
+                times[job]["now"].append(t1)
+                same[job] = same.get(job, True) and _scene_only(before) == _scene_only(now)
+                print(f"round {r + 1} {job:18s} {args.baseline}: {t0:6.1f} s   now: {t1:6.1f} s   "
+                      f"same JSON: {same[job]}", flush=True)
     print(f"\n{'job':18s}{args.baseline:>12s}{'now':>10s}{'ratio':>8s}  same JSON (all but wall-clock fields)")
     rows = []
     for job in args.jobs:

@@ -41,6 +41,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
+from revision import revision_tree
 
 PANGRAM = "The quick brown fox jumps over the lazy dog."
 
@@ -140,25 +141,18 @@ def run_rows(keyboards, seeds, randomize: bool, text: str, jobs: int) -> list[di
 
 def baseline_rows(rev: str, keyboards, seeds, randomize: bool, text: str, jobs: int) -> list[dict]:
     """The same scenes at git revision `rev`, with that revision's own typist and benchmark script."""
-    root = Path(__file__).resolve().parents[1]
-    with tempfile.TemporaryDirectory() as tmp:
-        tree = Path(tmp) / "tree"
-        subprocess.run(["git", "-C", str(root), "worktree", "add", "--detach", str(tree), rev], check=True,
-                       capture_output=True)
-        try:
-            env = {**os.environ, "PYTHONPATH": str(tree)}
-            chunks = [keyboards[i::jobs] for i in range(jobs) if keyboards[i::jobs]]
-            procs = []
-            for i, chunk in enumerate(chunks):
-                cmd = [sys.executable, str(tree / "benchmarks" / "typing_bound.py"), "--keyboards", *chunk,
-                       "--seeds", *map(str, seeds), "--text", text, "--out", str(Path(tmp) / f"{i}.json")]
-                procs.append(subprocess.Popen(cmd + (["--randomize"] if randomize else []), cwd=tree, env=env,
-                                              stdout=subprocess.DEVNULL))
-            if any(p.wait() for p in procs):
-                raise SystemExit(f"the baseline run at {rev} failed")
-            rows = [r for i in range(len(chunks)) for r in json.loads((Path(tmp) / f"{i}.json").read_text())["rows"]]
-        finally:
-            subprocess.run(["git", "-C", str(root), "worktree", "remove", "--force", str(tree)], check=False)
+    with tempfile.TemporaryDirectory() as tmp, revision_tree(rev) as tree:
+        env = {**os.environ, "PYTHONPATH": str(tree)}
+        chunks = [keyboards[i::jobs] for i in range(jobs) if keyboards[i::jobs]]
+        procs = []
+        for i, chunk in enumerate(chunks):
+            cmd = [sys.executable, str(tree / "benchmarks" / "typing_bound.py"), "--keyboards", *chunk,
+                   "--seeds", *map(str, seeds), "--text", text, "--out", str(Path(tmp) / f"{i}.json")]
+            procs.append(subprocess.Popen(cmd + (["--randomize"] if randomize else []), cwd=tree, env=env,
+                                          stdout=subprocess.DEVNULL))
+        if any(p.wait() for p in procs):
+            raise SystemExit(f"the baseline run at {rev} failed")
+        rows = [r for i in range(len(chunks)) for r in json.loads((Path(tmp) / f"{i}.json").read_text())["rows"]]
     order = {(kb, seed): i for i, (kb, seed) in enumerate((k, s) for k in keyboards for s in seeds)}
     return sorted(rows, key=lambda r: order[(r["keyboard"], r["seed"])])
 
