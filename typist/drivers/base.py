@@ -106,6 +106,9 @@ class JointPath:
             k *= RATE_MARGIN
             self._grid_t, self._sd, self._sdd = self._grid_t * k, self._sd / k, self._sdd / k ** 2
             self.duration = float(self._grid_t[-1])
+        # The profile and knots as plain floats, for sample's one time a tick (_s_one, _at_one).
+        self._one = (self._grid_t.tolist(), self._grid.tolist(), self._sd.tolist(), self._sdd.tolist(),
+                     self.s.tolist())
 
     def _tangents(self) -> np.ndarray:
         q, s = self.q, self.s
@@ -190,17 +193,14 @@ class JointPath:
     # calls on one value cost 0.4 ms a tick, more than the physics; tests/test_motion.py checks the
     # two agree to the bit).
     def _s_one(self, t: float) -> float:
-        if not hasattr(self, "_lists"):
-            self._lists = (self._grid_t.tolist(), self._grid.tolist(), self._sd.tolist(), self._sdd.tolist(),
-                           self.s.tolist())
-        grid_t, grid, sd, sdd, _ = self._lists
+        grid_t, grid, sd, sdd, _ = self._one
         t = min(max(float(t), 0.0), self.duration)
         i = min(max(bisect.bisect_right(grid_t, t) - 1, 0), len(grid) - 2)
         tau = t - grid_t[i]
         return min(grid[i] + sd[i] * tau + 0.5 * sdd[i] * tau * tau, self.dist)
 
     def _at_one(self, s: float) -> np.ndarray:
-        knots = self._lists[4]
+        knots = self._one[4]
         s = min(s, self.dist)
         i = min(max(bisect.bisect_right(knots, s) - 1, 0), len(knots) - 2)
         h = knots[i + 1] - knots[i]

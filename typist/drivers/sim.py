@@ -263,11 +263,9 @@ class SimWorld:
         touches it, the robot's finger, which wakes it (the robot itself never sleeps). Put to sleep
         here, where every key was just set at rest, so a scene's physics is the same however it came
         to be (built, or restored by set_pose)."""
-        c = self.client
-        for body in self.key_bodies:
-            for link in (-1, 0):
-                p.changeDynamics(body, link, activationState=p.ACTIVATION_STATE_ENABLE_SLEEPING, physicsClientId=c)
-            p.changeDynamics(body, -1, activationState=p.ACTIVATION_STATE_SLEEP, physicsClientId=c)
+        c, state = self.client, p.ACTIVATION_STATE_ENABLE_SLEEPING | p.ACTIVATION_STATE_SLEEP
+        for body in self.key_bodies:        # (the state is the whole body's: its key link's with it)
+            p.changeDynamics(body, -1, activationState=state, physicsClientId=c)
 
     def step(self) -> None:
         p.stepSimulation(physicsClientId=self.client)
