@@ -12,7 +12,7 @@ from typist.learning.distill import teacher_action
 from typist.learning.networks import Actor, Critic, QNetwork, controller_inputs, to_batch
 from typist.learning.observation import FOVEAS, fovea_regions, observation_shape
 from typist.learning.replay import ReplayBuffer
-from typist.learning.train import POLICY_KIND, train
+from typist.learning.train import POLICY_KIND, is_demonstration, train
 from typist.model_files import ModelFileError
 from typist.policies import LearnedPolicy
 
@@ -148,6 +148,24 @@ def test_resume_continues_exactly(tmp_path, smoke_config):
     ckpt = [torch.load(p.with_suffix(".ckpt") / "state.pt", weights_only=True)["agent"]["actor"]
             for p in (straight, split)]
     assert all(torch.equal(ckpt[0][k], ckpt[1][k]) for k in ckpt[0])
+
+
+def test_demonstrations_drive_their_episodes_and_fill_the_replay(tmp_path):
+    assert [e for e in range(1, 13) if is_demonstration(e, 0.25)] == [4, 8, 12]
+    assert not any(is_demonstration(e, 0.0) for e in range(1, 100))
+    settings = {k: v for k, v in SMOKE.items() if k in load_config("hddpg")}
+    config = tmp_path / "demo.yaml"
+    config.write_text("".join(f"{k}: {v}\n" for k, v in {**settings, "max_steps": 12, "demo_fraction": 0.5,
+                                                         "checkpoint_every": 4}.items()))
+    out = tmp_path / "hddpg.pt"
+    train("hddpg", 4, 0, out, config_file=config, keyboards=("A",))
+    rows = list(csv.DictReader(out.with_suffix(".csv").open()))
+    assert [r["demo"] for r in rows] == ["False", "True", "False", "True"]
+    for r in rows[1::2]:        # the teacher walks from the start onto both keys, then presses them
+        assert r["success"] == "True" and int(r["steps"]) > 1 and float(r["mean_error_mm"]) < 2.0
+    replay = np.load(out.with_suffix(".ckpt") / "replay.npz")
+    assert len(replay["rewards"]) == sum(int(r["steps"]) for r in rows)     # every step of every episode
+    assert replay["rewards"].max() == pytest.approx(max(float(r["reward"]) for r in rows[1::2]), rel=1e-6)
 
 
 def test_fovea_rl_starts_from_the_students_actor():

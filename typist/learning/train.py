@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -31,6 +32,7 @@ from .distill import DistillAgent
 from .dql import DQLAgent
 from .env import ReferenceKeysEnv
 from .observation import CONTROLLER_STATE_SIZE, observation_shape
+from .reference_policies import TrueKeyPolicy
 from .replay import ReplayBuffer
 from .wrappers import DiscreteActions
 
@@ -54,9 +56,10 @@ def make_env(cfg: dict, keyboards=None):
 
 
 def run_episode(env, agent, seed: int, explore: bool, keyboard: str | None = None,
-                on_step: Callable | None = None) -> dict:
+                on_step: Callable | None = None, teacher: Callable[[], np.ndarray] | None = None) -> dict:
     """One episode; `on_step(obs, action, reward, next_obs, terminated, over, info, next_info)` sees
-    every transition."""
+    every transition. With a `teacher`, its actions drive the episode instead of the agent's (a
+    demonstration, for the replay)."""
     obs, info = env.reset(seed=seed, options={"keyboard": keyboard} if keyboard else None)
     start_err = float(np.mean(list(info["start_error_mm"].values())))
     total, over = 0.0, False
@@ -66,8 +69,12 @@ def run_episode(env, agent, seed: int, explore: bool, keyboard: str | None = Non
     while not over:
         if labels:
             agent.observe(obs, info[getattr(agent, "teacher_key", "critic_state")])
-        action = agent.act(obs, explore, info["controller_state"]) if getattr(agent, "uses_controller_state", False) \
-            else agent.act(obs, explore)
+        if teacher is not None:
+            action = teacher()
+        elif getattr(agent, "uses_controller_state", False):
+            action = agent.act(obs, explore, info["controller_state"])
+        else:
+            action = agent.act(obs, explore)
         nxt, reward, terminated, truncated, next_info = env.step(action)
         over = terminated or truncated
         total += reward
@@ -125,6 +132,12 @@ class TrainResult:
     evaluations: list[dict] = field(default_factory=list)
 
 
+def is_demonstration(episode: int, fraction: float) -> bool:
+    """Whether training episode `episode` (from 1) is a demonstration: `fraction` of them, evenly
+    spread (0.25: episodes 4, 8, 12, ...)."""
+    return fraction > 0 and math.floor(episode * fraction) > math.floor((episode - 1) * fraction)
+
+
 def _paths(out: Path) -> dict[str, Path]:
     return {"log": out.with_suffix(".csv"), "eval": out.with_suffix(".eval.csv"), "ckpt": out.with_suffix(".ckpt")}
 
@@ -152,6 +165,14 @@ def train(algo: str, episodes: int, seed: int, out: Path, resume: bool = False, 
                                                extra_dim=6 if asymmetric else (CONTROLLER_STATE_SIZE if controller_state else 0),
                                                obs_shape=observation_shape(cfg["observation"]))
     env = make_env(cfg, keyboards)
+    # Demonstrations (Vecerik et al. 2017's DDPGfD idea, off by default: the paper has none): a teacher
+    # that reads the simulator's true keys drives some training episodes, and their transitions go into
+    # the replay like any other. Training labels only: the policy still sees the camera alone.
+    demo_fraction = float(cfg.get("demo_fraction", 0.0))
+    if demo_fraction and discrete:
+        raise ValueError("demo_fraction: demonstrations are for the continuous-action agents")
+    teacher = TrueKeyPolicy(env) if demo_fraction else None
+    log_fields = (*LOG_FIELDS, "demo") if demo_fraction else LOG_FIELDS
     first, elapsed, steps_done = 1, 0.0, 0
     best_state, result = None, TrainResult(algo, 0, 0.0)
     if resume:
@@ -197,15 +218,17 @@ def train(algo: str, episodes: int, seed: int, out: Path, resume: bool = False, 
 
     eval_env = None
     for ep in range(first, episodes + 1):
-        row = run_episode(env, agent, seed * 1_000_000 + ep, explore=True, on_step=None if distill else on_step)
+        demo = is_demonstration(ep, demo_fraction)
+        row = run_episode(env, agent, seed * 1_000_000 + ep, explore=True, on_step=None if distill else on_step,
+                          teacher=teacher if demo else None)
         if distill:
             steps_done += row["steps"]
         row = {"episode": ep, "seed": seed * 1_000_000 + ep, **row, "noise": agent.noise,
-               "wall_s": time.perf_counter() - started}
+               "wall_s": time.perf_counter() - started, "demo": demo}
         agent.end_episode()
         if distill and ep % cfg["episodes_per_iteration"] == 0:
             agent.end_iteration()
-        _append_csv(paths["log"], LOG_FIELDS, row)
+        _append_csv(paths["log"], log_fields, row)
         if ep % cfg["eval_every"] == 0 or ep == episodes:
             eval_env = eval_env or (make_env(cfg) if eval_pool is None else None)
             ev = {"episode": ep, **evaluate(eval_env, agent, cfg["eval_per_keyboard"], pool=eval_pool, cfg=cfg),

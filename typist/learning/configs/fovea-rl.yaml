@@ -31,6 +31,7 @@ target_noise_clip: 0.3
 augment_shift: 3            # DrQ: random shift by up to 3 pixels (both arms' images alike)
 n_step: 1
 asymmetric_critic: true     # the critic learns on the truth; the actor sees the camera only
+demo_fraction: 0.0          # episodes a teacher on the true keys drives, into the replay (off: the paper's)
 init_actor: fovea.pt        # start from this policy's actor (a file in models/); empty: from scratch
 actor_warmup_updates: 2000  # the critic learns alone first
 bc_weight: 2.5              # TD3+BC: the actor stays near the replay's actions (0: plain TD3)

@@ -29,6 +29,7 @@ target_noise_clip: 0.5
 augment_shift: 1             # DrQ: random shift by up to one cell
 n_step: 1                   # one-step targets (the paper's)
 asymmetric_critic: true     # the critic learns on the truth; the actor sees the camera only
+demo_fraction: 0.0          # episodes a teacher on the true keys drives, into the replay (off: the paper's)
 eval_every: 250             # greedy evaluation on held-out scenes every this many episodes
 eval_per_keyboard: 8
 checkpoint_every: 100

@@ -29,6 +29,7 @@ target_noise_clip: 0.5
 augment_shift: 0            # DrQ random shift in cells (off: the paper's)
 n_step: 1                   # one-step targets (the paper's)
 asymmetric_critic: false    # critic on the simulator's truth (off: the paper's)
+demo_fraction: 0.0          # episodes a teacher on the true keys drives, into the replay (off: the paper's)
 eval_every: 100             # greedy evaluation on held-out scenes every this many episodes
 eval_per_keyboard: 8
 checkpoint_every: 100
