@@ -149,8 +149,25 @@ def test_bench_compares_policies_with_the_paper_and_draws_fig_8(capsys, tmp_path
     code, out, err = run(capsys, "bench", "--keyboard", "A", "--trials", "1", "--policy", "hddpg",
                          "--policy", "scripted", "--chart", str(chart))
     assert code == 0, err
-    assert "hddpg (paper)" in out and "92.00% real" in out and "96.14% sim" in out
+    assert "(paper)" in out and "92.00%" in out and "96.14%" in out       # Table 4's A, Fig. 8's average
     assert chart.stat().st_size > 5_000
+
+
+def test_bench_tables_fit_80_columns_and_never_cut_a_name():
+    from rich.console import Console
+    from typist.bench import comparison_table, rows_table
+    rows = [{"keyboard": kb, "policy": pol, "detector": "hybrid", "camera_calibration": pol != "hddpg-td3",
+             "closed_loop": True, "trials": 60, "success_rate": 0.9833, "success_after_retries": 1.0,
+             "mean_error_mm": 1.234, "max_error_mm": 12.345, "camera_error_mm": 0.53, "camera_error_deg": 0.044,
+             "misses": 12, "seconds": 1234.5}
+            for kb in ("laptop-b", "A") for pol in ("hddpg", "ddpg", "dql", "hddpg-td3", "scripted")]
+    console = Console(width=80, record=True)
+    console.print(rows_table(rows, "bench"))
+    console.print(comparison_table(rows))
+    text = console.export_text()
+    assert max(map(len, text.splitlines())) <= 80 and "…" not in text
+    for word in ("laptop-b", "hddpg-td3", "-camera", "98.3%", "100.0%", "12.35", "0.53/0.044", "1234", "92.85%"):
+        assert word in text, word
 
 
 def calibrate_with_models_from(capsys, monkeypatch, models_dir, policy):

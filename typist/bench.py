@@ -108,31 +108,43 @@ def comparison_rows(rows: list[dict]) -> tuple[list[str], list[list[str]]]:
 
 
 def rows_table(rows: list[dict], title: str):
-    """The bench's rows as a rich table, one line per keyboard, policy and detector."""
+    """The bench's rows as a rich table, one line per keyboard, policy and detector. Narrow enough for an
+    80-column terminal: no vertical rules, and a calibration step a row went without is marked on its
+    policy (`variant`: "hddpg -loop")."""
+    from rich import box
     from rich.table import Table
-    t = Table(title=title)
-    for col in ("keyboard", "policy", "detector", "camera", "loop", "success", "retried", "error mm", "max mm",
-                "camera err mm/deg", "misses", "wall s"):
-        t.add_column(col, justify="right" if col != "keyboard" else "left")
+    t = Table(title=title, box=box.SIMPLE_HEAD, padding=0, pad_edge=False)
+    for col in ("keyboard", "policy", "detector", "success", "retried", "err\nmm", "max\nmm", "camera\nmm/deg",
+                "misses", "wall\ns"):
+        names = [r["keyboard"] for r in rows] if col == "keyboard" else [variant(r) for r in rows] \
+            if col == "policy" else []
+        t.add_column(col, justify="left" if col in ("keyboard", "policy", "detector") else "right",
+                     min_width=max(len(w) for n in [col, *names] for w in n.split()) if names else None)
+        # (names wrap at their spaces, never cut)
     for r in rows:
-        cam = "-" if r.get("camera_error_mm") is None else f"{r['camera_error_mm']:.2f} / {r['camera_error_deg']:.3f}"
-        t.add_row(r["keyboard"], r["policy"], r["detector"], "on" if r.get("camera_calibration", True) else "off",
-                  "on" if r.get("closed_loop", True) else "off", f"{r['success_rate'] * 100:.2f}%",
-                  "-" if r.get("success_after_retries") is None else f"{r['success_after_retries'] * 100:.2f}%",
-                  str(r["mean_error_mm"]), str(r["max_error_mm"]), cam, str(r["misses"]), f"{r['seconds']:.1f}")
+        cam = "-" if r.get("camera_error_mm") is None else f"{r['camera_error_mm']:.2f}/{r['camera_error_deg']:.3f}"
+        t.add_row(r["keyboard"], variant(r), r["detector"], f"{r['success_rate'] * 100:.1f}%",
+                  "-" if r.get("success_after_retries") is None else f"{r['success_after_retries'] * 100:.1f}%",
+                  _mm(r["mean_error_mm"]), _mm(r["max_error_mm"]), cam, str(r["misses"]), f"{r['seconds']:.0f}")
     return t
 
 
+def _mm(v) -> str:
+    return "-" if v is None else f"{v:.2f}"
+
+
 def comparison_table(rows: list[dict]):
-    """`comparison_rows` as a rich table."""
+    """`comparison_rows` as a rich table (typist's policies, then the paper's figures; the title says
+    which of the paper's are the real robot's and which simulation's)."""
+    from rich import box
     from rich.table import Table
     header, body = comparison_rows(rows)
-    t = Table(title="success per object, typist (simulation) beside the paper (Fig. 8: simulation averages; "
-                    "Table 4: real robot)")
+    t = Table(title="success per object: typist in simulation; the paper's real robot per object (Table 4), "
+                    "its simulation average (Fig. 8)", box=box.SIMPLE_HEAD, padding=0, pad_edge=False)
     for col in header:
-        t.add_column(col, justify="right" if col != "object" else "left")
+        t.add_column(col.replace(" (", "\n("), justify="right" if col != "object" else "left")
     for r in body:
-        t.add_row(*r)
+        t.add_row(*(v.removesuffix(" real").removesuffix(" sim") for v in r))
     return t
 
 
