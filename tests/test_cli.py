@@ -153,6 +153,13 @@ def test_bench_compares_policies_with_the_paper_and_draws_fig_8(capsys, tmp_path
     assert chart.stat().st_size > 5_000
 
 
+def test_keyboards_lists_each_once_within_80_columns(capsys):
+    code, out, err = run(capsys, "keyboards")
+    assert code == 0, err
+    assert max(map(len, out.splitlines())) <= 80 and "…" not in out
+    assert "full-size ANSI, low profile" in out and "Keyboard C (" not in out    # the kind, not the title again
+
+
 def test_bench_tables_fit_80_columns_and_never_cut_a_name():
     from rich.console import Console
     from typist.bench import comparison_table, rows_table

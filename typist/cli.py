@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import sys
 import time
 from contextlib import contextmanager
@@ -866,12 +867,15 @@ def keyboards_cmd(as_json: JsonOpt = False, seed: SeedOpt = 0) -> None:
                      "pitch_mm": list(kb.pitch), "travel_mm": kb.travel_mm})
     _emit(as_json, {"keyboards": rows, "seed": seed})
     if not as_json:
-        t = Table(title="built-in keyboards (paper, Table 3)")
-        for col in ("name", "keys", "case (mm)", "pitch (mm)", "travel (mm)", "description"):
+        from rich import box
+        t = Table(title="built-in keyboards (paper, Table 3)", box=box.SIMPLE_HEAD, padding=0, pad_edge=False)
+        for col in ("name", "keys", "case (mm)", "pitch (mm)", "travel (mm)", "kind"):
             t.add_column(col)
         for r in rows:
+            # the title's kind alone: its name and case size are columns of their own
+            kind = re.sub(r"^Keyboard \S+ \((.*?)(, [\d.]+ x [\d.]+ mm)?\)$", r"\1", r["title"])
             t.add_row(r["name"], str(r["keys"]), "x".join(f"{v:g}" for v in r["case_mm"]),
-                      f"{r['pitch_mm'][0]:g}", f"{r['travel_mm']:g}", r["title"])
+                      f"{r['pitch_mm'][0]:g}", f"{r['travel_mm']:g}", kind)
         out.print(t)
 
 
