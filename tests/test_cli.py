@@ -153,6 +153,15 @@ def test_bench_compares_policies_with_the_paper_and_draws_fig_8(capsys, tmp_path
     assert chart.stat().st_size > 5_000
 
 
+@pytest.mark.parametrize("command", ["type", "calibrate", "bench", "train"])
+def test_help_is_readable_at_80_columns(capsys, monkeypatch, no_robot, command):
+    monkeypatch.setenv("COLUMNS", "80")
+    code, out, err = run(capsys, command, "--help")
+    assert code == 0, err
+    assert max(map(len, out.splitlines())) <= 80 and "…" not in out
+    assert "--seed" in out and "Show this message and exit." in out
+
+
 def test_keyboards_lists_each_once_within_80_columns(capsys):
     code, out, err = run(capsys, "keyboards")
     assert code == 0, err

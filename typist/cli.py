@@ -30,6 +30,7 @@ from .keyboard import (BUILTIN_NAMES, Keyboard, KeyboardError, builtin_keyboard,
                        reference_keys)
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  rich_markup_mode=None,          # click's plain help: readable at 80 columns (rich's boxes cut it)
                   help="A dual-arm THORMANG3 that types on any keyboard (PyBullet simulator by default).")
 out = Console()
 err = Console(stderr=True)
