@@ -153,6 +153,14 @@ def test_bench_compares_policies_with_the_paper_and_draws_fig_8(capsys, tmp_path
     assert chart.stat().st_size > 5_000
 
 
+def test_version_and_bare_typist_show_what_they_should(capsys, no_robot):
+    from typist import __version__
+    assert run(capsys, "--version")[:2] == (0, f"typist {__version__}\n")
+    code, out, err = run(capsys)
+    # the help, line by line (it had been flattened into one "error: Usage: ..." line)
+    assert code == 2 and "Commands:" in err.splitlines() and not err.startswith("error")
+
+
 @pytest.mark.parametrize("command", ["type", "calibrate", "bench", "train"])
 def test_help_is_readable_at_80_columns(capsys, monkeypatch, no_robot, command):
     monkeypatch.setenv("COLUMNS", "80")

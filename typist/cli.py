@@ -21,9 +21,12 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 
 try:        # typer >= 0.26 vendors click
-    from typer._click.exceptions import ClickException, UsageError
+    from typer._click import exceptions as _click_errors
 except ImportError:  # pragma: no cover - older typer on top of click
-    from click.exceptions import ClickException, UsageError
+    from click import exceptions as _click_errors
+ClickException, UsageError = _click_errors.ClickException, _click_errors.UsageError
+# `typist` alone: click (>= 8.2) raises its help as a usage error
+NoArgsIsHelpError = getattr(_click_errors, "NoArgsIsHelpError", ())
 
 from .drivers.robot_view import robot_view
 from .keyboard import (BUILTIN_NAMES, Keyboard, KeyboardError, builtin_keyboard, check_reach, load_keyboard,
@@ -373,6 +376,19 @@ def _camera_payload(cal, driver, truth) -> dict | None:
     from .scoring import camera_error
     err = camera_error(driver, truth) if truth is not None else {"mm": None, "deg": None}
     return {**cal.quality(), "error_mm": err["mm"], "error_deg": err["deg"]}
+
+
+def _print_version(value: bool) -> None:
+    if value:
+        from . import __version__
+        out.print(f"typist {__version__}", markup=False, highlight=False)
+        raise typer.Exit()
+
+
+@app.callback()
+def _options(version: Annotated[bool, typer.Option("--version", callback=_print_version, is_eager=True,
+                                                   help="Print typist's version and exit.")] = False) -> None:
+    """A dual-arm THORMANG3 that types on any keyboard (PyBullet simulator by default)."""
 
 
 @app.command("calibrate")
@@ -907,6 +923,9 @@ def main(argv: list[str] | None = None) -> int:
         return e.exit_code
     except ExitWith as e:
         return e.code
+    except NoArgsIsHelpError as e:            # the help, as it is: not an error to flatten into a line
+        err.print(e.format_message(), markup=False, highlight=False, soft_wrap=True)
+        return 2
     except UsageError as e:
         return fail(2, e.format_message().replace("\n", " "))
     except ClickException as e:
