@@ -56,16 +56,20 @@ def plot_training(folder: Path, window: int = 100) -> list[Path]:
             ("reward", "accumulated reward per episode (Eq. 8)", "training_reward.png", "Fig. 7a: reward"),
             ("mean_error_mm", "average press error (mm)", "training_error.png", "Fig. 7b: press error")):
         fig, ax = plt.subplots(figsize=(8, 4.5), dpi=110)
+        top = 25.0
         for algo, rows in logs.items():
             ep = np.array([int(r["episode"]) for r in rows])
             val = np.array([float(r[column]) if r[column] not in ("", None) else np.nan for r in rows])
             colour = colours[algo]
+            mean = _moving(val, window)
             ax.plot(ep, val, color=colour, alpha=0.12, linewidth=0.6)
-            ax.plot(ep, _moving(val, window), color=colour, linewidth=1.8, label=f"{algo} ({window}-episode mean)")
+            ax.plot(ep, mean, color=colour, linewidth=1.8, label=f"{algo} ({window}-episode mean)")
+            if not np.isnan(mean).all():
+                top = max(top, 1.15 * float(np.nanmax(mean)))
         ax.set_xlabel("episode")
         ax.set_ylabel(ylabel)
-        if column == "mean_error_mm":
-            ax.set_ylim(0, 25)
+        if column == "mean_error_mm":      # the misses' raw values off the top; every mean on the chart
+            ax.set_ylim(0, top)
         ax.set_title(title)
         ax.grid(alpha=0.3)
         ax.legend()
