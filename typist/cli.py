@@ -583,9 +583,10 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
             out.print(f"{'[green]exact[/]' if report.exact else '[red]not exact[/]'}: {report.keystrokes} keystrokes, "
                       f"{report.wrong_keystrokes} wrong, {report.corrections} corrected; "
                       f"{report.sim_seconds:.2f} s simulated = {report.wpm:.1f} WPM "
-                      f"(wall {time.perf_counter() - start_wall:.1f} s){'; video: ' + str(record) if record else ''}")
+                      f"(wall {time.perf_counter() - start_wall:.1f} s){'; video: ' + str(record) if record else ''}",
+                      soft_wrap=True)        # one line however narrow the terminal: a log keeps it whole
         else:
-            out.print(f"[red]stopped early[/]: {stopped}" + (f"; arms {arms}" if arms else ""))
+            out.print(f"[red]stopped early[/]: {stopped}" + (f"; arms {arms}" if arms else ""), soft_wrap=True)
     if interrupted is not None:
         raise ExitWith(128 + interrupted.signum)
     if report is None or not report.exact:
