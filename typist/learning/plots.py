@@ -32,7 +32,9 @@ def _logs(folder: Path) -> dict[str, list[dict]]:
     found = {}
     for csv_path in sorted(folder.glob("*.csv")):
         name = csv_path.stem
-        if name.endswith(".eval") or not csv_path.with_suffix(".pt").exists():
+        # a training log: its model beside it, or its evaluations (a run stopped before it saved one)
+        if name.endswith(".eval") or not (csv_path.with_suffix(".pt").exists()
+                                          or csv_path.with_suffix(".eval.csv").exists()):
             continue
         rows = read_log(csv_path)
         if rows and "reward" in rows[0]:
