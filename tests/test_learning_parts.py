@@ -59,3 +59,19 @@ def test_missing_or_corrupt_model_files_say_how_to_get_one(tmp_path):
         load_model(bad, "typist-cae", "retrain")
     with pytest.raises(ModelFileError, match="not a typist-cae model"):
         load_model(MODELS_DIR / "detector.pt", "typist-cae", "retrain")
+
+
+def test_training_curves_draw_runs_with_a_model_or_evaluations_and_skip_other_csvs(tmp_path):
+    from typist.learning.plots import _logs, plot_training
+    from typist.learning.train import LOG_FIELDS
+    row = {"episode": 1, "seed": 1, "keyboard": "A", "reward": 1.04, "steps": 1, "success": False,
+           "error_left_mm": 40.0, "error_right_mm": 38.0, "mean_error_mm": 39.0, "start_error_mm": 39.0,
+           "noise": 0.3, "wall_s": 0.5}
+    for name in ("saved", "stopped", "stray"):
+        lines = [",".join(LOG_FIELDS)] + [",".join(str({**row, "episode": e}[k]) for k in LOG_FIELDS) for e in (1, 2)]
+        (tmp_path / f"{name}.csv").write_text("\n".join(lines) + "\n")
+    (tmp_path / "saved.pt").write_bytes(b"")                # a finished run: its model beside the log
+    (tmp_path / "stopped.eval.csv").write_text("episode,success_rate\n2,0.0\n")    # a stopped one: evaluations
+    assert list(_logs(tmp_path)) == ["saved", "stopped"]      # the stray CSV is no training log
+    assert [p.name for p in plot_training(tmp_path, window=2)] == [
+        "training_reward.png", "training_error.png", "training_heldout.png"]
