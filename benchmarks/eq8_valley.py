@@ -51,11 +51,9 @@ def main() -> None:
     for path in args.log:
         with open(path, newline="") as f:
             starts = [float(r["start_error_mm"]) for r in csv.DictReader(f) if r.get("start_error_mm")]
-        marks = [valley(d, args.gamma) for d in starts]
-        inside = [m for m in marks if m[0]]
-        far = [m[1] for m in inside if m[1] is not None]
+        far = [k for inside, k in (valley(d, args.gamma) for d in starts) if inside]   # inside: a far side
         print(f"{path}: {len(starts)} starts, mean {np.mean(starts):.1f} mm; inside the valley "
-              f"{len(inside) / len(starts):.1%}; its far side {np.median(far) if far else '-'} steps away (median)")
+              f"{len(far) / len(starts):.1%}; its far side {np.median(far) if far else '-'} steps away (median)")
 
 
 if __name__ == "__main__":

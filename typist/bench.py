@@ -113,17 +113,20 @@ def rows_table(rows: list[dict], title: str):
     policy (`variant`: "hddpg -loop")."""
     from rich import box
     from rich.table import Table
+    policies = [variant(r) for r in rows]
+
+    def longest_word(names) -> int:           # names wrap at their spaces, never cut
+        return max(len(w) for n in names for w in n.split())
+    min_widths = {"keyboard": longest_word(["keyboard", *(r["keyboard"] for r in rows)]),
+                  "policy": longest_word(["policy", *policies])}
     t = Table(title=title, box=box.SIMPLE_HEAD, padding=0, pad_edge=False)
     for col in ("keyboard", "policy", "detector", "success", "retried", "err\nmm", "max\nmm", "camera\nmm/deg",
                 "misses", "wall\ns"):
-        names = [r["keyboard"] for r in rows] if col == "keyboard" else [variant(r) for r in rows] \
-            if col == "policy" else []
         t.add_column(col, justify="left" if col in ("keyboard", "policy", "detector") else "right",
-                     min_width=max(len(w) for n in [col, *names] for w in n.split()) if names else None)
-        # (names wrap at their spaces, never cut)
-    for r in rows:
+                     min_width=min_widths.get(col))
+    for r, policy in zip(rows, policies):
         cam = "-" if r.get("camera_error_mm") is None else f"{r['camera_error_mm']:.2f}/{r['camera_error_deg']:.3f}"
-        t.add_row(r["keyboard"], variant(r), r["detector"], f"{r['success_rate'] * 100:.1f}%",
+        t.add_row(r["keyboard"], policy, r["detector"], f"{r['success_rate'] * 100:.1f}%",
                   "-" if r.get("success_after_retries") is None else f"{r['success_after_retries'] * 100:.1f}%",
                   _mm(r["mean_error_mm"]), _mm(r["max_error_mm"]), cam, str(r["misses"]), f"{r['seconds']:.0f}")
     return t
