@@ -119,6 +119,19 @@ def test_calibrate_json_contract(capsys):
     assert abs(payload["table_z_m"] + 0.16) < 0.001
 
 
+def test_calibrate_report_reads_at_80_columns(capsys, monkeypatch):
+    """The human report: its title on one line (a table's title wraps at the table's width) and no
+    figure broken over two lines."""
+    monkeypatch.setenv("COLUMNS", "80")
+    code, out, err = run(capsys, "calibrate", "--keyboard", "laptop-b", "--seed", "1", "--policy", "scripted")
+    assert code == 0, err
+    lines = out.splitlines()
+    assert max(map(len, lines)) <= 80
+    assert any(line.startswith("calibration on Keyboard laptop-b") for line in lines), out
+    assert "seed 1, policy scripted, detector opencv" in lines, out
+    assert any(line.startswith("camera error: ") and "truth" in line for line in lines), out
+
+
 def test_camera_command_measures_and_keeps_the_calibration(capsys, tmp_path, monkeypatch):
     monkeypatch.setenv("TYPIST_HOME", str(tmp_path))
     code, out, err = run(capsys, "camera", "--randomize", "--seed", "3", "--json")

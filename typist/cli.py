@@ -446,7 +446,10 @@ def calibrate_cmd(keyboard: KeyboardOpt = None, keyboard_file: KeyboardFileOpt =
                "sim_seconds": round(cal.sim_seconds, 3), **link, **extra}
     _emit(as_json, payload)
     if not as_json:
-        t = Table(title=f"calibration on {kb.name}, seed {seed}, policy {pol.name}, detector {detector}")
+        # The title as lines of their own: a table's title wraps at the table's (narrow) width.
+        out.print(f"calibration on {kb.name}")
+        out.print(f"seed {seed}, policy {pol.name}, detector {detector}")
+        t = Table()
         for col in ("arm", "wanted", "pressed", "error (mm)"):
             t.add_column(col)
         for arm, want in (("left", "a"), ("right", "l")):
@@ -455,9 +458,10 @@ def calibrate_cmd(keyboard: KeyboardOpt = None, keyboard_file: KeyboardFileOpt =
         out.print(t)
         fe = payload["frame_error"]
         if camera is not None:
-            truth_note = f"; {camera['error_mm']} mm / {camera['error_deg']} deg from the truth" if scored else ""
             out.print(f"camera: {camera['offset_mm']:.1f} mm / {camera['rotation_deg']:.2f} deg from its drawing, "
-                      f"{camera['points']} sightings, {camera['rms_px']:.2f} px RMS{truth_note}")
+                      f"{camera['points']} sightings, {camera['rms_px']:.2f} px RMS")
+            if scored:
+                out.print(f"camera error: {camera['error_mm']} mm / {camera['error_deg']} deg (against the simulator's truth)")
         after = f" ({len(cal.retries)} retries: {'success' if cal.success_after_retries else 'still wrong'})" \
             if cal.retries else ""
         out.print(f"key frame error: {fe['mm']} mm, {fe['deg']} deg; "
