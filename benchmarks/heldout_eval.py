@@ -1,0 +1,39 @@
+"""A shipped policy on the trainer's held-out scenes (8 randomised scenes per keyboard, the ones every
+agent's training is evaluated on), from any start rule: how a policy trained from one start does from
+another (e.g. `fovea.pt`, trained from the `fit` starts, from Eq. 7's).
+
+    python benchmarks/heldout_eval.py --policy fovea --algo fovea --start eq7
+
+Prints one JSON object: success rate, mean press error and success per keyboard.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+from typist.learning.config import load_config
+from typist.learning.env import STARTS
+from typist.learning.train import evaluate, make_agent, make_env
+from typist.model_files import load_model, model_path
+from typist.policies import POLICY_KIND
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--policy", required=True, help="a model file in models/, without .pt")
+    ap.add_argument("--algo", required=True, help="the training config it came from (its state and network)")
+    ap.add_argument("--start", choices=STARTS, required=True)
+    ap.add_argument("--per-keyboard", type=int, default=8)
+    args = ap.parse_args()
+    data = load_model(model_path(f"{args.policy}.pt"), POLICY_KIND, "check --policy")
+    cfg = {**load_config(args.algo), "start": args.start}
+    agent = make_agent(cfg, 0)
+    agent.policy_module().load_state_dict(data["state_dict"])
+    t = time.time()
+    ev = evaluate(make_env(cfg), agent, args.per_keyboard, cfg=cfg)
+    print(json.dumps({"policy": args.policy, "start": args.start, **ev, "wall_s": round(time.time() - t, 1)}))
+
+
+if __name__ == "__main__":
+    main()
