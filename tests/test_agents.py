@@ -85,6 +85,7 @@ def test_paper_hyperparameters_are_the_defaults():
         assert (cfg["replay_size"], cfg["batch_size"], cfg["actor_lr"], cfg["critic_lr"], cfg["gamma"],
                 cfg["max_steps"], cfg["channels"]) == (10000, 64, 0.0004, 0.002, 0.98, 30, 1)
         assert not cfg["twin_q"] and not cfg["asymmetric_critic"] and cfg["augment_shift"] == 0 and cfg["n_step"] == 1
+        assert cfg["together_bonus"] == 1.0          # Eq. 8's "+1"
     assert load_config("hddpg")["observation"] == "hddpg" and load_config("ddpg")["observation"] == "pixels"
     assert load_config("dql")["agent"] == "dql"
 

@@ -76,6 +76,20 @@ def test_true_key_policy_presses_a_and_l_and_earns_the_both_arms_reward(env):
     assert max(err.values()) < 2.0
 
 
+def test_the_both_arms_bonus_reaches_the_reward():
+    """`together_bonus` (a training config's setting) is what the environment pays for pressing together."""
+    from typist.learning.train import make_env
+    from typist.learning.config import load_config
+    rewards = {}
+    for bonus in (1.0, 0.0):
+        env = make_env({**load_config("hddpg"), "start": "fit", "together_bonus": bonus}, keyboards="C")
+        env.reset(seed=5)
+        _, rewards[bonus], terminated, _, info = env.step(np.array([0, 0, 1, 0, 0, 1], np.float32))
+        assert terminated and all(e is not None for e in info["press_error_mm"].values()), info
+        env.close()
+    assert rewards[1.0] - rewards[0.0] == pytest.approx(1.0)
+
+
 def test_pressing_nothing_truncates_after_30_steps(env):
     env.reset(seed=1)
     for i in range(30):

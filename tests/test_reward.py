@@ -30,3 +30,9 @@ def test_zero_distance_takes_the_predefined_maximum():
     assert eq8(0.1, None) == MAX_ONE_ARM
     assert eq8(0.05, 0.0) == MAX_BOTH_ARMS
     assert eq8(0.11, None) < MAX_ONE_ARM
+
+
+def test_the_both_arms_bonus_is_a_setting_whose_default_is_the_papers():
+    assert eq8(1.0, 2.0, together=0.0) == pytest.approx(1 / 5)
+    assert eq8(1.0, 2.0) == eq8(1.0, 2.0, together=1.0)
+    assert eq8(1.0, None, together=0.0) == eq8(1.0, None)       # one arm: no bonus either way

@@ -46,7 +46,7 @@ from ..perception.start_points import RULES, start_points
 from ..robot_model import ARMS
 from .actions import HIGH, LOW, STEP_MM, action_xy, base_move, presses
 from .observation import OBSERVATIONS, controller_state, observation_shape, observe
-from .reward import UNIT_M, eq8
+from .reward import TOGETHER, UNIT_M, eq8
 
 MAX_STEPS = 30
 START_PATH_SPACING_M = 0.03
@@ -62,7 +62,8 @@ class ReferenceKeysEnv(gym.Env):
     def __init__(self, keyboards: list[str] | str | None = None, keyboard_file: str | Path | None = None,
                  observation: str = "hddpg", randomize: bool = True, yaw_range_deg: float = 5.0,
                  start: str = "eq7", max_steps: int = MAX_STEPS, step_mm: float = STEP_MM,
-                 render_mode: str | None = None, detector: Detector | None = None, encoder: Encoder | None = None):
+                 render_mode: str | None = None, detector: Detector | None = None, encoder: Encoder | None = None,
+                 together_bonus: float = TOGETHER):
         if observation not in OBSERVATIONS:
             raise ValueError(f"observation must be one of {', '.join(OBSERVATIONS)}, not '{observation}'")
         if start not in STARTS:
@@ -82,6 +83,7 @@ class ReferenceKeysEnv(gym.Env):
         self.start_rule = start
         self.max_steps = max_steps
         self.step_m = step_mm / 1000
+        self.together_bonus = together_bonus      # Eq. 8's "+1" (the paper's); an experiment's setting
         self.render_mode = render_mode
         self.detector = detector or Detector.load()
         self.encoder = encoder if encoder is not None or observation != "hddpg" else Encoder.load()
@@ -222,7 +224,7 @@ class ReferenceKeysEnv(gym.Env):
                 err = float(np.linalg.norm(self._truth.tip_at(result.event, arm)[:2] - self._ref[arm][:2]))
                 self._error_mm[arm] = err * 1000
                 dist_cm[arm] = err / UNIT_M
-        reward = eq8(dist_cm["left"], dist_cm["right"])
+        reward = eq8(dist_cm["left"], dist_cm["right"], self.together_bonus)
         terminated = all(self._done.values())
         truncated = not terminated and self._steps >= self.max_steps
         return reward, terminated, truncated, self._info()

@@ -11,21 +11,27 @@ same as the "+1" for pressing with both arms at once. The paper gives a term wit
 its "maximum predefined reward value"; typist predefines it as the term's value at 1 mm per arm
 (100 for one arm, 51 for both) and clamps every distance below 1 mm to 1 mm, so the reward is
 continuous and bounded instead of exploding near zero.
+
+`together` is the "+1" (the paper's value by default). It is also why agents started far from the keys
+learn to press at once: from 37 mm off, pressing both arms now earns 1.04, more than any of the first
+11 steps towards the keys is worth (benchmarks/eq8_valley.py); a setting of the training configs
+(`together_bonus`) changes it for experiments.
 """
 from __future__ import annotations
 
 UNIT_M = 0.01                    # distances in cm
 MIN_DISTANCE = 0.1               # cm: 1 mm
 MAX_ONE_ARM = 1 / MIN_DISTANCE ** 2
-MAX_BOTH_ARMS = 1 / (2 * MIN_DISTANCE ** 2) + 1
+TOGETHER = 1.0                   # the paper's bonus for pressing with both arms in one step
+MAX_BOTH_ARMS = 1 / (2 * MIN_DISTANCE ** 2) + TOGETHER
 
 
-def eq8(left_cm: float | None, right_cm: float | None) -> float:
+def eq8(left_cm: float | None, right_cm: float | None, together: float = TOGETHER) -> float:
     """Eq. 8 from each arm's press distance this step (cm), None for an arm that pressed no key."""
     dl = None if left_cm is None else max(float(left_cm), MIN_DISTANCE)
     dr = None if right_cm is None else max(float(right_cm), MIN_DISTANCE)
     if dl is not None and dr is not None:
-        return 1.0 / (dl * dl + dr * dr) + 1.0
+        return 1.0 / (dl * dl + dr * dr) + together
     if dl is not None:
         return 1.0 / (dl * dl)
     if dr is not None:

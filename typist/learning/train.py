@@ -34,6 +34,7 @@ from .env import ReferenceKeysEnv
 from .observation import CONTROLLER_STATE_SIZE, observation_shape
 from .reference_policies import TrueKeyPolicy
 from .replay import ReplayBuffer
+from .reward import TOGETHER
 from .wrappers import DiscreteActions
 
 EVAL_SEED_BASE = 900_000_000
@@ -51,7 +52,8 @@ def make_agent(cfg: dict, seed: int):
 
 def make_env(cfg: dict, keyboards=None):
     env = ReferenceKeysEnv(keyboards, observation=cfg["observation"], randomize=cfg["randomize"],
-                           yaw_range_deg=cfg["yaw_range_deg"], start=cfg["start"], max_steps=cfg["max_steps"])
+                           yaw_range_deg=cfg["yaw_range_deg"], start=cfg["start"], max_steps=cfg["max_steps"],
+                           together_bonus=cfg.get("together_bonus", TOGETHER))
     return DiscreteActions(env) if cfg["agent"] == "dql" else env
 
 
