@@ -12,10 +12,10 @@ its "maximum predefined reward value"; typist predefines it as the term's value 
 (100 for one arm, 51 for both) and clamps every distance below 1 mm to 1 mm, so the reward is
 continuous and bounded instead of exploding near zero.
 
-`together` is the "+1" (the paper's value by default). It is also why agents started far from the keys
-learn to press at once: from 37 mm off, pressing both arms now earns 1.04, more than any of the first
-11 steps towards the keys is worth (benchmarks/eq8_valley.py); a setting of the training configs
-(`together_bonus`) changes it for experiments.
+`together` is the "+1" (the paper's value by default). It makes pressing at once a local optimum far
+from the keys: from 37 mm off, pressing both arms now earns 1.04, more than any of the first 11 steps
+towards the keys is worth (benchmarks/eq8_valley.py). The training configs' `together_bonus` changes
+it for experiments (without it the agents still do not learn the walk: models/eq7/README.md).
 """
 from __future__ import annotations
 
