@@ -120,8 +120,8 @@ def test_calibrate_json_contract(capsys):
 
 
 def test_calibrate_report_reads_at_80_columns(capsys, monkeypatch):
-    """The human report: its title on one line (a table's title wraps at the table's width) and no
-    figure broken over two lines."""
+    """The human report: its title on lines of its own (a table's title wraps at the table's width)
+    and no figure broken over two lines."""
     monkeypatch.setenv("COLUMNS", "80")
     code, out, err = run(capsys, "calibrate", "--keyboard", "laptop-b", "--seed", "1", "--policy", "scripted")
     assert code == 0, err

@@ -5,9 +5,11 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import typist.learning  # noqa: F401  (registers the environment)
+from typist.learning.config import load_config
 from typist.learning.env import ReferenceKeysEnv
 from typist.learning.reference_policies import TrueKeyPolicy
 from typist.learning.reward import eq8
+from typist.learning.train import make_env
 from typist.learning.wrappers import DiscreteActions
 
 
@@ -78,8 +80,6 @@ def test_true_key_policy_presses_a_and_l_and_earns_the_both_arms_reward(env):
 
 def test_the_both_arms_bonus_reaches_the_reward():
     """`together_bonus` (a training config's setting) is what the environment pays for pressing together."""
-    from typist.learning.train import make_env
-    from typist.learning.config import load_config
     rewards = {}
     for bonus in (1.0, 0.0):
         env = make_env({**load_config("hddpg"), "start": "fit", "together_bonus": bonus}, keyboards="C")
