@@ -214,3 +214,14 @@ def test_fovea_is_the_camera_around_each_fingertip(sim, kind):
         fast = driver.camera_region(regions[arm], px)
         np.testing.assert_array_equal(fast, Driver._hw_camera_region(driver, regions[arm], px)[0])
     assert observe(driver, kind).shape == observation_shape(kind) == (2, 40, 68)
+
+
+def test_fovea_view_is_the_foveas_then_the_whole_view(sim):
+    from typist.keyboard import builtin_keyboard
+    from typist.learning.observation import observation_channels, observe
+    driver, _ = sim(builtin_keyboard("C"), seed=4)       # plain looks: no sensor noise between the renders
+    both = observe(driver, "fovea-view")
+    assert both.shape == observation_shape("fovea-view") == (3, 40, 68)
+    assert observation_channels("fovea-view") == 3
+    np.testing.assert_array_equal(both[:2], observe(driver, "fovea"))
+    np.testing.assert_array_equal(both[2], observe(driver, "pixels"))

@@ -13,6 +13,9 @@ the robot sees at run time exactly what it saw while it learned.
   "fovea-fine" (2, 40, 68): the same at the camera's full resolution (FOVEA_FINE_PX, about 10 x 6 cm
            of table, about 1.5 mm a pixel): the key's own edges beside the fingertip, for the last
            millimetre (typist's `fovea-cal`, which starts where calibration's closed loop leaves it).
+  "fovea-view" (3, 40, 68): "fovea" and then "pixels": the keys under each finger and the whole view,
+           where the hands are on the keyboard (which of the keys in a fovea is the reference key:
+           the fovea of 'L' on a desktop keyboard shows no end of the board).
 """
 from __future__ import annotations
 
@@ -23,7 +26,7 @@ from ..perception.frames import CODE_SHAPE, learning_frame, project
 from ..perception.roi import apply_roi
 from ..robot_model import ARMS
 
-OBSERVATIONS = ("hddpg", "pixels", "fovea", "fovea-fine")
+OBSERVATIONS = ("hddpg", "pixels", "fovea", "fovea-fine", "fovea-view")
 FOVEA_PX = (136, 80)            # (W, H) of the full camera frame around each fingertip, halved
 FOVEA_FINE_PX = (68, 40)        # the same, not resized: CODE_SHAPE's pixels of the full frame
 FOVEAS = {"fovea": FOVEA_PX, "fovea-fine": FOVEA_FINE_PX}
@@ -40,11 +43,14 @@ def controller_state(pressed, steps_used: int, max_steps: int) -> np.ndarray:
 
 
 def observation_shape(kind: str) -> tuple[int, ...]:
+    if kind == "fovea-view":
+        return (len(ARMS) + 1, *CODE_SHAPE)
     return (len(ARMS), *CODE_SHAPE) if kind in FOVEAS else CODE_SHAPE
 
 
 def observation_channels(kind: str) -> int:
-    """The channels a network's first layer takes for this state: one image per arm for the foveas."""
+    """The channels a network's first layer takes for this state: one image per arm for the foveas
+    (and the whole view after them for "fovea-view")."""
     shape = observation_shape(kind)
     return shape[0] if len(shape) == 3 else 1
 
@@ -53,14 +59,20 @@ def observe(driver, kind: str, detector=None, encoder=None) -> np.ndarray:
     """The state, float32 in [0, 1], from the driver's camera (and its joint encoders for "fovea")."""
     if kind in FOVEAS:
         return fovea(driver, FOVEAS[kind])
+    if kind == "fovea-view":
+        return np.concatenate([fovea(driver), whole_view(learning_frame(driver))[None]])
     frame = learning_frame(driver)
     if kind == "pixels":
-        grey = cv2.cvtColor(frame, cv2.COLOR_RGB2GRAY)
-        small = cv2.resize(grey, (CODE_SHAPE[1], CODE_SHAPE[0]), interpolation=cv2.INTER_AREA)
-        return small.astype(np.float32) / 255.0
+        return whole_view(frame)
     if kind != "hddpg":
         raise ValueError(f"observation must be one of {', '.join(OBSERVATIONS)}, not '{kind}'")
     return hddpg_states(frame[None], detector, encoder)[0]
+
+
+def whole_view(frame: np.ndarray) -> np.ndarray:
+    """The "pixels" state of a learning frame: grey, area-resized to CODE_SHAPE, in [0, 1]."""
+    grey = cv2.cvtColor(frame, cv2.COLOR_RGB2GRAY)
+    return cv2.resize(grey, (CODE_SHAPE[1], CODE_SHAPE[0]), interpolation=cv2.INTER_AREA).astype(np.float32) / 255.0
 
 
 def observe_batch(drivers, kind: str, detector=None, encoder=None) -> np.ndarray:
