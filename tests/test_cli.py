@@ -197,14 +197,17 @@ def test_bench_tables_fit_80_columns_and_never_cut_a_name():
              "closed_loop": True, "trials": 60, "success_rate": 0.9833, "success_after_retries": 1.0,
              "mean_error_mm": 1.234, "max_error_mm": 12.345, "camera_error_mm": 0.53, "camera_error_deg": 0.044,
              "misses": 12, "seconds": 1234.5}
-            for kb in ("laptop-b", "A") for pol in ("hddpg", "ddpg", "dql", "hddpg-td3", "scripted")]
+            for kb in ("laptop-b", "A", "/work/shared/reference/kle/iso-105.json", "my/A.json", "x/b.json",
+                       "y/b.json") for pol in ("hddpg", "ddpg", "dql", "hddpg-td3", "scripted")]
     console = Console(width=80, record=True)
     console.print(rows_table(rows, "bench"))
     console.print(comparison_table(rows))
     text = console.export_text()
     assert max(map(len, text.splitlines())) <= 80 and "…" not in text
-    for word in ("laptop-b", "hddpg-td3", "-camera", "98.3%", "100.0%", "12.35", "0.53/0.044", "1234", "92.85%"):
+    for word in ("laptop-b", "hddpg-td3", "-camera", "98.3%", "100.0%", "12.35", "0.53/0.044", "1234", "92.85%",
+                 " iso-105 ", " my/A ", " x/b ", " y/b "):    # a file by its name, and folders where it is taken
         assert word in text, word
+    assert "reference/kle" not in text and ".json" not in text
 
 
 def calibrate_with_models_from(capsys, monkeypatch, models_dir, policy):

@@ -6,7 +6,9 @@ Trial i of a row uses scene seed `seed + i`, so any row can be rerun alone. Succ
 from __future__ import annotations
 
 import time
+from collections import Counter
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -85,6 +87,23 @@ def variant(row: dict) -> str:
     return label
 
 
+def short_names(names) -> dict[str, str]:
+    """What the tables and the chart call each keyboard: a keyboard file by its file name without
+    ".json" (a path eats an 80-column table), with as many of its folders as tell it from the others
+    ("x/b", "y/b"); built-ins keep their names, and the JSON keeps every name whole."""
+    names = list(dict.fromkeys(names))
+    parts = {n: Path(n).with_suffix("").parts if n.endswith(".json") else (n,) for n in names}
+    depth = dict.fromkeys(names, 1)
+    while True:
+        shown = {n: "/".join(parts[n][-depth[n]:]) for n in names}
+        counts = Counter(shown.values())
+        clash = [n for n in names if counts[shown[n]] > 1 and depth[n] < len(parts[n])]
+        if not clash:           # what still shares a name ("A" and ./A.json) is shown whole
+            return {n: v if counts[v] == 1 else n for n, v in shown.items()}
+        for n in clash:
+            depth[n] += 1
+
+
 def comparison_rows(rows: list[dict]) -> tuple[list[str], list[list[str]]]:
     """A Table-4-like grid: one line per object, our success per pipeline and the paper's beside it
     (real robot per object; the last line the averages, against the paper's simulation averages)."""
@@ -114,10 +133,11 @@ def rows_table(rows: list[dict], title: str):
     from rich import box
     from rich.table import Table
     policies = [variant(r) for r in rows]
+    shown = short_names(r["keyboard"] for r in rows)
 
     def longest_word(names) -> int:           # names wrap at their spaces, never cut
         return max(len(w) for n in names for w in n.split())
-    min_widths = {"keyboard": longest_word(["keyboard", *(r["keyboard"] for r in rows)]),
+    min_widths = {"keyboard": longest_word(["keyboard", *shown.values()]),
                   "policy": longest_word(["policy", *policies])}
     t = Table(title=title, box=box.SIMPLE_HEAD, padding=0, pad_edge=False)
     for col in ("keyboard", "policy", "detector", "success", "retried", "err\nmm", "max\nmm", "camera\nmm/deg",
@@ -126,7 +146,7 @@ def rows_table(rows: list[dict], title: str):
                      min_width=min_widths.get(col))
     for r, policy in zip(rows, policies):
         cam = "-" if r.get("camera_error_mm") is None else f"{r['camera_error_mm']:.2f}/{r['camera_error_deg']:.3f}"
-        t.add_row(r["keyboard"], policy, r["detector"], f"{r['success_rate'] * 100:.1f}%",
+        t.add_row(shown[r["keyboard"]], policy, r["detector"], f"{r['success_rate'] * 100:.1f}%",
                   "-" if r.get("success_after_retries") is None else f"{r['success_after_retries'] * 100:.1f}%",
                   _mm(r["mean_error_mm"]), _mm(r["max_error_mm"]), cam, str(r["misses"]), f"{r['seconds']:.0f}")
     return t
@@ -142,12 +162,13 @@ def comparison_table(rows: list[dict]):
     from rich import box
     from rich.table import Table
     header, body = comparison_rows(rows)
+    shown = short_names(r["keyboard"] for r in rows)
     t = Table(title="success per object: typist in simulation; the paper's real robot per object (Table 4), "
                     "its simulation average (Fig. 8)", box=box.SIMPLE_HEAD, padding=0, pad_edge=False)
     for col in header:
         t.add_column(col.replace(" (", "\n("), justify="right" if col != "object" else "left")
-    for r in body:
-        t.add_row(*(v.removesuffix(" real").removesuffix(" sim") for v in r))
+    for obj, *cells in body:
+        t.add_row(shown.get(obj, obj), *(v.removesuffix(" real").removesuffix(" sim") for v in cells))
     return t
 
 
@@ -167,7 +188,8 @@ def bench_chart(rows: list[dict], path, title: str = "") -> None:
         ax.bar(xs, [100 * cell.get((o, pol), 0.0) for o in objects], width, label=pol, color=colours[pol])
     ax.axhline(100 * PAPER["simulation_average"]["hddpg"], color="grey", linestyle="--", linewidth=1,
                label="paper: HDDPG, simulation")
-    ax.set_xticks(np.arange(len(objects)), objects)
+    shown = short_names(objects)
+    ax.set_xticks(np.arange(len(objects)), [shown[o] for o in objects])
     ax.set_ylabel("success rate (%)")
     ax.set_ylim(0, 105)
     ax.set_title("calibration success per object" + (f" ({title})" if title else ""))
