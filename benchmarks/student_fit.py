@@ -29,9 +29,10 @@ def main() -> None:
     args = ap.parse_args()
     state = torch.load(args.checkpoint / "state.pt", weights_only=True)     # learning.train writes it
     cfg = load_config(state["algo"], args.config)
-    agent = DistillAgent(cfg, 0)
-    agent.load_state_dict(state["agent"])
     data = state["agent"]
+    agent = DistillAgent(cfg, 0)
+    agent.actor.load_state_dict(data["actor"])       # the network alone: the dataset is read from `data`
+    agent.actor.eval()
     idx = torch.arange(0, len(data["obs"]), args.every)
     with torch.no_grad():
         out = torch.cat([agent.actor(to_batch(data["obs"][i].float() / 255, agent.in_channels))

@@ -658,14 +658,15 @@ def bench_cmd(keyboard: Annotated[Optional[list[str]], typer.Option("--keyboard"
     payload = {"rows": [r.as_dict() for r in rows], "seed": seed, "trials": trials, "yaw_range_deg": yaw_range,
                "randomize": randomize, "faults": list(fault or []), "jobs": jobs, "ray": ray, "seconds": round(total, 2),
                "paper": PAPER}
+    count = f"{trials} trial{'s' * (trials != 1)}"
     seeds = f"seed {seed}" if trials == 1 else f"seeds {seed}..{seed + trials - 1}"
     if chart is not None:
-        bench_chart(payload["rows"], chart, title=f"{trials} trial{'s' * (trials != 1)} per bar, {seeds}"
+        bench_chart(payload["rows"], chart, title=f"{count} per bar, {seeds}"
                     f"{', randomised looks' if randomize else ''}")
         payload["chart"] = str(chart)
     _emit(as_json, payload)
     if not as_json:
-        out.print(rows_table(payload["rows"], f"calibration bench: {trials} trial{'s' * (trials != 1)} each, {seeds}, "
+        out.print(rows_table(payload["rows"], f"calibration bench: {count} each, {seeds}, "
                                               f"yaw +-{yaw_range:g} deg{', randomised looks' if randomize else ''}"))
         out.print(comparison_table(payload["rows"]))
         out.print(f"bench took {total:.1f} s{'; chart: ' + str(chart) if chart else ''}")
