@@ -225,3 +225,15 @@ def test_fovea_view_is_the_foveas_then_the_whole_view(sim):
     assert observation_channels("fovea-view") == 3
     np.testing.assert_array_equal(both[:2], observe(driver, "fovea"))
     np.testing.assert_array_equal(both[2], observe(driver, "pixels"))
+
+
+def test_fovea_scales_is_the_coarse_then_the_fine_foveas(sim):
+    from typist.keyboard import builtin_keyboard
+    from typist.learning.observation import observation_channels, observe
+    driver, _ = sim(builtin_keyboard("C"), seed=4)
+    both = observe(driver, "fovea-scales")
+    assert both.shape == observation_shape("fovea-scales") == (4, 40, 68)
+    assert observation_channels("fovea-scales") == 4
+    np.testing.assert_array_equal(both[:2], observe(driver, "fovea"))
+    np.testing.assert_array_equal(both[2:], observe(driver, "fovea-fine"))
+    assert not np.array_equal(both[:2], both[2:])     # two scales, not one image twice

@@ -16,6 +16,9 @@ the robot sees at run time exactly what it saw while it learned.
   "fovea-view" (3, 40, 68): "fovea" and then "pixels": the keys under each finger and the whole view,
            where the hands are on the keyboard (which of the keys in a fovea is the reference key:
            the fovea of 'L' on a desktop keyboard shows no end of the board).
+  "fovea-scales" (4, 40, 68): "fovea" and then "fovea-fine": per arm the keys around the finger at
+           3 mm a pixel (where to walk from 40 mm off) and the key under it at 1.5 mm (whether it is on
+           the key's centre or 2.5 mm beside it, which the coarse pixels cannot tell).
 """
 from __future__ import annotations
 
@@ -26,7 +29,7 @@ from ..perception.frames import CODE_SHAPE, learning_frame, project
 from ..perception.roi import apply_roi
 from ..robot_model import ARMS
 
-OBSERVATIONS = ("hddpg", "pixels", "fovea", "fovea-fine", "fovea-view")
+OBSERVATIONS = ("hddpg", "pixels", "fovea", "fovea-fine", "fovea-view", "fovea-scales")
 FOVEA_PX = (136, 80)            # (W, H) of the full camera frame around each fingertip, halved
 FOVEA_FINE_PX = (68, 40)        # the same, not resized: CODE_SHAPE's pixels of the full frame
 FOVEAS = {"fovea": FOVEA_PX, "fovea-fine": FOVEA_FINE_PX}
@@ -45,6 +48,8 @@ def controller_state(pressed, steps_used: int, max_steps: int) -> np.ndarray:
 def observation_shape(kind: str) -> tuple[int, ...]:
     if kind == "fovea-view":
         return (len(ARMS) + 1, *CODE_SHAPE)
+    if kind == "fovea-scales":
+        return (2 * len(ARMS), *CODE_SHAPE)
     return (len(ARMS), *CODE_SHAPE) if kind in FOVEAS else CODE_SHAPE
 
 
@@ -61,6 +66,8 @@ def observe(driver, kind: str, detector=None, encoder=None) -> np.ndarray:
         return fovea(driver, FOVEAS[kind])
     if kind == "fovea-view":
         return np.concatenate([fovea(driver), whole_view(learning_frame(driver))[None]])
+    if kind == "fovea-scales":
+        return np.concatenate([fovea(driver, FOVEA_PX), fovea(driver, FOVEA_FINE_PX)])
     frame = learning_frame(driver)
     if kind == "pixels":
         return whole_view(frame)
