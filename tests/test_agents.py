@@ -120,6 +120,13 @@ def test_smoke_training_saves_a_loadable_policy(algo, tmp_path):
     assert result.episodes == 3 and len(result.evaluations) == 1
     rows = list(csv.DictReader(out.with_suffix(".csv").open()))
     assert [int(r["episode"]) for r in rows] == [1, 2, 3] and all(int(r["steps"]) <= 4 for r in rows)
+    fits = out.with_suffix(".fit.csv")
+    if load_config(algo)["agent"] == "distill":    # a DAgger student logs each iteration's fit
+        fit = list(csv.DictReader(fits.open()))
+        assert [(r["episode"], r["iteration"], r["updates"]) for r in fit] == [("2", "1", "5")]
+        assert float(fit[0]["loss"]) > 0 and int(fit[0]["states"]) >= int(rows[0]["steps"]) + int(rows[1]["steps"])
+    else:
+        assert not fits.exists()
     data = torch.load(out, weights_only=True)           # weights only: nothing executable in the file
     assert data["kind"] == POLICY_KIND and data["meta"]["episodes"] == 3 and data["meta"]["seed"] == 0
     policy = LearnedPolicy(algo, out)

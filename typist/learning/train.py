@@ -8,7 +8,8 @@ the shipped policy is the one with the best held-out success (ties: lower press 
 
 Files, for a model path `models/hddpg.pt`: `models/hddpg.csv` (one row per episode), `models/hddpg.eval.csv`
 (one row per evaluation), and `models/hddpg.ckpt/` (agent, optimisers and replay memory, for --resume;
-not shipped).
+not shipped). A DAgger student (`fovea`) also writes `models/fovea.fit.csv`: one row per iteration, its
+mean loss over that iteration's updates and the states it was fitted on.
 """
 from __future__ import annotations
 
@@ -141,7 +142,8 @@ def is_demonstration(episode: int, fraction: float) -> bool:
 
 
 def _paths(out: Path) -> dict[str, Path]:
-    return {"log": out.with_suffix(".csv"), "eval": out.with_suffix(".eval.csv"), "ckpt": out.with_suffix(".ckpt")}
+    return {"log": out.with_suffix(".csv"), "eval": out.with_suffix(".eval.csv"), "fit": out.with_suffix(".fit.csv"),
+            "ckpt": out.with_suffix(".ckpt")}
 
 
 def _fmt(v):
@@ -192,8 +194,9 @@ def train(algo: str, episodes: int, seed: int, out: Path, resume: bool = False, 
                              json.loads(state["evaluations"]))
         _truncate_csv(paths["log"], state["episode"])
         _truncate_csv(paths["eval"], state["episode"])
+        _truncate_csv(paths["fit"], state["episode"])
     else:
-        for p in (paths["log"], paths["eval"]):
+        for p in (paths["log"], paths["eval"], paths["fit"]):
             p.unlink(missing_ok=True)
     started = time.perf_counter() - elapsed
     rng = np.random.default_rng(seed + 7)          # mini-batch sampling
@@ -229,7 +232,9 @@ def train(algo: str, episodes: int, seed: int, out: Path, resume: bool = False, 
                "wall_s": time.perf_counter() - started, "demo": demo}
         agent.end_episode()
         if distill and ep % cfg["episodes_per_iteration"] == 0:
-            agent.end_iteration()
+            fit = agent.end_iteration()
+            _append_csv(paths["fit"], ("episode", "iteration", "loss", "states", "updates", "wall_s"),
+                        {"episode": ep, "iteration": agent.iteration, **fit, "wall_s": time.perf_counter() - started})
         _append_csv(paths["log"], log_fields, row)
         if ep % cfg["eval_every"] == 0 or ep == episodes:
             eval_env = eval_env or (make_env(cfg) if eval_pool is None else None)
