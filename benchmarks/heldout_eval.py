@@ -3,6 +3,11 @@ agent's training is evaluated on), from any start rule: how a policy trained fro
 another (e.g. `fovea.pt`, trained from the `fit` starts, from Eq. 7's).
 
     python benchmarks/heldout_eval.py --policy fovea --algo fovea --start eq7
+    python benchmarks/heldout_eval.py --policy data/eq7-fovea/fovea.pt --algo fovea --config models/eq7/eq7-fovea.yaml \
+        --start eq7 --press-threshold 0.8
+
+`--policy` is a name in models/ or a model file; `--config` the config it was trained with (its state);
+`--press-threshold` where a DAgger student's press output says "press" (default 0.5).
 
 Prints one JSON object: success rate, mean press error and success per keyboard.
 """
@@ -11,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from pathlib import Path
 
 from typist.learning.config import load_config
 from typist.learning.env import STARTS
@@ -21,18 +27,24 @@ from typist.policies import POLICY_KIND
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--policy", required=True, help="a model file in models/, without .pt")
+    ap.add_argument("--policy", required=True, help="a model in models/ (without .pt), or a model file")
     ap.add_argument("--algo", required=True, help="the training config it came from (its state and network)")
     ap.add_argument("--start", choices=STARTS, required=True)
+    ap.add_argument("--config", type=Path, help="the config file it was trained with")
+    ap.add_argument("--press-threshold", type=float, help="a DAgger student's press threshold (default 0.5)")
     ap.add_argument("--per-keyboard", type=int, default=8)
     args = ap.parse_args()
-    data = load_model(model_path(f"{args.policy}.pt"), POLICY_KIND, "check --policy")
-    cfg = {**load_config(args.algo), "start": args.start}
+    path = Path(args.policy) if args.policy.endswith(".pt") else model_path(f"{args.policy}.pt")
+    data = load_model(path, POLICY_KIND, "check --policy")
+    cfg = {**load_config(args.algo, args.config), "start": args.start}
+    if args.press_threshold is not None:
+        cfg["press_threshold"] = args.press_threshold
     agent = make_agent(cfg, 0)
     agent.policy_module().load_state_dict(data["state_dict"])
     t = time.time()
     ev = evaluate(make_env(cfg), agent, args.per_keyboard, cfg=cfg)
-    print(json.dumps({"policy": args.policy, "start": args.start, **ev, "wall_s": round(time.time() - t, 1)}))
+    print(json.dumps({"policy": args.policy, "start": args.start, "press_threshold": args.press_threshold, **ev,
+                      "wall_s": round(time.time() - t, 1)}))
 
 
 if __name__ == "__main__":

@@ -26,6 +26,14 @@ def test_discretisation_index_layout():
         discrete_to_box(36)
 
 
+def test_full_force_makes_each_press_a_decision_at_its_threshold():
+    from typist.learning.actions import full_force
+    action = np.array([0.3, -0.2, 0.7, 1.0, 0.0, 0.45], np.float32)
+    assert full_force(action).tolist() == pytest.approx([0.3, -0.2, 1.0, 1.0, 0.0, 0.0])
+    assert full_force(action, 0.8)[2::3].tolist() == [0.0, 0.0]       # moves untouched, presses not made
+    assert full_force(action, 0.4)[2::3].tolist() == [1.0, 1.0]
+
+
 def test_roi_mask_is_binary_and_covers_the_boxes():
     mask = roi_mask([np.array([10.2, 20.0, 30.0, 40.7]), np.array([100, 0, 200, 10])], (80, 136))
     assert mask.dtype == np.uint8 and set(np.unique(mask)) == {0, 1}

@@ -29,8 +29,9 @@ def presses(action: np.ndarray, arm_index: int) -> bool:
     return bool(action[3 * arm_index + 2] >= PRESS_THRESHOLD)
 
 
-def full_force(action: np.ndarray) -> np.ndarray:
-    """The action with each press made a yes/no decision at full force (the fovea student's)."""
+def full_force(action: np.ndarray, threshold: float = PRESS_THRESHOLD) -> np.ndarray:
+    """The action with each press made a yes/no decision at full force (the fovea student's): press
+    where its press output is at least `threshold`."""
     out = np.array(action, np.float32, copy=True)
-    out[2::3] = (out[2::3] >= PRESS_THRESHOLD).astype(np.float32)
+    out[2::3] = (out[2::3] >= threshold).astype(np.float32)
     return out

@@ -20,7 +20,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from .actions import full_force
+from .actions import PRESS_THRESHOLD, full_force
 from .ddpg import random_shift
 from .networks import Actor, to_batch
 from .observation import observation_channels
@@ -61,10 +61,13 @@ class DistillAgent:
         # What the teacher reads: "critic_state" (the believed fingertips, as the first students had) or
         # "teacher_state" (the true ones: the teacher then also undoes the encoders' errors).
         self.teacher_key = cfg.get("teacher_state", "critic_state")
+        # Where its press output says "press" (an evaluation's setting: benchmarks/heldout_eval.py). The
+        # press label weighed w times makes an output of 0.5 a teacher's press with odds 1 to w.
+        self.press_threshold = float(cfg.get("press_threshold", PRESS_THRESHOLD))
 
     def student(self, obs: np.ndarray) -> np.ndarray:
         with torch.no_grad():
-            return full_force(self.actor(to_batch(obs, self.in_channels))[0].numpy())
+            return full_force(self.actor(to_batch(obs, self.in_channels))[0].numpy(), self.press_threshold)
 
     def act(self, obs: np.ndarray, explore: bool) -> np.ndarray:
         if explore and self._teacher_next is not None and self.rng.random() < self.noise:
