@@ -144,6 +144,20 @@ def test_smoke_training_saves_a_loadable_policy(algo, tmp_path):
         assert torch.equal(net(x, *state), policy.net(x, *state))
 
 
+def test_an_offset_student_runs_as_it_trained(tmp_path):
+    from typist.learning.distill import offset_action
+    config = smoke(tmp_path, "fovea")
+    config.write_text(config.read_text() + "offset_range_mm: 16.0\n")
+    out = tmp_path / "fovea.pt"
+    train("fovea", 2, 0, out, config_file=config, keyboards=("A",))
+    policy = LearnedPolicy("fovea", out)
+    assert policy.offset == {"offset_range_mm": 16.0, "step_mm": 2.0, "press_tolerance_mm": 2.5}
+    obs = np.random.default_rng(1).random(observation_shape(policy.observation), dtype=np.float32)
+    with torch.no_grad():
+        raw = policy.net(to_batch(obs, policy.net.in_channels))[0].numpy()
+    np.testing.assert_array_equal(policy.act(obs), offset_action(raw, 16.0, 2.0, 2.5))
+
+
 def test_resume_continues_exactly(tmp_path, smoke_config):
     straight, split = tmp_path / "a" / "hddpg.pt", tmp_path / "b" / "hddpg.pt"
     train("hddpg", 4, 1, straight, config_file=smoke_config, keyboards=("A",))
@@ -201,6 +215,22 @@ def test_teacher_moves_onto_the_key_then_presses():
     np.testing.assert_allclose(a, [-1, 0.5, 0, 0, 0, 1])
     done = teacher_action(np.array([0.0, 0.0, 1, 3.0, 0.0, 0], np.float32), 2.0, 2.5)
     np.testing.assert_allclose(done, [0, 0, 0, -1, 0, 0])     # an arm that pressed is left alone
+
+
+def test_offset_student_acts_on_its_estimate_as_the_teacher_on_the_truth():
+    from typist.learning.distill import offset_action, offset_label
+    # 5 mm right of and 1 mm behind the key, over a 16 mm range: the label is the move's direction, scaled
+    label = offset_label(np.array([0.5, -0.1, 0, 0.1, 0.0, 0], np.float32), range_mm=16.0, tolerance_mm=2.5)
+    np.testing.assert_allclose(label, [-5 / 16, 1 / 16, 0, -1 / 16, 0, 1], rtol=1e-6)
+    # The label is smooth through the press: 2.4 and 2.6 mm off differ by 0.2 mm in it, not a full step.
+    near, far = (offset_label(np.array([d, 0, 0, d, 0, 0], np.float32), 16.0, 2.5) for d in (0.24, 0.26))
+    assert abs(near[0] - far[0]) * 16 == pytest.approx(0.2, abs=1e-5) and (near[2], far[2]) == (1, 0)
+    rng = np.random.default_rng(0)
+    for _ in range(200):       # were the estimate the truth, the student would do exactly what its teacher does
+        state = np.zeros(6, np.float32)
+        state[[0, 1, 3, 4]] = rng.uniform(-4.5, 4.5, 4) * rng.choice([0.05, 1.0], 4)      # cm, up to 45 mm
+        out = offset_label(state, 16.0, 2.5)
+        np.testing.assert_allclose(offset_action(out, 16.0, 2.0, 2.5), teacher_action(state, 2.0, 2.5), atol=1e-6)
 
 
 @pytest.mark.parametrize("kind", sorted(FOVEAS))

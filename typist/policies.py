@@ -90,6 +90,8 @@ class LearnedPolicy:
             self.agent, self.observation, self.max_steps = cfg.pop("agent"), cfg.pop("observation"), cfg.pop("max_steps")
             cfg.pop("start")
             self.full_press = bool(cfg.pop("full_press", False))    # a press decision, not a force
+            # An offset student (learning.distill): where the key is, then the teacher's rule on it.
+            self.offset = {k: cfg.pop(k) for k in ("offset_range_mm", "step_mm", "press_tolerance_mm") if k in cfg}
             self.net = (QNetwork(**cfg) if self.agent == "dql" else Actor(**cfg)).eval()
             self.net.load_state_dict(data["state_dict"])
         except (KeyError, TypeError, RuntimeError) as e:
@@ -111,6 +113,10 @@ class LearnedPolicy:
             out = (self.net(x) if state is None else self.net(x, state))[0]
         if self.agent == "dql":
             return discrete_to_box(int(out.argmax()))
+        if self.offset:
+            from .learning.distill import offset_action
+            return offset_action(out.numpy(), self.offset["offset_range_mm"], self.offset["step_mm"],
+                                 self.offset["press_tolerance_mm"])
         return full_force(out.numpy()) if self.full_press else out.numpy().copy()
 
     def state(self, driver: Driver) -> np.ndarray:

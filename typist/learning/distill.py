@@ -10,6 +10,12 @@ camera alone: squared error on the moves, cross-entropy on the press decision (R
 states shifted at random by a few pixels (as DrQ does) so that it learns where the key lies from the
 finger, not from where both sit in the image.
 
+With `offset_range_mm` R > 0 the student learns where its key is instead of what to do: its x/y
+outputs are the key's offset from the fingertip in the action's axes over R (clipped to [-1, 1]), a
+target that is smooth through the press, where the teacher's move jumps from a full step to none. It
+then acts on that estimate as the teacher acts on the truth (`offset_action`): a step towards the key,
+and a press once the estimate is within the tolerance. Its press output is still trained and unused.
+
 Iteration i collects `episodes_per_iteration` episodes in which each step follows the teacher with
 probability beta_i = beta_decay ** i (1 at first) and the student otherwise, labels every visited state
 with the teacher's action, adds them to all earlier ones and trains the student on the lot.
@@ -42,6 +48,32 @@ def teacher_action(critic_state: np.ndarray, step_mm: float, tolerance_mm: float
     return action
 
 
+def offset_label(critic_state: np.ndarray, range_mm: float, tolerance_mm: float) -> np.ndarray:
+    """The offset student's label: per arm, the key's offset from the fingertip (the teacher's move
+    direction) over `range_mm`, clipped to [-1, 1], and the teacher's press decision."""
+    label = np.zeros(6, np.float32)
+    for i in range(2):
+        if critic_state[3 * i + 2]:
+            continue
+        offset_mm = critic_state[3 * i:3 * i + 2] * 10
+        label[3 * i:3 * i + 2] = np.clip(-offset_mm / range_mm, -1, 1)
+        label[3 * i + 2] = float(np.linalg.norm(offset_mm) <= tolerance_mm)
+    return label
+
+
+def offset_action(out: np.ndarray, range_mm: float, step_mm: float, tolerance_mm: float) -> np.ndarray:
+    """The offset student's output turned into the Box(6) action the teacher would take were the
+    estimate true: per arm a press (at full force) once it is within `tolerance_mm`, else a step."""
+    action = np.zeros(6, np.float32)
+    for i in range(2):
+        estimate_mm = np.asarray(out[3 * i:3 * i + 2], np.float64) * range_mm
+        if np.linalg.norm(estimate_mm) <= tolerance_mm:
+            action[3 * i + 2] = 1.0
+        else:
+            action[3 * i:3 * i + 2] = np.clip(estimate_mm / step_mm, -1, 1)
+    return action
+
+
 class DistillAgent:
     """The student, with the `act` / `end_episode` interface of the RL agents (learning.train)."""
 
@@ -64,10 +96,14 @@ class DistillAgent:
         # Where its press output says "press" (an evaluation's setting: benchmarks/heldout_eval.py). The
         # press label weighed w times makes an output of 0.5 a teacher's press with odds 1 to w.
         self.press_threshold = float(cfg.get("press_threshold", PRESS_THRESHOLD))
+        self.offset_range_mm = float(cfg.get("offset_range_mm", 0.0))
 
     def student(self, obs: np.ndarray) -> np.ndarray:
         with torch.no_grad():
-            return full_force(self.actor(to_batch(obs, self.in_channels))[0].numpy(), self.press_threshold)
+            out = self.actor(to_batch(obs, self.in_channels))[0].numpy()
+        if self.offset_range_mm:
+            return offset_action(out, self.offset_range_mm, self.cfg["step_mm"], self.cfg["press_tolerance_mm"])
+        return full_force(out, self.press_threshold)
 
     def act(self, obs: np.ndarray, explore: bool) -> np.ndarray:
         if explore and self._teacher_next is not None and self.rng.random() < self.noise:
@@ -76,8 +112,10 @@ class DistillAgent:
 
     def observe(self, obs: np.ndarray, critic_state: np.ndarray) -> None:
         """Label the state the episode is in (called before `act`)."""
-        label = teacher_action(critic_state, self.cfg["step_mm"], self.cfg["press_tolerance_mm"])
-        self._teacher_next = label
+        cfg = self.cfg
+        self._teacher_next = teacher_action(critic_state, cfg["step_mm"], cfg["press_tolerance_mm"])
+        label = (offset_label(critic_state, self.offset_range_mm, cfg["press_tolerance_mm"]) if self.offset_range_mm
+                 else self._teacher_next)
         self.obs.append(to_bytes(obs))
         self.labels.append(label)
         self.masks.append(1.0 - critic_state[[2, 5]].astype(np.float32))

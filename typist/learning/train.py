@@ -266,9 +266,11 @@ def train(algo: str, episodes: int, seed: int, out: Path, resume: bool = False, 
             "train_seconds": round(result.seconds, 1), "env_steps": steps_done, "torch_threads": 1,
             "best": json.dumps(result.best), "episodes_to_96": result.episodes_to_goal,
             "config": json.dumps(cfg)}
+    # An offset student's outputs are turned into actions as in training (distill.offset_action).
+    offset = {k: cfg[k] for k in ("offset_range_mm", "step_mm", "press_tolerance_mm")} if cfg.get("offset_range_mm") else {}
     save_model(out, POLICY_KIND, {"agent": cfg["agent"], "observation": cfg["observation"], "start": cfg["start"],
                                   "max_steps": cfg["max_steps"], **({"full_press": True} if distill or cfg.get("full_press") else {}),
-                                  **policy.config}, policy, meta)
+                                  **offset, **policy.config}, policy, meta)
     return result
 
 

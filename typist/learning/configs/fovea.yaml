@@ -21,6 +21,7 @@ updates_per_iteration: 800  # mini-batch updates of the student after each itera
 beta_decay: 0.8             # the teacher's share of the steps: 1, 0.8, 0.64, ...
 press_weight: 1.0
 press_pos_weight: 4.0       # a press is one state in ten: weigh its label up
+offset_range_mm: 0.0        # > 0: learn where the key is (its offset over this range), not what to do
 eval_every: 100
 eval_per_keyboard: 8
 checkpoint_every: 100
