@@ -6,7 +6,9 @@ dataset (every visited state with its teacher's label) against the student's own
 
 An arm's episode ends with its first press, so a student that says "press" on a small share of the
 states where its teacher moves still presses early in many episodes: the share, its chance over an
-episode's steps, and the share of the teacher's presses the student makes. Prints one JSON object.
+episode's steps, and the share of the teacher's presses the student makes. For an offset student
+(`offset_range_mm`) the "move" error is its estimate's of where the key is (within the range), and it
+says "press" where that estimate is within the tolerance. Prints one JSON object.
 """
 from __future__ import annotations
 
@@ -39,9 +41,11 @@ def main() -> None:
                          for i in idx.split(512)]).view(-1, 2, 3)
     label = data["labels"].view(-1, 2, 3)[idx]
     live = data["masks"][idx] > 0                        # the arm had not pressed yet
-    move_mm = ((out[..., :2] - label[..., :2]) ** 2).sum(-1).sqrt() * cfg["step_mm"]
+    scale_mm = agent.offset_range_mm or cfg["step_mm"]     # what one unit of the x/y outputs is
+    move_mm = ((out[..., :2] - label[..., :2]) ** 2).sum(-1).sqrt() * scale_mm
     press_label = (label[..., 2] > 0.5) & live
-    says_press = out[..., 2] >= 0.5
+    says_press = ((out[..., :2] * scale_mm).norm(dim=-1) <= cfg["press_tolerance_mm"] if agent.offset_range_mm
+                  else out[..., 2] >= agent.press_threshold)
     false_rate = float(says_press[live & ~press_label].float().mean())
     steps = int(state.get("steps", 0)) / max(int(state.get("episode", 1)), 1)
     print(json.dumps({
