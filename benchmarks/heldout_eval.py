@@ -7,7 +7,8 @@ another (e.g. `fovea.pt`, trained from the `fit` starts, from Eq. 7's).
         --start eq7 --press-threshold 0.8
 
 `--policy` is a name in models/ or a model file; `--config` the config it was trained with (its state);
-`--press-threshold` where a DAgger student's press output says "press" (default 0.5).
+`--press-threshold` where a DAgger student's press output says "press" (default 0.5); `--episodes`
+adds every episode's row (the keys each arm pressed, their errors, its steps).
 
 Prints one JSON object: success rate, mean press error and success per keyboard.
 """
@@ -33,6 +34,7 @@ def main() -> None:
     ap.add_argument("--config", type=Path, help="the config file it was trained with")
     ap.add_argument("--press-threshold", type=float, help="a DAgger student's press threshold (default 0.5)")
     ap.add_argument("--per-keyboard", type=int, default=8)
+    ap.add_argument("--episodes", action="store_true", help="every episode's row too")
     args = ap.parse_args()
     path = Path(args.policy) if args.policy.endswith(".pt") else model_path(f"{args.policy}.pt")
     data = load_model(path, POLICY_KIND, "check --policy")
@@ -42,7 +44,7 @@ def main() -> None:
     agent = make_agent(cfg, 0)
     agent.policy_module().load_state_dict(data["state_dict"])
     t = time.time()
-    ev = evaluate(make_env(cfg), agent, args.per_keyboard, cfg=cfg)
+    ev = evaluate(make_env(cfg), agent, args.per_keyboard, cfg=cfg, episodes=args.episodes)
     print(json.dumps({"policy": args.policy, "start": args.start, "press_threshold": args.press_threshold, **ev,
                       "wall_s": round(time.time() - t, 1)}))
 

@@ -88,11 +88,14 @@ def run_episode(env, agent, seed: int, explore: bool, keyboard: str | None = Non
     found = [e for e in errs.values() if e is not None]
     return {"keyboard": info["keyboard"], "reward": total, "steps": info["steps"], "success": bool(info["success"]),
             "error_left_mm": errs["left"], "error_right_mm": errs["right"],
-            "mean_error_mm": float(np.mean(found)) if found else None, "start_error_mm": start_err}
+            "mean_error_mm": float(np.mean(found)) if found else None, "start_error_mm": start_err,
+            "pressed_left": info["pressed"]["left"], "pressed_right": info["pressed"]["right"]}
 
 
-def evaluate(env, agent, per_keyboard: int, keyboards=BUILTIN_NAMES, pool=None, cfg: dict | None = None) -> dict:
-    """Greedy episodes on the held-out scenes: success rate and mean press error, overall and per keyboard.
+def evaluate(env, agent, per_keyboard: int, keyboards=BUILTIN_NAMES, pool=None, cfg: dict | None = None,
+             episodes: bool = False) -> dict:
+    """Greedy episodes on the held-out scenes: success rate and mean press error, overall and per keyboard
+    (and with `episodes`, every episode's row: its seed, the keys each arm pressed, their errors).
     With a `pool` (scaleout.trial_pool: local processes or Ray), the episodes are fanned out to its
     workers, each with its own environment for `cfg` and a copy of the agent's policy: greedy episodes
     on fixed scenes, so the rows are the ones this process would give."""
@@ -105,8 +108,9 @@ def evaluate(env, agent, per_keyboard: int, keyboards=BUILTIN_NAMES, pool=None, 
         rows = list(pool.map(_greedy_episode, [cfg] * n, [weights] * n, *zip(*scenes)))
     errs = [r["mean_error_mm"] for r in rows if r["mean_error_mm"] is not None]
     per = {kb: float(np.mean([r["success"] for r in rows if r["keyboard"] == kb])) for kb in keyboards}
-    return {"success_rate": float(np.mean([r["success"] for r in rows])),
-            "mean_error_mm": float(np.mean(errs)) if errs else None, "per_keyboard": per}
+    out = {"success_rate": float(np.mean([r["success"] for r in rows])),
+           "mean_error_mm": float(np.mean(errs)) if errs else None, "per_keyboard": per}
+    return {**out, "episodes": [{"seed": s, **r} for (s, _), r in zip(scenes, rows)]} if episodes else out
 
 
 _WORKER: dict[str, tuple] = {}         # per worker process: its environment and agent, per config
