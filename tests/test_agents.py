@@ -264,6 +264,31 @@ def test_fovea_view_is_the_foveas_then_the_whole_view(sim):
     np.testing.assert_array_equal(both[2], observe(driver, "pixels"))
 
 
+def test_fovea_seen_is_centred_on_the_fingertip_the_camera_sees():
+    from typist.learning.env import ReferenceKeysEnv
+    from typist.learning.observation import SEEN_MARGIN_PX, fovea_regions, seen_shift
+    from typist.perception.frames import project
+    from typist.perception.markers import hue_of
+    from typist.robot_model import ARMS
+    env = ReferenceKeysEnv(observation="fovea-seen", randomize=True, start="eq7", keyboards=("A",))
+    m, shifts = SEEN_MARGIN_PX, []
+    for seed in (1, 5):          # the camera mounted off by enough to move the believed fingertip 10-14 mm
+        obs, _ = env.reset(seed=900_000_000 + seed)
+        assert obs.shape == observation_shape("fovea-seen") == (2, 40, 68)
+        driver, hue = env.driver, hue_of(env.driver.model.tip_rgb)
+        k = driver.model.camera.intrinsics()
+        believed = project(np.array([driver.tip_positions()[a] for a in ARMS]), driver.camera_pose(), k)
+        # Scoring only: where the fingertips truly appear, through the true camera.
+        seen = project(np.array([env._world.true_tips()[a] for a in ARMS]), env._world.true_camera_pose(), k)
+        for (u0, v0, u1, v1), want in zip(fovea_regions(driver).values(), seen - believed):
+            wide = driver.camera_region((u0 - m, v0 - m, u1 + m, v1 + m), (u1 - u0 + 2 * m, v1 - v0 + 2 * m))
+            shifts.append(seen_shift(wide, hue, m))
+            np.testing.assert_allclose(shifts[-1], want, atol=1.5)
+    assert min(np.hypot(*s) for s in shifts) > 6          # far enough off for the test to mean something
+    env.close()
+    assert seen_shift(np.full((128, 184, 3), 90, np.uint8), hue, m) == (0, 0)     # nothing of its colour
+
+
 def test_fovea_scales_is_the_coarse_then_the_fine_foveas(sim):
     from typist.keyboard import builtin_keyboard
     from typist.learning.observation import observation_channels, observe

@@ -21,7 +21,7 @@ from .drivers.base import Driver
 from .kinematics import IKError
 from .motion import move_tips_and_wait
 from .perception.frames import pixel_to_plane
-from .perception.markers import colour_mask, hue_of
+from .perception.markers import biggest_blob, colour_mask, hue_of
 from .perception.self_model import SelfModel
 from .robot_model import ARMS, RobotModel
 
@@ -38,18 +38,6 @@ def _self_model(model: RobotModel) -> SelfModel:
     if model.urdf not in _SELF_MODELS:
         _SELF_MODELS[model.urdf] = SelfModel(model)
     return _SELF_MODELS[model.urdf]
-
-
-def _biggest_blob(mask: np.ndarray, region: np.ndarray) -> np.ndarray | None:
-    """(N, 2) pixels (u, v) of the largest blob of `mask` touching `region`: sensor noise on dark keys
-    of a similar hue makes small specks nearby, which would drag a centroid over all of them."""
-    count, labels, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
-    touching = np.unique(labels[region & (labels > 0)])
-    if len(touching) == 0:
-        return None
-    best = touching[np.argmax(stats[touching, cv2.CC_STAT_AREA])]
-    ys, xs = np.nonzero(labels == best)
-    return np.column_stack([xs, ys]).astype(float)
 
 
 def fingertip_offsets(driver: Driver) -> dict[str, np.ndarray]:
@@ -76,7 +64,7 @@ def fingertip_offsets(driver: Driver) -> dict[str, np.ndarray]:
         ok = (pts[:, 0] >= 0) & (pts[:, 0] < near.shape[1]) & (pts[:, 1] >= 0) & (pts[:, 1] < near.shape[0])
         near[pts[ok, 1], pts[ok, 0]] = 1
         near = cv2.dilate(near, np.ones((2 * SEARCH_PX + 1, 2 * SEARCH_PX + 1), np.uint8)).astype(bool)
-        seen = _biggest_blob(seen_mask, near)
+        seen = biggest_blob(seen_mask, near)
         if seen is None or not max(MIN_PIXELS, 0.4 * len(want)) <= len(seen) <= 3 * len(want):
             continue
         shift = seen.mean(axis=0) - want.mean(axis=0)

@@ -19,7 +19,8 @@ Observations, float32 in [0, 1] (learning.observation):
   "fovea"  2x40x68, typist's: the camera's pixels around each fingertip;
   "fovea-fine" 2x40x68, the same at the camera's full resolution;
   "fovea-view" 3x40x68, "fovea" and the whole view ("pixels") after it;
-  "fovea-scales" 4x40x68, "fovea" and "fovea-fine" after it.
+  "fovea-scales" 4x40x68, "fovea" and "fovea-fine" after it;
+  "fovea-seen" 2x40x68, "fovea" centred on the fingertip the camera sees.
 
 What the policy sees comes only from the camera (and the detector/CAE on it). The simulator's ground
 truth is used for the reward (Eq. 8, learning.reward) and `info` only (`critic_state`: the believed

@@ -16,6 +16,11 @@ the robot sees at run time exactly what it saw while it learned.
   "fovea-view" (3, 40, 68): "fovea" and then "pixels": the keys under each finger and the whole view,
            where the hands are on the keyboard (which of the keys in a fovea is the reference key:
            the fovea of 'L' on a desktop keyboard shows no end of the board).
+  "fovea-seen" (2, 40, 68): "fovea" centred on the fingertip as the camera sees it (its orange end,
+           the biggest blob of its colour within SEEN_MARGIN_PX of where the model puts it) instead of
+           where the robot believes it is: a camera mounted 1 cm / 1 degree off moves the believed
+           centre up to about 14 mm from the finger, which the student otherwise has to find itself.
+           Where no such blob is seen, the believed centre.
   "fovea-scales" (4, 40, 68): "fovea" and then "fovea-fine": per arm the keys around the finger at
            3 mm a pixel (where to walk from 40 mm off) and the key under it at 1.5 mm (whether it is on
            the key's centre or 2.5 mm beside it, which the coarse pixels cannot tell).
@@ -26,13 +31,16 @@ import cv2
 import numpy as np
 
 from ..perception.frames import CODE_SHAPE, learning_frame, project
+from ..perception.markers import biggest_blob, colour_mask, hue_of
 from ..perception.roi import apply_roi
 from ..robot_model import ARMS
 
-OBSERVATIONS = ("hddpg", "pixels", "fovea", "fovea-fine", "fovea-view", "fovea-scales")
+OBSERVATIONS = ("hddpg", "pixels", "fovea", "fovea-fine", "fovea-view", "fovea-scales", "fovea-seen")
 FOVEA_PX = (136, 80)            # (W, H) of the full camera frame around each fingertip, halved
 FOVEA_FINE_PX = (68, 40)        # the same, not resized: CODE_SHAPE's pixels of the full frame
 FOVEAS = {"fovea": FOVEA_PX, "fovea-fine": FOVEA_FINE_PX}
+SEEN_MARGIN_PX = 24             # full-frame px: how far from its believed place the seen fingertip is looked for
+SEEN_MIN_PIXELS = 6             # of its colour, for a sighting
 
 
 CONTROLLER_STATE_SIZE = len(ARMS) + 1
@@ -50,7 +58,7 @@ def observation_shape(kind: str) -> tuple[int, ...]:
         return (len(ARMS) + 1, *CODE_SHAPE)
     if kind == "fovea-scales":
         return (2 * len(ARMS), *CODE_SHAPE)
-    return (len(ARMS), *CODE_SHAPE) if kind in FOVEAS else CODE_SHAPE
+    return (len(ARMS), *CODE_SHAPE) if kind in FOVEAS or kind == "fovea-seen" else CODE_SHAPE
 
 
 def observation_channels(kind: str) -> int:
@@ -66,6 +74,8 @@ def observe(driver, kind: str, detector=None, encoder=None) -> np.ndarray:
         return fovea(driver, FOVEAS[kind])
     if kind == "fovea-view":
         return np.concatenate([fovea(driver), whole_view(learning_frame(driver))[None]])
+    if kind == "fovea-seen":
+        return seen_fovea(driver)
     if kind == "fovea-scales":
         return np.concatenate([fovea(driver, FOVEA_PX), fovea(driver, FOVEA_FINE_PX)])
     frame = learning_frame(driver)
@@ -112,3 +122,32 @@ def fovea(driver, px: tuple[int, int] = FOVEA_PX) -> np.ndarray:
     crops = [cv2.cvtColor(driver.camera_region(region, size), cv2.COLOR_RGB2GRAY)
              for region in fovea_regions(driver, px).values()]
     return np.stack(crops).astype(np.float32) / 255.0
+
+
+def seen_fovea(driver, px: tuple[int, int] = FOVEA_PX) -> np.ndarray:
+    """"fovea-seen": per arm, the `px` region around the believed fingertip widened by SEEN_MARGIN_PX,
+    then cut to `px` around the fingertip it shows, grey, resized to CODE_SHAPE."""
+    size, m = (CODE_SHAPE[1], CODE_SHAPE[0]), SEEN_MARGIN_PX
+    hue = hue_of(driver.model.tip_rgb)
+    w, h = px
+    crops = []
+    for u0, v0, u1, v1 in fovea_regions(driver, px).values():
+        wide = driver.camera_region((u0 - m, v0 - m, u1 + m, v1 + m), (w + 2 * m, h + 2 * m))
+        du, dv = seen_shift(wide, hue, m)
+        crop = wide[m + dv:m + dv + h, m + du:m + du + w]
+        crops.append(cv2.resize(cv2.cvtColor(crop, cv2.COLOR_RGB2GRAY), size, interpolation=cv2.INTER_AREA))
+    return np.stack(crops).astype(np.float32) / 255.0
+
+
+def seen_shift(wide: np.ndarray, hue: float, margin: int) -> tuple[int, int]:
+    """Pixels (du, dv), each within +-margin, from the centre of `wide` to the centroid of the biggest
+    blob of the fingertip's `hue` that reaches within `margin` of it; (0, 0) where none is seen."""
+    mask = colour_mask(wide, hue) > 0
+    near = np.zeros(mask.shape, bool)
+    cv_, cu = mask.shape[0] // 2, mask.shape[1] // 2
+    near[cv_ - margin:cv_ + margin + 1, cu - margin:cu + margin + 1] = True
+    blob = biggest_blob(mask, near)
+    if blob is None or len(blob) < SEEN_MIN_PIXELS:
+        return 0, 0
+    du, dv = np.round(blob.mean(axis=0) - [cu, cv_]).astype(int)
+    return int(np.clip(du, -margin, margin)), int(np.clip(dv, -margin, margin))

@@ -50,6 +50,18 @@ def colour_mask(frame: np.ndarray, hue: float) -> np.ndarray:
     return ok.astype(np.uint8) * 255
 
 
+def biggest_blob(mask: np.ndarray, region: np.ndarray) -> np.ndarray | None:
+    """(N, 2) pixels (u, v) of the largest blob of `mask` touching `region`: sensor noise on dark keys
+    of a similar hue makes small specks nearby, which would drag a centroid over all of them."""
+    count, labels, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
+    touching = np.unique(labels[region & (labels > 0)])
+    if len(touching) == 0:
+        return None
+    best = touching[np.argmax(stats[touching, cv2.CC_STAT_AREA])]
+    ys, xs = np.nonzero(labels == best)
+    return np.column_stack([xs, ys]).astype(float)
+
+
 def centre_pixel(centroid: np.ndarray, depth_m: float, radius_m: float, k: np.ndarray) -> np.ndarray:
     """Where the centre of a ball (radius `radius_m`, its centre `depth_m` along the optical axis) projects,
     from its image's centroid (px) and the camera's intrinsics `k`."""
