@@ -8,7 +8,9 @@ another (e.g. `fovea.pt`, trained from the `fit` starts, from Eq. 7's).
 
 `--policy` is a name in models/ or a model file; `--config` the config it was trained with (its state);
 `--press-threshold` where a DAgger student's press output says "press" (default 0.5); `--episodes`
-adds every episode's row (the keys each arm pressed, their errors, its steps).
+adds every episode's row (the keys each arm pressed, their errors, its steps). `--seed-base N`
+evaluates on scenes N, N+1, ... instead: training picks its best policy on the held-out scenes, so
+their figure flatters it; fresh scenes do not.
 
 Prints one JSON object: success rate, mean press error and success per keyboard.
 """
@@ -21,7 +23,7 @@ from pathlib import Path
 
 from typist.learning.config import load_config
 from typist.learning.env import STARTS
-from typist.learning.train import evaluate, make_agent, make_env
+from typist.learning.train import EVAL_SEED_BASE, evaluate, make_agent, make_env
 from typist.model_files import load_model, model_path
 from typist.policies import POLICY_KIND
 
@@ -35,6 +37,7 @@ def main() -> None:
     ap.add_argument("--press-threshold", type=float, help="a DAgger student's press threshold (default 0.5)")
     ap.add_argument("--per-keyboard", type=int, default=8)
     ap.add_argument("--episodes", action="store_true", help="every episode's row too")
+    ap.add_argument("--seed-base", type=int, default=EVAL_SEED_BASE, help="the first scene's seed")
     args = ap.parse_args()
     path = Path(args.policy) if args.policy.endswith(".pt") else model_path(f"{args.policy}.pt")
     data = load_model(path, POLICY_KIND, "check --policy")
@@ -44,8 +47,9 @@ def main() -> None:
     agent = make_agent(cfg, 0)
     agent.policy_module().load_state_dict(data["state_dict"])
     t = time.time()
-    ev = evaluate(make_env(cfg), agent, args.per_keyboard, cfg=cfg, episodes=args.episodes)
-    print(json.dumps({"policy": args.policy, "start": args.start, "press_threshold": args.press_threshold, **ev,
+    ev = evaluate(make_env(cfg), agent, args.per_keyboard, cfg=cfg, episodes=args.episodes, seed_base=args.seed_base)
+    print(json.dumps({"policy": args.policy, "start": args.start, "press_threshold": args.press_threshold,
+                      "seed_base": args.seed_base, **ev,
                       "wall_s": round(time.time() - t, 1)}))
 
 

@@ -93,13 +93,14 @@ def run_episode(env, agent, seed: int, explore: bool, keyboard: str | None = Non
 
 
 def evaluate(env, agent, per_keyboard: int, keyboards=BUILTIN_NAMES, pool=None, cfg: dict | None = None,
-             episodes: bool = False) -> dict:
+             episodes: bool = False, seed_base: int = EVAL_SEED_BASE) -> dict:
     """Greedy episodes on the held-out scenes: success rate and mean press error, overall and per keyboard
     (and with `episodes`, every episode's row: its seed, the keys each arm pressed, their errors).
+    `seed_base`: other scenes than the held-out ones training picks its best policy on.
     With a `pool` (scaleout.trial_pool: local processes or Ray), the episodes are fanned out to its
     workers, each with its own environment for `cfg` and a copy of the agent's policy: greedy episodes
     on fixed scenes, so the rows are the ones this process would give."""
-    scenes = [(EVAL_SEED_BASE + k, kb) for kb in keyboards for k in range(per_keyboard)]
+    scenes = [(seed_base + k, kb) for kb in keyboards for k in range(per_keyboard)]
     if pool is None:
         rows = [run_episode(env, agent, seed, explore=False, keyboard=kb) for seed, kb in scenes]
     else:
