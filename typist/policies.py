@@ -91,7 +91,8 @@ class LearnedPolicy:
             cfg.pop("start")
             self.full_press = bool(cfg.pop("full_press", False))    # a press decision, not a force
             # An offset student (learning.distill): where the key is, then the teacher's rule on it.
-            self.offset = {k: cfg.pop(k) for k in ("offset_range_mm", "step_mm", "press_tolerance_mm") if k in cfg}
+            from .learning.distill import OFFSET_SETTINGS
+            self.offset = {k: cfg.pop(k) for k in OFFSET_SETTINGS if k in cfg}
             self.net = (QNetwork(**cfg) if self.agent == "dql" else Actor(**cfg)).eval()
             self.net.load_state_dict(data["state_dict"])
         except (KeyError, TypeError, RuntimeError) as e:

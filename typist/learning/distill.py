@@ -48,6 +48,9 @@ def teacher_action(critic_state: np.ndarray, step_mm: float, tolerance_mm: float
     return action
 
 
+OFFSET_SETTINGS = ("offset_range_mm", "step_mm", "press_tolerance_mm")    # what offset_action needs, saved with the model
+
+
 def offset_label(critic_state: np.ndarray, range_mm: float, tolerance_mm: float) -> np.ndarray:
     """The offset student's label: per arm, the key's offset from the fingertip (the teacher's move
     direction) over `range_mm`, clipped to [-1, 1], and the teacher's press decision."""

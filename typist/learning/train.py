@@ -29,7 +29,7 @@ from ..model_files import save_model
 from ..policies import POLICY_KIND
 from .config import load_config
 from .ddpg import DDPGAgent
-from .distill import DistillAgent
+from .distill import OFFSET_SETTINGS, DistillAgent
 from .dql import DQLAgent
 from .env import ReferenceKeysEnv
 from .observation import CONTROLLER_STATE_SIZE, observation_shape
@@ -272,7 +272,7 @@ def train(algo: str, episodes: int, seed: int, out: Path, resume: bool = False, 
             "best": json.dumps(result.best), "episodes_to_96": result.episodes_to_goal,
             "config": json.dumps(cfg)}
     # An offset student's outputs are turned into actions as in training (distill.offset_action).
-    offset = {k: cfg[k] for k in ("offset_range_mm", "step_mm", "press_tolerance_mm")} if cfg.get("offset_range_mm") else {}
+    offset = {k: cfg[k] for k in OFFSET_SETTINGS} if cfg.get("offset_range_mm") else {}
     save_model(out, POLICY_KIND, {"agent": cfg["agent"], "observation": cfg["observation"], "start": cfg["start"],
                                   "max_steps": cfg["max_steps"], **({"full_press": True} if distill or cfg.get("full_press") else {}),
                                   **offset, **policy.config}, policy, meta)
