@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import csv
+import json
 
 import numpy as np
 import pytest
@@ -12,14 +13,14 @@ from typist.learning.distill import teacher_action
 from typist.learning.networks import Actor, Critic, QNetwork, controller_inputs, to_batch
 from typist.learning.observation import FOVEAS, fovea_regions, observation_shape
 from typist.learning.replay import ReplayBuffer
-from typist.learning.train import POLICY_KIND, is_demonstration, train
+from typist.learning.train import EVAL_SEED_BASE, POLICY_KIND, is_demonstration, train
 from typist.model_files import ModelFileError
 from typist.policies import LearnedPolicy
 
 # The smoke runs start from the learned box's fit (the calibrated start costs seconds a reset; its own
 # test is in tests/test_env.py).
 SMOKE = {"start": "fit", "max_steps": 4, "warmup_steps": 4, "batch_size": 8, "eval_every": 1000, "eval_per_keyboard": 1,
-         "checkpoint_every": 2, "episodes_per_iteration": 2, "updates_per_iteration": 5, "actor_warmup_updates": 2}
+         "test_per_keyboard": 1, "checkpoint_every": 2, "episodes_per_iteration": 2, "updates_per_iteration": 5, "actor_warmup_updates": 2}
 
 
 def smoke(tmp_path, algo):
@@ -118,6 +119,10 @@ def test_smoke_training_saves_a_loadable_policy(algo, tmp_path):
     out = tmp_path / f"{algo}.pt"
     result = train(algo, 3, 0, out, config_file=smoke(tmp_path, algo), command="test", keyboards=("A",))
     assert result.episodes == 3 and len(result.evaluations) == 1
+    # The shipped policy's test: other scenes than the held-out ones its pick was made on.
+    assert result.test["scenes"] == 7 and result.test["seed_base"] != EVAL_SEED_BASE
+    assert json.loads(torch.load(out, weights_only=True)["meta"]["test"]) == json.loads(json.dumps(result.test))
+    assert [r["scenes"] for r in csv.DictReader(out.with_suffix(".test.csv").open())] == ["7"]
     rows = list(csv.DictReader(out.with_suffix(".csv").open()))
     assert [int(r["episode"]) for r in rows] == [1, 2, 3] and all(int(r["steps"]) <= 4 for r in rows)
     fits = out.with_suffix(".fit.csv")
@@ -142,6 +147,21 @@ def test_smoke_training_saves_a_loadable_policy(algo, tmp_path):
     state = () if controller_inputs(net, start) is None else (controller_inputs(net, start),)
     with torch.no_grad():
         assert torch.equal(net(x, *state), policy.net(x, *state))
+
+
+def test_the_test_figure_is_the_shipped_policy_on_scenes_nothing_picked_by(tmp_path, smoke_config):
+    from typist.learning.train import TEST_SEED_BASE, evaluate, make_agent, make_env
+    smoke_config.write_text(smoke_config.read_text() + "eval_every: 2\n")
+    out = tmp_path / "hddpg.pt"
+    result = train("hddpg", 4, 0, out, config_file=smoke_config, keyboards=("A",))
+    assert [e["episode"] for e in result.evaluations] == [2, 4] and result.test["episode"] == result.best["episode"]
+    cfg = json.loads(torch.load(out, weights_only=True)["meta"]["config"])
+    agent = make_agent(cfg, 0)
+    agent.policy_module().load_state_dict(LearnedPolicy("hddpg", out).net.state_dict())
+    again = evaluate(make_env(cfg), agent, 1, seed_base=TEST_SEED_BASE, episodes=True)
+    assert {k: again[k] for k in ("success_rate", "mean_error_mm", "per_keyboard")} == \
+        {k: result.test[k] for k in ("success_rate", "mean_error_mm", "per_keyboard")}
+    assert {e["seed"] for e in again["episodes"]}.isdisjoint(range(EVAL_SEED_BASE, EVAL_SEED_BASE + 100))
 
 
 def test_an_offset_student_runs_as_it_trained(tmp_path):

@@ -833,13 +833,14 @@ def _train_agent(algo, episodes, resume, config, out_file, seed, as_json, jobs=1
     plots = plot_training(out_file.parent)
     payload = {"algo": algo, "out": str(out_file), "seed": seed, "episodes": result.episodes,
                "seconds": round(result.seconds, 1), "best": result.best, "episodes_to_96": result.episodes_to_goal,
-               "log": str(out_file.with_suffix(".csv")), "plots": [str(p) for p in plots]}
+               "test": result.test, "log": str(out_file.with_suffix(".csv")), "plots": [str(p) for p in plots]}
     _emit(as_json, payload)
     if not as_json:
         b = result.best
         out.print(f"wrote {out_file} ({payload['seconds']} s); best held-out success {b.get('success_rate', 0):.1%} "
                   f"at episode {b.get('episode')}, episodes to 96%: {result.episodes_to_goal or 'not reached'}; "
-                  f"log {payload['log']}; plots {', '.join(payload['plots'])}")
+                  + (f"on {result.test['scenes']} fresh test scenes {result.test['success_rate']:.1%}; " if result.test else "")
+                  + f"log {payload['log']}; plots {', '.join(payload['plots'])}")
 
 
 @app.command("camera")

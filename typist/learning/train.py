@@ -4,10 +4,14 @@ Episode e of a run with seed S resets the environment with seed S * 1_000_000 + 
 trains on are fixed by its seed. Every `eval_every` episodes the greedy policy (no exploration) runs on
 the same held-out scenes for every algorithm (`EVAL_SEED_BASE` + k, `eval_per_keyboard` per keyboard);
 the shipped policy is the one with the best held-out success (ties: lower press error), and "episodes to
-96%" is the first evaluation that reached 96%.
+96%" is the first evaluation that reached 96%. Picking the best of many evaluations on the same scenes
+flatters it, so after the last episode the shipped policy also runs once on `test_per_keyboard` fresh
+scenes per keyboard (`TEST_SEED_BASE` + k), which nothing in training has seen or chosen by: its
+unbiased figure.
 
 Files, for a model path `models/hddpg.pt`: `models/hddpg.csv` (one row per episode), `models/hddpg.eval.csv`
-(one row per evaluation), and `models/hddpg.ckpt/` (agent, optimisers and replay memory, for --resume;
+(one row per evaluation), `models/hddpg.test.csv` (the shipped policy on the test scenes), and
+`models/hddpg.ckpt/` (agent, optimisers and replay memory, for --resume;
 not shipped). A DAgger student (`fovea`) also writes `models/fovea.fit.csv`: one row per iteration, its
 mean loss over that iteration's updates and the states it was fitted on.
 """
@@ -38,7 +42,8 @@ from .replay import ReplayBuffer
 from .reward import TOGETHER
 from .wrappers import DiscreteActions
 
-EVAL_SEED_BASE = 900_000_000
+EVAL_SEED_BASE = 900_000_000     # the held-out scenes training picks its best policy on
+TEST_SEED_BASE = 910_000_000     # the test scenes: the shipped policy's figure, after training
 GOAL_SUCCESS = 0.96
 LOG_FIELDS = ("episode", "seed", "keyboard", "reward", "steps", "success", "error_left_mm", "error_right_mm",
               "mean_error_mm", "start_error_mm", "noise", "wall_s")
@@ -138,6 +143,7 @@ class TrainResult:
     best: dict = field(default_factory=dict)          # the best evaluation: episode, success_rate, ...
     episodes_to_goal: int | None = None               # first evaluation at >= 96%
     evaluations: list[dict] = field(default_factory=list)
+    test: dict = field(default_factory=dict)          # the shipped policy on the test scenes (none: not run)
 
 
 def is_demonstration(episode: int, fraction: float) -> bool:
@@ -148,7 +154,7 @@ def is_demonstration(episode: int, fraction: float) -> bool:
 
 def _paths(out: Path) -> dict[str, Path]:
     return {"log": out.with_suffix(".csv"), "eval": out.with_suffix(".eval.csv"), "fit": out.with_suffix(".fit.csv"),
-            "ckpt": out.with_suffix(".ckpt")}
+            "test": out.with_suffix(".test.csv"), "ckpt": out.with_suffix(".ckpt")}
 
 
 def _fmt(v):
@@ -201,7 +207,7 @@ def train(algo: str, episodes: int, seed: int, out: Path, resume: bool = False, 
         _truncate_csv(paths["eval"], state["episode"])
         _truncate_csv(paths["fit"], state["episode"])
     else:
-        for p in (paths["log"], paths["eval"], paths["fit"]):
+        for p in (paths["log"], paths["eval"], paths["fit"], paths["test"]):
             p.unlink(missing_ok=True)
     started = time.perf_counter() - elapsed
     rng = np.random.default_rng(seed + 7)          # mini-batch sampling
@@ -261,16 +267,27 @@ def train(algo: str, episodes: int, seed: int, out: Path, resume: bool = False, 
         if on_episode:
             on_episode(row)
     env.close()
-    if eval_env is not None:
-        eval_env.close()
     result.episodes, result.seconds = episodes, time.perf_counter() - started
     policy = agent.policy_module()
     if best_state is not None:
         policy.load_state_dict(best_state)
+    if cfg.get("test_per_keyboard"):
+        eval_env = eval_env or (make_env(cfg) if eval_pool is None else None)
+        test_started = time.perf_counter()
+        result.test = {"episode": result.best.get("episode"), "seed_base": TEST_SEED_BASE,
+                       **evaluate(eval_env, agent, cfg["test_per_keyboard"], pool=eval_pool, cfg=cfg,
+                                  seed_base=TEST_SEED_BASE),
+                       "scenes": cfg["test_per_keyboard"] * len(BUILTIN_NAMES),
+                       "wall_s": time.perf_counter() - test_started}
+        paths["test"].unlink(missing_ok=True)     # one row: the policy this run ships
+        _append_csv(paths["test"], ("episode", "seed_base", "scenes", "success_rate", "mean_error_mm", "wall_s",
+                                    *BUILTIN_NAMES), {**result.test, **result.test["per_keyboard"]})
+    if eval_env is not None:
+        eval_env.close()
     meta = {"command": command, "algo": algo, "seed": seed, "episodes": episodes,
             "train_seconds": round(result.seconds, 1), "env_steps": steps_done, "torch_threads": 1,
             "best": json.dumps(result.best), "episodes_to_96": result.episodes_to_goal,
-            "config": json.dumps(cfg)}
+            "test": json.dumps(result.test), "config": json.dumps(cfg)}
     # An offset student's outputs are turned into actions as in training (distill.offset_action).
     offset = {k: cfg[k] for k in OFFSET_SETTINGS} if cfg.get("offset_range_mm") else {}
     save_model(out, POLICY_KIND, {"agent": cfg["agent"], "observation": cfg["observation"], "start": cfg["start"],

@@ -29,4 +29,5 @@ reward_clip: 1.0           # Mnih et al. 2015: rewards clipped at 1 (null: Eq. 8
 huber: true                # Mnih et al. 2015: the TD error's gradient clipped at 1
 eval_every: 100
 eval_per_keyboard: 8
+test_per_keyboard: 16
 checkpoint_every: 100

@@ -30,4 +30,5 @@ press_weight: 1.0
 press_pos_weight: 5.0       # a press is about one state in six (the start's views are mostly moves)
 eval_every: 100
 eval_per_keyboard: 8
+test_per_keyboard: 16
 checkpoint_every: 100

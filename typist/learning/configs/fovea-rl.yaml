@@ -39,4 +39,5 @@ bc_weight: 2.5              # TD3+BC: the actor stays near the replay's actions 
 full_press: true            # a press is a yes/no decision at full force, as the student's
 eval_every: 100
 eval_per_keyboard: 8
+test_per_keyboard: 16
 checkpoint_every: 100

@@ -24,4 +24,5 @@ press_pos_weight: 4.0       # a press is one state in ten: weigh its label up
 offset_range_mm: 0.0        # > 0: learn where the key is (its offset over this range), not what to do
 eval_every: 100
 eval_per_keyboard: 8
+test_per_keyboard: 16       # after training: the shipped policy on fresh scenes, never picked on (0: none)
 checkpoint_every: 100

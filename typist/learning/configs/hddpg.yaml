@@ -33,4 +33,5 @@ asymmetric_critic: false    # critic on the simulator's truth (off: the paper's)
 demo_fraction: 0.0          # episodes a teacher on the true keys drives, into the replay (off: the paper's)
 eval_every: 100             # greedy evaluation on held-out scenes every this many episodes
 eval_per_keyboard: 8
+test_per_keyboard: 16
 checkpoint_every: 100
