@@ -10,7 +10,9 @@ another (e.g. `fovea.pt`, trained from the `fit` starts, from Eq. 7's).
 `--press-threshold` where a DAgger student's press output says "press" (default 0.5); `--episodes`
 adds every episode's row (the keys each arm pressed, their errors, its steps). `--seed-base N`
 evaluates on scenes N, N+1, ... instead: training picks its best policy on the held-out scenes, so
-their figure flatters it; fresh scenes do not.
+their figure flatters it; fresh scenes do not. `--policy truth` runs the true-key policy instead (it
+reads the simulator's key centres and presses within the DAgger teacher's 2.5 mm): the same scenes'
+ceiling, where a start too far off for 30 steps of 2 mm fails any policy.
 
 Prints one JSON object: success rate, mean press error and success per keyboard.
 """
@@ -23,14 +25,27 @@ from pathlib import Path
 
 from typist.learning.config import load_config
 from typist.learning.env import STARTS
+from typist.learning.reference_policies import TrueKeyPolicy
 from typist.learning.train import EVAL_SEED_BASE, evaluate, make_agent, make_env
 from typist.model_files import load_model, model_path
 from typist.policies import POLICY_KIND
 
+TEACHER_TOLERANCE_MM = 2.5          # configs/fovea.yaml's press_tolerance_mm
+
+
+class TruthAgent:
+    """The true-key policy in an agent's place (evaluate's interface): the scenes' ceiling."""
+
+    def __init__(self, env):
+        self.policy = TrueKeyPolicy(env, tolerance_mm=TEACHER_TOLERANCE_MM)
+
+    def act(self, obs, explore):
+        return self.policy()
+
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--policy", required=True, help="a model in models/ (without .pt), or a model file")
+    ap.add_argument("--policy", required=True, help="a model in models/ (without .pt), a model file, or 'truth'")
     ap.add_argument("--algo", required=True, help="the training config it came from (its state and network)")
     ap.add_argument("--start", choices=STARTS, required=True)
     ap.add_argument("--config", type=Path, help="the config file it was trained with")
@@ -39,15 +54,19 @@ def main() -> None:
     ap.add_argument("--episodes", action="store_true", help="every episode's row too")
     ap.add_argument("--seed-base", type=int, default=EVAL_SEED_BASE, help="the first scene's seed")
     args = ap.parse_args()
-    path = Path(args.policy) if args.policy.endswith(".pt") else model_path(f"{args.policy}.pt")
-    data = load_model(path, POLICY_KIND, "check --policy")
     cfg = {**load_config(args.algo, args.config), "start": args.start}
     if args.press_threshold is not None:
         cfg["press_threshold"] = args.press_threshold
-    agent = make_agent(cfg, 0)
-    agent.policy_module().load_state_dict(data["state_dict"])
+    env = make_env(cfg)
+    if args.policy == "truth":
+        agent = TruthAgent(env)
+    else:
+        path = Path(args.policy) if args.policy.endswith(".pt") else model_path(f"{args.policy}.pt")
+        data = load_model(path, POLICY_KIND, "check --policy")
+        agent = make_agent(cfg, 0)
+        agent.policy_module().load_state_dict(data["state_dict"])
     t = time.time()
-    ev = evaluate(make_env(cfg), agent, args.per_keyboard, cfg=cfg, episodes=args.episodes, seed_base=args.seed_base)
+    ev = evaluate(env, agent, args.per_keyboard, cfg=cfg, episodes=args.episodes, seed_base=args.seed_base)
     print(json.dumps({"policy": args.policy, "start": args.start, "press_threshold": args.press_threshold,
                       "seed_base": args.seed_base, **ev,
                       "wall_s": round(time.time() - t, 1)}))
