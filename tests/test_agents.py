@@ -178,6 +178,29 @@ def test_an_offset_student_runs_as_it_trained(tmp_path):
     np.testing.assert_array_equal(policy.act(obs), offset_action(raw, 16.0, 2.0, 2.5))
 
 
+def test_a_travel_student_takes_its_travel_beside_the_image(tmp_path):
+    """The student with travel_input: trained, saved and run from its file, its travel since the start
+    (info["travel_state"]) reaches its network and changes what it says."""
+    from typist.learning.train import make_agent
+    config = smoke(tmp_path, "fovea")
+    config.write_text(config.read_text() + "offset_range_mm: 16.0\ntravel_input: true\n")
+    out = tmp_path / "fovea.pt"
+    train("fovea", 3, 0, out, config_file=config, command="test", keyboards=("A",))
+    policy = LearnedPolicy("fovea", out)
+    assert policy.net.extra_inputs == 4
+    obs = np.random.default_rng(2).random(observation_shape(policy.observation), dtype=np.float32)
+    here, walked = np.zeros(4, np.float32), np.array([0.5, -0.5, -0.5, 0.2], np.float32)
+    with torch.no_grad():
+        x = to_batch(obs, policy.net.in_channels)
+        assert not torch.equal(policy.net(x, torch.as_tensor(here)), policy.net(x, torch.as_tensor(walked)))
+    agent = make_agent(json.loads(torch.load(out, weights_only=True)["meta"]["config"]), 0)
+    agent.policy_module().load_state_dict(policy.net.state_dict())
+    for travel in (here, walked):
+        np.testing.assert_array_equal(policy.act(obs, travel=travel), agent.act(obs, False, travel))
+    with pytest.raises(ValueError, match="travel"):
+        policy.act(obs)
+
+
 def test_resume_continues_exactly(tmp_path, smoke_config):
     straight, split = tmp_path / "a" / "hddpg.pt", tmp_path / "b" / "hddpg.pt"
     train("hddpg", 4, 1, straight, config_file=smoke_config, keyboards=("A",))

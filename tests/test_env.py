@@ -53,15 +53,18 @@ def test_spaces_follow_the_paper(env):
 
 
 def test_a_step_moves_each_fingertip_at_most_two_millimetres(env):
-    env.reset(seed=3)
+    _, info = env.reset(seed=3)
+    assert info["travel_state"].tolist() == [0.0] * 4        # nothing walked yet
     inner = env.unwrapped
     before = {arm: tip.copy() for arm, tip in inner._tips.items()}
-    env.step(np.array([1, -1, 0, -1, 1, 0], np.float32))
+    _, _, _, _, info = env.step(np.array([1, -1, 0, -1, 1, 0], np.float32))
     measured = inner.driver.tip_positions()
     for arm in ("left", "right"):
         moved = measured[arm] - before[arm]
         assert np.abs(moved[:2]).max() == pytest.approx(0.002, abs=2e-4)
         assert abs(moved[2]) < 3e-4
+    # The travel a student may take: the commanded step, in the action's axes, over 60 mm.
+    np.testing.assert_allclose(info["travel_state"], np.array([1, -1, -1, 1]) * 2 / 60, atol=1e-6)
 
 
 def test_true_key_policy_presses_a_and_l_and_earns_the_both_arms_reward(env):

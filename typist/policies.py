@@ -100,9 +100,10 @@ class LearnedPolicy:
         self.meta = data["meta"]
         self._perception = None
 
-    def act(self, obs: np.ndarray, controller_state=None) -> np.ndarray:
+    def act(self, obs: np.ndarray, controller_state=None, travel=None) -> np.ndarray:
         """The greedy Box(6) action for a (40, 68) state; `controller_state` (left pressed, right pressed,
-        fraction of the steps used) for a network that takes it beside the image."""
+        fraction of the steps used) for a network that takes it beside the image, `travel`
+        (observation.travel_state) for a student that does."""
         import torch
 
         from .learning.actions import full_force
@@ -111,6 +112,10 @@ class LearnedPolicy:
         with torch.no_grad():
             x = to_batch(obs, getattr(self.net, "in_channels", 1))
             state = controller_inputs(self.net, controller_state)
+            if getattr(self.net, "extra_inputs", 0):
+                if travel is None:
+                    raise ValueError(f"policy '{self.name}' takes its fingertips' travel beside the image")
+                state = torch.as_tensor(np.asarray(travel, np.float32))
             out = (self.net(x) if state is None else self.net(x, state))[0]
         if self.agent == "dql":
             return discrete_to_box(int(out.argmax()))
@@ -128,13 +133,15 @@ class LearnedPolicy:
 
     def press_reference_keys(self, driver, keyboard, detection, tips):
         from .learning.actions import STEP_MM, base_move, presses
-        from .learning.observation import controller_state
+        from .learning.observation import controller_state, travel_state
         tips = dict(tips)
         move_tips_and_wait(driver, tips)
+        start_tips = dict(tips)
         act_m = keyboard.actuation_mm / 1000
         pressed: dict[str, PressResult] = {}
         for step in range(self.max_steps):
-            a = self.act(self.state(driver), controller_state(pressed, step, self.max_steps))
+            a = self.act(self.state(driver), controller_state(pressed, step, self.max_steps),
+                         travel_state(tips, start_tips))
             goals = {arm: tips[arm] + base_move(a, i, STEP_MM / 1000) for i, arm in enumerate(ARMS) if arm not in pressed}
             try:
                 move_tips_and_wait(driver, goals)

@@ -16,6 +16,10 @@ target that is smooth through the press, where the teacher's move jumps from a f
 then acts on that estimate as the teacher acts on the truth (`offset_action`): a step towards the key,
 and a press once the estimate is within the tolerance. Its press output is still trained and unused.
 
+With `travel_input` the student also takes how far each fingertip has moved since the episode's start
+(`observation.travel_state`, from the encoders): Eq. 7 starts each arm a few centimetres from its key
+in a direction of its own, so the way already walked says which of the alike keys in view is the one.
+
 Iteration i collects `episodes_per_iteration` episodes in which each step follows the teacher with
 probability beta_i = beta_decay ** i (1 at first) and the student otherwise, labels every visited state
 with the teacher's action, adds them to all earlier ones and trains the student on the lot.
@@ -29,7 +33,7 @@ import torch.nn.functional as F
 from .actions import PRESS_THRESHOLD, full_force
 from .ddpg import random_shift
 from .networks import Actor, to_batch
-from .observation import observation_channels
+from .observation import TRAVEL_STATE_SIZE, observation_channels
 from .replay import to_bytes
 
 
@@ -85,13 +89,19 @@ class DistillAgent:
         self.cfg = cfg
         self.rng = np.random.default_rng(seed)
         self.in_channels = observation_channels(cfg["observation"])
-        self.actor = Actor(cfg["channels"], self.in_channels, cfg["hidden"])
+        # What the student takes beside the image: its travel since the start (info["travel_state"]).
+        self.side_state_key = "travel_state" if cfg.get("travel_input") else None
+        if self.side_state_key and cfg.get("views_per_start"):
+            raise ValueError("travel_input: the views around a start have no travel of their own")
+        self.actor = Actor(cfg["channels"], self.in_channels, cfg["hidden"],
+                           TRAVEL_STATE_SIZE if self.side_state_key else 0)
         self.opt = torch.optim.AdamW(self.actor.parameters(), lr=cfg["lr"], weight_decay=cfg["weight_decay"])
         self.noise = 1.0                    # beta: the teacher's share of the steps, for the log
         self.iteration = 0
         self.obs: list[np.ndarray] = []     # the aggregated dataset, states as bytes
         self.labels: list[np.ndarray] = []
         self.masks: list[np.ndarray] = []   # per arm: 1 while it has not pressed
+        self.sides: list[np.ndarray] = []   # with travel_input: each state's travel
         self._teacher_next: np.ndarray | None = None
         # What the teacher reads: "critic_state" (the believed fingertips, as the first students had) or
         # "teacher_state" (the true ones: the teacher then also undoes the encoders' errors).
@@ -101,20 +111,22 @@ class DistillAgent:
         self.press_threshold = float(cfg.get("press_threshold", PRESS_THRESHOLD))
         self.offset_range_mm = float(cfg.get("offset_range_mm", 0.0))
 
-    def student(self, obs: np.ndarray) -> np.ndarray:
+    def student(self, obs: np.ndarray, side: np.ndarray | None = None) -> np.ndarray:
         with torch.no_grad():
-            out = self.actor(to_batch(obs, self.in_channels))[0].numpy()
+            extra = None if side is None else torch.as_tensor(np.asarray(side, np.float32))
+            out = self.actor(to_batch(obs, self.in_channels), extra)[0].numpy()
         if self.offset_range_mm:
             return offset_action(out, self.offset_range_mm, self.cfg["step_mm"], self.cfg["press_tolerance_mm"])
         return full_force(out, self.press_threshold)
 
-    def act(self, obs: np.ndarray, explore: bool) -> np.ndarray:
+    def act(self, obs: np.ndarray, explore: bool, side: np.ndarray | None = None) -> np.ndarray:
         if explore and self._teacher_next is not None and self.rng.random() < self.noise:
             return self._teacher_next
-        return self.student(obs)
+        return self.student(obs, side)
 
-    def observe(self, obs: np.ndarray, critic_state: np.ndarray) -> None:
-        """Label the state the episode is in (called before `act`)."""
+    def observe(self, obs: np.ndarray, critic_state: np.ndarray, side: np.ndarray | None = None) -> None:
+        """Label the state the episode is in (called before `act`; `side`: the state beside the image
+        its `side_state_key` names, kept with it)."""
         cfg = self.cfg
         self._teacher_next = teacher_action(critic_state, cfg["step_mm"], cfg["press_tolerance_mm"])
         label = (offset_label(critic_state, self.offset_range_mm, cfg["press_tolerance_mm"]) if self.offset_range_mm
@@ -122,6 +134,8 @@ class DistillAgent:
         self.obs.append(to_bytes(obs))
         self.labels.append(label)
         self.masks.append(1.0 - critic_state[[2, 5]].astype(np.float32))
+        if self.side_state_key:
+            self.sides.append(np.asarray(side, np.float32))
 
     def label_views(self, env) -> None:
         """Before an episode's first step: label `views_per_start` states around its start (the
@@ -141,6 +155,7 @@ class DistillAgent:
         x = torch.as_tensor(np.array(self.obs))
         y = torch.as_tensor(np.array(self.labels)).view(-1, 2, 3)
         m = torch.as_tensor(np.array(self.masks))
+        s = torch.as_tensor(np.array(self.sides)) if self.side_state_key else None
         n = len(x)
         steps = cfg["updates_per_iteration"]
         gen = torch.Generator().manual_seed(int(self.rng.integers(2 ** 31)))
@@ -151,7 +166,7 @@ class DistillAgent:
             batch = to_batch(x[idx].float() / 255, self.in_channels)
             if cfg["augment_shift"]:    # the same shift for the fingertip and the keys: their offset stays
                 batch = random_shift(batch, cfg["augment_shift"], gen)
-            out = self.actor(batch).view(-1, 2, 3)
+            out = self.actor(batch, None if s is None else s[idx]).view(-1, 2, 3)
             raw_press = torch.logit(out[..., 2].clamp(1e-6, 1 - 1e-6))
             move = ((out[..., :2] - y[idx][..., :2]) ** 2).sum(-1)
             press = F.binary_cross_entropy_with_logits(raw_press, y[idx][..., 2], reduction="none",
@@ -172,7 +187,8 @@ class DistillAgent:
     def state_dict(self) -> dict:
         return {"actor": self.actor.state_dict(), "opt": self.opt.state_dict(), "noise": self.noise,
                 "iteration": self.iteration, "obs": torch.as_tensor(np.array(self.obs)),
-                "labels": torch.as_tensor(np.array(self.labels)), "masks": torch.as_tensor(np.array(self.masks))}
+                "labels": torch.as_tensor(np.array(self.labels)), "masks": torch.as_tensor(np.array(self.masks)),
+                **({"sides": torch.as_tensor(np.array(self.sides))} if self.side_state_key else {})}
 
     def load_state_dict(self, state: dict) -> None:
         self.actor.load_state_dict(state["actor"])
@@ -181,3 +197,4 @@ class DistillAgent:
         self.obs = list(state["obs"].numpy())
         self.labels = list(state["labels"].numpy())
         self.masks = list(state["masks"].numpy())
+        self.sides = list(state["sides"].numpy()) if self.side_state_key else []

@@ -48,7 +48,7 @@ from ..perception.frames import BOX_SCALE, intrinsics, learning_frame
 from ..perception.start_points import RULES, start_points
 from ..robot_model import ARMS
 from .actions import HIGH, LOW, STEP_MM, action_xy, base_move, presses
-from .observation import OBSERVATIONS, controller_state, observation_shape, observe
+from .observation import OBSERVATIONS, controller_state, observation_shape, observe, travel_state
 from .reward import TOGETHER, UNIT_M, eq8
 
 MAX_STEPS = 30
@@ -146,8 +146,10 @@ class ReferenceKeysEnv(gym.Env):
         ref = reference_keys(self.keyboard)
         self._ref = {arm: self._truth.key_centre(k.index) for arm, k in zip(ARMS, ref)}
         start_err = {arm: float(np.linalg.norm(self._tips[arm][:2] - self._ref[arm][:2]) * 1000) for arm in ARMS}
+        self._start_tips = dict(self._tips)
         return {"keyboard": self.label, "start_error_mm": start_err, "critic_state": self._critic_state(),
-                "teacher_state": self._teacher_state(), "controller_state": self._controller_state_vector()}
+                "teacher_state": self._teacher_state(), "controller_state": self._controller_state_vector(),
+                "travel_state": travel_state(self._tips, self._start_tips)}
 
     def _calibrated_start(self) -> None:
         from ..calibrate import aim_reference_presses
@@ -236,7 +238,8 @@ class ReferenceKeysEnv(gym.Env):
         success = self._pressed == {"left": "a", "right": "l"} and sorted(self._keys) == ["a", "l"]
         return {"keyboard": self.label, "pressed": dict(self._pressed), "press_error_mm": dict(self._error_mm),
                 "keys": list(self._keys), "success": success, "steps": self._steps, "critic_state": self._critic_state(),
-                "teacher_state": self._teacher_state(), "controller_state": self._controller_state_vector()}
+                "teacher_state": self._teacher_state(), "controller_state": self._controller_state_vector(),
+                "travel_state": travel_state(self._tips, self._start_tips)}
 
     def _controller_state_vector(self) -> np.ndarray:
         return controller_state([arm for arm in ARMS if self._done[arm]], self._steps, self.max_steps)

@@ -34,17 +34,25 @@ def trunk_size(channels: int) -> int:
 
 
 class Actor(nn.Module):
-    def __init__(self, channels: int = 1, in_channels: int = 1, hidden: int = 0):
+    def __init__(self, channels: int = 1, in_channels: int = 1, hidden: int = 0, extra_inputs: int = 0):
         super().__init__()
-        self.config = {"channels": channels, "in_channels": in_channels, "hidden": hidden}
-        self.in_channels = in_channels
+        self.config = {"channels": channels, "in_channels": in_channels, "hidden": hidden,
+                       **({"extra_inputs": extra_inputs} if extra_inputs else {})}
+        self.in_channels, self.extra_inputs = in_channels, extra_inputs
         self.trunk = conv_trunk(channels, in_channels)
         # Table 2: flatten -> fully connected to the 6 actions; `hidden` > 0 puts one ReLU layer between.
-        self.head = nn.Linear(trunk_size(channels), ACTIONS) if not hidden else nn.Sequential(
-            nn.Linear(trunk_size(channels), hidden), nn.ReLU(), nn.Linear(hidden, ACTIONS))
+        # `extra_inputs` values (a student's travel_state) join the flattened features.
+        size = trunk_size(channels) + extra_inputs
+        self.head = nn.Linear(size, ACTIONS) if not hidden else nn.Sequential(
+            nn.Linear(size, hidden), nn.ReLU(), nn.Linear(hidden, ACTIONS))
 
-    def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        raw = self.head(self.trunk(obs)).view(-1, 2, 3)         # per arm: x, y, press
+    def forward(self, obs: torch.Tensor, extra: torch.Tensor | None = None) -> torch.Tensor:
+        features = self.trunk(obs)
+        if self.extra_inputs:
+            if extra is None:
+                raise ValueError(f"this actor takes {self.extra_inputs} values beside the image")
+            features = torch.cat([features, extra.to(features.dtype).reshape(len(features), -1)], dim=1)
+        raw = self.head(features).view(-1, 2, 3)         # per arm: x, y, press
         out = torch.cat([torch.tanh(raw[..., :2]), torch.sigmoid(raw[..., 2:])], dim=-1)
         return out.reshape(-1, ACTIONS)
 

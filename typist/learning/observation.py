@@ -53,6 +53,20 @@ def controller_state(pressed, steps_used: int, max_steps: int) -> np.ndarray:
     return np.array([*(float(arm in pressed) for arm in ARMS), steps_used / max_steps], np.float32)
 
 
+TRAVEL_SCALE_MM = 60.0          # 30 steps of 2 mm
+TRAVEL_STATE_SIZE = 2 * len(ARMS)
+
+
+def travel_state(tips: dict, start_tips: dict) -> np.ndarray:
+    """How far each believed fingertip (the encoders' forward kinematics) has moved since the episode's
+    start, in the action's axes, over TRAVEL_SCALE_MM (left x, y, then right): what the robot knows of
+    where it set out from, which Eq. 7 put a few centimetres from the key in a direction of its own."""
+    from .actions import action_xy
+    out = [action_xy((np.asarray(tips[arm][:2]) - np.asarray(start_tips[arm][:2])) * 1000 / TRAVEL_SCALE_MM)
+           for arm in ARMS]
+    return np.clip(np.concatenate(out), -1, 1).astype(np.float32)
+
+
 def observation_shape(kind: str) -> tuple[int, ...]:
     if kind == "fovea-view":
         return (len(ARMS) + 1, *CODE_SHAPE)

@@ -74,13 +74,16 @@ def run_episode(env, agent, seed: int, explore: bool, keyboard: str | None = Non
     labels = explore and hasattr(agent, "observe")       # the distilled student learns from every state
     if labels and hasattr(agent, "label_views"):
         agent.label_views(env)
+    # What the agent takes beside the image, if anything: DQL the controller's state, a student its travel.
+    side_key = ("controller_state" if getattr(agent, "uses_controller_state", False)
+                else getattr(agent, "side_state_key", None))
     while not over:
         if labels:
-            agent.observe(obs, info[getattr(agent, "teacher_key", "critic_state")])
+            agent.observe(obs, info[getattr(agent, "teacher_key", "critic_state")], info.get("travel_state"))
         if teacher is not None:
             action = teacher()
-        elif getattr(agent, "uses_controller_state", False):
-            action = agent.act(obs, explore, info["controller_state"])
+        elif side_key:
+            action = agent.act(obs, explore, info[side_key])
         else:
             action = agent.act(obs, explore)
         nxt, reward, terminated, truncated, next_info = env.step(action)

@@ -22,6 +22,7 @@ beta_decay: 0.8             # the teacher's share of the steps: 1, 0.8, 0.64, ..
 press_weight: 1.0
 press_pos_weight: 4.0       # a press is one state in ten: weigh its label up
 offset_range_mm: 0.0        # > 0: learn where the key is (its offset over this range), not what to do
+travel_input: false         # true: the student also takes how far each fingertip has come from its start
 eval_every: 100
 eval_per_keyboard: 8
 test_per_keyboard: 16       # after training: the shipped policy on fresh scenes, never picked on (0: none)
