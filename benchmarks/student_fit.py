@@ -37,7 +37,9 @@ def main() -> None:
     agent.actor.eval()
     idx = torch.arange(0, len(data["obs"]), args.every)
     with torch.no_grad():
-        out = torch.cat([agent.actor(to_batch(data["obs"][i].float() / 255, agent.in_channels))
+        sides = data.get("sides")                    # a travel student's travel, beside each state
+        out = torch.cat([agent.actor(to_batch(data["obs"][i].float() / 255, agent.in_channels),
+                                     None if sides is None else sides[i])
                          for i in idx.split(512)]).view(-1, 2, 3)
     label = data["labels"].view(-1, 2, 3)[idx]
     live = data["masks"][idx] > 0                        # the arm had not pressed yet
