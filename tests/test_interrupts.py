@@ -42,7 +42,7 @@ def test_a_signal_mid_text_lifts_the_arms_and_reports(sig, code):
 def test_json_still_comes_out_and_a_later_run_continues_the_text():
     proc = start("--json")
     wait_for_typing(proc)
-    time.sleep(2.0)
+    time.sleep(4.0)         # some characters typed (2 s typed none on a machine busy with two trainings)
     proc.send_signal(signal.SIGINT)
     out, _ = proc.communicate(timeout=120)
     assert proc.returncode == 130
