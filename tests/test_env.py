@@ -146,8 +146,8 @@ def test_same_seed_same_episode():
     try:
         oa, ia = a.reset(seed=11)
         ob, ib = b.reset(seed=11)
-        assert np.array_equal(oa, ob) and all(np.array_equal(ia.pop(k), ib.pop(k))
-                                              for k in ("critic_state", "teacher_state", "controller_state"))
+        arrays = ("critic_state", "teacher_state", "controller_state", "travel_state")
+        assert np.array_equal(oa, ob) and all(np.array_equal(ia.pop(k), ib.pop(k)) for k in arrays)
         assert ia == ib
         act = np.array([0.3, -0.2, 0, 0.1, 0.5, 0], np.float32)
         assert np.array_equal(a.step(act)[0], b.step(act)[0])
