@@ -18,7 +18,8 @@ and a press once the estimate is within the tolerance. Its press output is still
 
 With `travel_input` the student also takes how far each fingertip has moved since the episode's start
 (`observation.travel_state`, from the encoders): Eq. 7 starts each arm a few centimetres from its key
-in a direction of its own, so the way already walked says which of the alike keys in view is the one.
+in a direction of its own, so the way already walked might say which of the alike keys in view is the
+one. Tried from those starts it did worse on fresh scenes (models/eq7/README.md, "Fresh scenes").
 
 Iteration i collects `episodes_per_iteration` episodes in which each step follows the teacher with
 probability beta_i = beta_decay ** i (1 at first) and the student otherwise, labels every visited state
