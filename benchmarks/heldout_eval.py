@@ -30,14 +30,12 @@ from typist.learning.train import EVAL_SEED_BASE, evaluate, make_agent, make_env
 from typist.model_files import load_model, model_path
 from typist.policies import POLICY_KIND
 
-TEACHER_TOLERANCE_MM = 2.5          # configs/fovea.yaml's press_tolerance_mm
-
 
 class TruthAgent:
     """The true-key policy in an agent's place (evaluate's interface): the scenes' ceiling."""
 
-    def __init__(self, env):
-        self.policy = TrueKeyPolicy(env, tolerance_mm=TEACHER_TOLERANCE_MM)
+    def __init__(self, env, tolerance_mm: float):
+        self.policy = TrueKeyPolicy(env, tolerance_mm=tolerance_mm)
 
     def act(self, obs, explore):
         return self.policy()
@@ -59,7 +57,8 @@ def main() -> None:
         cfg["press_threshold"] = args.press_threshold
     env = make_env(cfg)
     if args.policy == "truth":
-        agent = TruthAgent(env)
+        # Pressing where the DAgger teacher presses (the fovea configs' tolerance; others have none).
+        agent = TruthAgent(env, cfg.get("press_tolerance_mm", load_config("fovea")["press_tolerance_mm"]))
     else:
         path = Path(args.policy) if args.policy.endswith(".pt") else model_path(f"{args.policy}.pt")
         data = load_model(path, POLICY_KIND, "check --policy")

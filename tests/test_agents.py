@@ -20,7 +20,8 @@ from typist.policies import LearnedPolicy
 # The smoke runs start from the learned box's fit (the calibrated start costs seconds a reset; its own
 # test is in tests/test_env.py).
 SMOKE = {"start": "fit", "max_steps": 4, "warmup_steps": 4, "batch_size": 8, "eval_every": 1000, "eval_per_keyboard": 1,
-         "test_per_keyboard": 1, "checkpoint_every": 2, "episodes_per_iteration": 2, "updates_per_iteration": 5, "actor_warmup_updates": 2}
+         "test_per_keyboard": 1, "checkpoint_every": 2, "episodes_per_iteration": 2, "updates_per_iteration": 5,
+         "actor_warmup_updates": 2}
 
 
 def smoke(tmp_path, algo):

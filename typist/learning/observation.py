@@ -34,6 +34,7 @@ from ..perception.frames import CODE_SHAPE, learning_frame, project
 from ..perception.markers import biggest_blob, colour_mask, hue_of
 from ..perception.roi import apply_roi
 from ..robot_model import ARMS
+from .actions import action_xy
 
 OBSERVATIONS = ("hddpg", "pixels", "fovea", "fovea-fine", "fovea-view", "fovea-scales", "fovea-seen")
 FOVEA_PX = (136, 80)            # (W, H) of the full camera frame around each fingertip, halved
@@ -61,7 +62,6 @@ def travel_state(tips: dict, start_tips: dict) -> np.ndarray:
     """How far each believed fingertip (the encoders' forward kinematics) has moved since the episode's
     start, in the action's axes, over TRAVEL_SCALE_MM (left x, y, then right): what the robot knows of
     where it set out from, which Eq. 7 put a few centimetres from the key in a direction of its own."""
-    from .actions import action_xy
     out = [action_xy((np.asarray(tips[arm][:2]) - np.asarray(start_tips[arm][:2])) * 1000 / TRAVEL_SCALE_MM)
            for arm in ARMS]
     return np.clip(np.concatenate(out), -1, 1).astype(np.float32)

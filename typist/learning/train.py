@@ -79,7 +79,8 @@ def run_episode(env, agent, seed: int, explore: bool, keyboard: str | None = Non
                 else getattr(agent, "side_state_key", None))
     while not over:
         if labels:
-            agent.observe(obs, info[getattr(agent, "teacher_key", "critic_state")], info.get("travel_state"))
+            agent.observe(obs, info[getattr(agent, "teacher_key", "critic_state")],
+                          info[side_key] if side_key else None)
         if teacher is not None:
             action = teacher()
         elif side_key:
@@ -236,6 +237,12 @@ def train(algo: str, episodes: int, seed: int, out: Path, resume: bool = False, 
                 agent.update(buffer.sample(cfg["batch_size"], rng))
 
     eval_env = None
+
+    def evaluation_env():       # built at the first evaluation; with a pool its workers hold their own
+        nonlocal eval_env
+        eval_env = eval_env or (make_env(cfg) if eval_pool is None else None)
+        return eval_env
+
     for ep in range(first, episodes + 1):
         demo = is_demonstration(ep, demo_fraction)
         row = run_episode(env, agent, seed * 1_000_000 + ep, explore=True, on_step=None if distill else on_step,
@@ -251,8 +258,7 @@ def train(algo: str, episodes: int, seed: int, out: Path, resume: bool = False, 
                         {"episode": ep, "iteration": agent.iteration, **fit, "wall_s": time.perf_counter() - started})
         _append_csv(paths["log"], log_fields, row)
         if ep % cfg["eval_every"] == 0 or ep == episodes:
-            eval_env = eval_env or (make_env(cfg) if eval_pool is None else None)
-            ev = {"episode": ep, **evaluate(eval_env, agent, cfg["eval_per_keyboard"], pool=eval_pool, cfg=cfg),
+            ev = {"episode": ep, **evaluate(evaluation_env(), agent, cfg["eval_per_keyboard"], pool=eval_pool, cfg=cfg),
                   "wall_s": time.perf_counter() - started}
             result.evaluations.append(ev)
             _append_csv(paths["eval"], ("episode", "success_rate", "mean_error_mm", "wall_s", *BUILTIN_NAMES),
@@ -275,10 +281,9 @@ def train(algo: str, episodes: int, seed: int, out: Path, resume: bool = False, 
     if best_state is not None:
         policy.load_state_dict(best_state)
     if cfg.get("test_per_keyboard"):
-        eval_env = eval_env or (make_env(cfg) if eval_pool is None else None)
         test_started = time.perf_counter()
         result.test = {"episode": result.best.get("episode"), "seed_base": TEST_SEED_BASE,
-                       **evaluate(eval_env, agent, cfg["test_per_keyboard"], pool=eval_pool, cfg=cfg,
+                       **evaluate(evaluation_env(), agent, cfg["test_per_keyboard"], pool=eval_pool, cfg=cfg,
                                   seed_base=TEST_SEED_BASE),
                        "scenes": cfg["test_per_keyboard"] * len(BUILTIN_NAMES),
                        "wall_s": time.perf_counter() - test_started}
