@@ -17,6 +17,8 @@ import argparse
 import json
 from collections import Counter
 
+from typist.learning.train import against_ceiling
+
 REFERENCE = {"left": "a", "right": "l"}
 
 
@@ -28,10 +30,12 @@ def main() -> None:
     policy, truth = (json.load(open(p)) for p in (args.policy, args.truth))
     if "episodes" not in policy or "episodes" not in truth:
         raise SystemExit("error: both files need heldout_eval.py's --episodes rows")
+    try:
+        figures = against_ceiling(policy, truth)
+    except ValueError:
+        raise SystemExit("error: the two files are not of the same scenes (--seed-base, --per-keyboard)") from None
     reached = {(e["seed"], e["keyboard"]): e["success"] for e in truth["episodes"]}
     rows = policy["episodes"]
-    if {(e["seed"], e["keyboard"]) for e in rows} != set(reached):
-        raise SystemExit("error: the two files are not of the same scenes (--seed-base, --per-keyboard)")
     feasible = [e for e in rows if reached[(e["seed"], e["keyboard"])]]
     kinds: Counter = Counter()
     for e in feasible:
@@ -43,8 +47,7 @@ def main() -> None:
                 kinds[f"{arm} {'never pressed' if got is None else 'on another key'}"] += 1
     print(json.dumps({"policy": policy.get("policy"), "seed_base": policy.get("seed_base"), "scenes": len(rows),
                       "success_rate": round(sum(e["success"] for e in rows) / len(rows), 4),
-                      "ceiling": round(len(feasible) / len(rows), 4),
-                      "success_where_reachable": round(sum(e["success"] for e in feasible) / max(len(feasible), 1), 4),
+                      **{k: None if v is None else round(v, 4) for k, v in figures.items()},
                       "misses_where_reachable": sum(not e["success"] for e in feasible),
                       "missed_arms": dict(kinds)}))
 

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import torch
 
+from typist.learning.train import describe_test
 from typist.policies import POLICY_KIND
 
 
@@ -43,7 +44,7 @@ def main() -> None:
 
 def _test(meta: dict) -> str:
     test = json.loads(meta.get("test") or "{}")
-    return f"{test['success_rate']:.1%} of {test['scenes']}" if test else "-"
+    return f"{describe_test(test)} of {test['scenes']}" if test else "-"
 
 
 if __name__ == "__main__":

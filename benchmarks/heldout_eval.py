@@ -11,8 +11,10 @@ another (e.g. `fovea.pt`, trained from the `fit` starts, from Eq. 7's).
 adds every episode's row (the keys each arm pressed, their errors, its steps). `--seed-base N`
 evaluates on scenes N, N+1, ... instead: training picks its best policy on the held-out scenes, so
 their figure flatters it; fresh scenes do not. `--policy truth` runs the true-key policy instead (it
-reads the simulator's key centres and presses within the DAgger teacher's 2.5 mm): the same scenes'
-ceiling, where a start too far off for 30 steps of 2 mm fails any policy.
+reads the simulator's key centres and presses once over the middle third of the key's cap,
+`reference_policies.TrueKeyAgent`, as the trainer's test ceiling): the same scenes' ceiling, where a
+start too far off for 30 steps of 2 mm fails any policy. `--with MODEL ...` evaluates an ensemble:
+the students' raw outputs averaged.
 
 Prints one JSON object: success rate, mean press error and success per keyboard.
 """
@@ -23,22 +25,35 @@ import json
 import time
 from pathlib import Path
 
+import numpy as np
+import torch
+
 from typist.learning.config import load_config
+from typist.learning.actions import full_force
+from typist.learning.distill import offset_action
+from typist.learning.networks import to_batch
 from typist.learning.env import STARTS
-from typist.learning.reference_policies import TrueKeyPolicy
+from typist.learning.reference_policies import TrueKeyAgent
 from typist.learning.train import EVAL_SEED_BASE, evaluate, make_agent, make_env
 from typist.model_files import load_model, model_path
 from typist.policies import POLICY_KIND
 
 
-class TruthAgent:
-    """The true-key policy in an agent's place (evaluate's interface): the scenes' ceiling."""
+class EnsembleAgent:
+    """Several students of one config as one: the mean of their raw outputs (offset estimates and press
+    outputs) turned into an action as each student turns its own."""
 
-    def __init__(self, env, tolerance_mm: float):
-        self.policy = TrueKeyPolicy(env, tolerance_mm=tolerance_mm)
+    def __init__(self, agents):
+        self.agents = agents
 
     def act(self, obs, explore):
-        return self.policy()
+        first = self.agents[0]
+        with torch.no_grad():
+            x = to_batch(obs, first.in_channels)
+            out = np.mean([a.actor(x, None)[0].numpy() for a in self.agents], axis=0)
+        if first.offset_range_mm:
+            return offset_action(out, first.offset_range_mm, first.cfg["step_mm"], first.cfg["press_tolerance_mm"])
+        return full_force(out, first.press_threshold)
 
 
 def main() -> None:
@@ -50,6 +65,8 @@ def main() -> None:
     ap.add_argument("--press-threshold", type=float, help="a DAgger student's press threshold (default 0.5)")
     ap.add_argument("--per-keyboard", type=int, default=8)
     ap.add_argument("--episodes", action="store_true", help="every episode's row too")
+    ap.add_argument("--with", dest="others", nargs="*", default=[], metavar="MODEL",
+                    help="more students of the same config: their outputs averaged with --policy's")
     ap.add_argument("--seed-base", type=int, default=EVAL_SEED_BASE, help="the first scene's seed")
     args = ap.parse_args()
     cfg = {**load_config(args.algo, args.config), "start": args.start}
@@ -57,16 +74,17 @@ def main() -> None:
         cfg["press_threshold"] = args.press_threshold
     env = make_env(cfg)
     if args.policy == "truth":
-        # Pressing where the DAgger teacher presses (the fovea configs' tolerance; others have none).
-        agent = TruthAgent(env, cfg.get("press_tolerance_mm", load_config("fovea")["press_tolerance_mm"]))
+        agent = TrueKeyAgent(env)
     else:
-        path = Path(args.policy) if args.policy.endswith(".pt") else model_path(f"{args.policy}.pt")
-        data = load_model(path, POLICY_KIND, "check --policy")
-        agent = make_agent(cfg, 0)
-        agent.policy_module().load_state_dict(data["state_dict"])
+        agents = []
+        for name in [args.policy, *args.others]:
+            path = Path(name) if name.endswith(".pt") else model_path(f"{name}.pt")
+            agents.append(make_agent(cfg, 0))
+            agents[-1].policy_module().load_state_dict(load_model(path, POLICY_KIND, "check --policy")["state_dict"])
+        agent = EnsembleAgent(agents) if args.others else agents[0]
     t = time.time()
     ev = evaluate(env, agent, args.per_keyboard, cfg=cfg, episodes=args.episodes, seed_base=args.seed_base)
-    print(json.dumps({"policy": args.policy, "start": args.start, "press_threshold": args.press_threshold,
+    print(json.dumps({"policy": args.policy, "with": args.others, "start": args.start, "press_threshold": args.press_threshold,
                       "seed_base": args.seed_base, **ev,
                       "wall_s": round(time.time() - t, 1)}))
 

@@ -21,7 +21,7 @@ from typist.policies import LearnedPolicy
 # test is in tests/test_env.py).
 SMOKE = {"start": "fit", "max_steps": 4, "warmup_steps": 4, "batch_size": 8, "eval_every": 1000, "eval_per_keyboard": 1,
          "test_per_keyboard": 1, "checkpoint_every": 2, "episodes_per_iteration": 2, "updates_per_iteration": 5,
-         "actor_warmup_updates": 2}
+         "actor_warmup_updates": 2, "test_ceiling": False}
 
 
 def smoke(tmp_path, algo):
@@ -151,8 +151,9 @@ def test_smoke_training_saves_a_loadable_policy(algo, tmp_path):
 
 
 def test_the_test_figure_is_the_shipped_policy_on_scenes_nothing_picked_by(tmp_path, smoke_config):
+    from typist.learning.reference_policies import TrueKeyAgent
     from typist.learning.train import TEST_SEED_BASE, evaluate, make_agent, make_env
-    smoke_config.write_text(smoke_config.read_text() + "eval_every: 2\n")
+    smoke_config.write_text(smoke_config.read_text() + "eval_every: 2\ntest_ceiling: true\n")
     out = tmp_path / "hddpg.pt"
     result = train("hddpg", 4, 0, out, config_file=smoke_config, keyboards=("A",))
     assert [e["episode"] for e in result.evaluations] == [2, 4] and result.test["episode"] == result.best["episode"]
@@ -163,6 +164,26 @@ def test_the_test_figure_is_the_shipped_policy_on_scenes_nothing_picked_by(tmp_p
     assert {k: again[k] for k in ("success_rate", "mean_error_mm", "per_keyboard")} == \
         {k: result.test[k] for k in ("success_rate", "mean_error_mm", "per_keyboard")}
     assert {e["seed"] for e in again["episodes"]}.isdisjoint(range(EVAL_SEED_BASE, EVAL_SEED_BASE + 100))
+    # Beside it, the true-key policy on the same scenes: their ceiling, and the policy where reachable.
+    env = make_env(cfg)
+    truth = evaluate(env, TrueKeyAgent(env), 1, seed_base=TEST_SEED_BASE, episodes=True)
+    reachable = [a["success"] for a, t in zip(again["episodes"], truth["episodes"]) if t["success"]]
+    assert result.test["ceiling"] == truth["success_rate"]
+    assert result.test["success_where_reachable"] == (np.mean(reachable) if reachable else None)
+    row = next(csv.DictReader(out.with_suffix(".test.csv").open()))
+    assert float(row["ceiling"]) == pytest.approx(truth["success_rate"], abs=1e-4)
+
+
+def test_success_where_reachable_counts_only_the_scenes_the_true_key_policy_completes():
+    from typist.learning.train import against_ceiling
+    def rows(*successes):
+        return {"success_rate": float(np.mean(successes)),
+                "episodes": [{"seed": 7 + i, "keyboard": "A", "success": s} for i, s in enumerate(successes)]}
+    assert against_ceiling(rows(True, False, False, True), rows(True, True, False, False)) == \
+        {"ceiling": 0.5, "success_where_reachable": 0.5}
+    assert against_ceiling(rows(True, True), rows(False, False)) == {"ceiling": 0.0, "success_where_reachable": None}
+    with pytest.raises(ValueError, match="same scenes"):
+        against_ceiling(rows(True, True), rows(True))
 
 
 def test_an_offset_student_runs_as_it_trained(tmp_path):

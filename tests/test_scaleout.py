@@ -16,6 +16,7 @@ def _same(a, b):
 def test_bench_rows_and_training_evaluations_on_a_local_ray_are_the_ones_of_one_process():
     # One local Ray for both: its start and its workers' imports are most of this test's time.
     from typist.learning.config import load_config
+    from typist.learning.reference_policies import TrueKeyAgent
     from typist.learning.train import evaluate, make_agent, make_env
     kb = builtin_keyboard("E")
     local_row = bench_row(kb, "E", "scripted", 2, 5, randomize=True)         # --jobs 1: in this process
@@ -24,12 +25,15 @@ def test_bench_rows_and_training_evaluations_on_a_local_ray_are_the_ones_of_one_
     env = make_env(cfg)
     try:
         local_eval = evaluate(env, agent, per_keyboard=1)
+        local_ceiling = evaluate(env, TrueKeyAgent(env), per_keyboard=1)      # the trainer's test ceiling
     finally:
         env.close()
     with RayPool(2) as pool:
         assert pool.workers == 2
         ray_row = bench_row(kb, "E", "scripted", 2, 5, pool=pool, randomize=True)
         ray_eval = evaluate(None, agent, per_keyboard=1, pool=pool, cfg=cfg)
+        ray_ceiling = evaluate(None, TrueKeyAgent(None), per_keyboard=1, pool=pool, cfg=cfg)
     assert not ray.is_initialized()         # the pool started it, the pool stopped it
     assert _same(local_row, ray_row) and local_row.successes == 2
     assert ray_eval == local_eval and len(local_eval["per_keyboard"]) == 7
+    assert ray_ceiling == local_ceiling

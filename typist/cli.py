@@ -805,7 +805,7 @@ def _train_agent(algo, episodes, resume, config, out_file, seed, as_json, jobs=1
     import numpy as np
 
     from .learning.plots import plot_training
-    from .learning.train import train
+    from .learning.train import describe_test, train
     from .scaleout import ScaleOutError, trial_pool
     try:
         pool_cm = trial_pool(jobs, ray)
@@ -839,7 +839,7 @@ def _train_agent(algo, episodes, resume, config, out_file, seed, as_json, jobs=1
         b = result.best
         out.print(f"wrote {out_file} ({payload['seconds']} s); best held-out success {b.get('success_rate', 0):.1%} "
                   f"at episode {b.get('episode')}, episodes to 96%: {result.episodes_to_goal or 'not reached'}; "
-                  + (f"on {result.test['scenes']} fresh test scenes {result.test['success_rate']:.1%}; " if result.test else "")
+                  + (f"on {result.test['scenes']} fresh test scenes {describe_test(result.test)}; " if result.test else "")
                   + f"log {payload['log']}; plots {', '.join(payload['plots'])}")
 
 

@@ -39,3 +39,18 @@ class TrueKeyPolicy:
             ready = arrived[arm] and (all(arrived.values()) if self.together else arm == "left" or env._done["left"])
             action[3 * i + 2] = 1.0 if ready else 0.0
         return action
+
+
+class TrueKeyAgent:
+    """The true-key policy in a learning agent's place (`train.evaluate`'s interface): on given scenes,
+    what a policy with the same steps can reach, since it reads the true key centres and presses as soon
+    as its fingertip is over the middle third of the key's cap (the soonest a press surely lands on
+    the key). For scoring only: it is no policy the robot could run."""
+
+    def __init__(self, env: ReferenceKeysEnv | None):
+        self.env = env
+        self.policy = TrueKeyPolicy(env)
+
+    def act(self, obs, explore: bool) -> np.ndarray:
+        self.policy.tolerance = self.env.unwrapped.keyboard.keycap_mm / 3 / 1000     # this episode's keyboard
+        return self.policy()

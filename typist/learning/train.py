@@ -7,7 +7,9 @@ the shipped policy is the one with the best held-out success (ties: lower press 
 96%" is the first evaluation that reached 96%. Picking the best of many evaluations on the same scenes
 flatters it, so after the last episode the shipped policy also runs once on `test_per_keyboard` fresh
 scenes per keyboard (`TEST_SEED_BASE` + k), which nothing in training has seen or chosen by: its
-unbiased figure.
+unbiased figure. Beside it the true-key policy runs on the same scenes (`reference_policies.
+TrueKeyAgent`): their ceiling (a start too far off for the episode's steps fails any policy), and the
+policy's success on the scenes it completes ("where reachable").
 
 Files, for a model path `models/hddpg.pt`: `models/hddpg.csv` (one row per episode), `models/hddpg.eval.csv`
 (one row per evaluation), `models/hddpg.test.csv` (the shipped policy on the test scenes), and
@@ -37,7 +39,7 @@ from .distill import OFFSET_SETTINGS, DistillAgent
 from .dql import DQLAgent
 from .env import ReferenceKeysEnv
 from .observation import CONTROLLER_STATE_SIZE, observation_shape
-from .reference_policies import TrueKeyPolicy
+from .reference_policies import TrueKeyAgent, TrueKeyPolicy
 from .replay import ReplayBuffer
 from .reward import TOGETHER
 from .wrappers import DiscreteActions
@@ -108,12 +110,16 @@ def evaluate(env, agent, per_keyboard: int, keyboards=BUILTIN_NAMES, pool=None, 
     `seed_base`: other scenes than the held-out ones training picks its best policy on.
     With a `pool` (scaleout.trial_pool: local processes or Ray), the episodes are fanned out to its
     workers, each with its own environment for `cfg` and a copy of the agent's policy: greedy episodes
-    on fixed scenes, so the rows are the ones this process would give."""
+    on fixed scenes, so the rows are the ones this process would give. `agent` may be a
+    `TrueKeyAgent`: the scenes' ceiling (in the Box(6) actions, whatever the agent's action space)."""
     scenes = [(seed_base + k, kb) for kb in keyboards for k in range(per_keyboard)]
+    if isinstance(agent, TrueKeyAgent) and env is not None:
+        env = env.unwrapped
     if pool is None:
         rows = [run_episode(env, agent, seed, explore=False, keyboard=kb) for seed, kb in scenes]
     else:
-        weights = {k: v.detach().clone() for k, v in agent.policy_module().state_dict().items()}
+        weights = (None if isinstance(agent, TrueKeyAgent)
+                   else {k: v.detach().clone() for k, v in agent.policy_module().state_dict().items()})
         n = len(scenes)
         rows = list(pool.map(_greedy_episode, [cfg] * n, [weights] * n, *zip(*scenes)))
     errs = [r["mean_error_mm"] for r in rows if r["mean_error_mm"] is not None]
@@ -135,8 +141,31 @@ def _greedy_episode(cfg: dict, weights: dict, seed: int, keyboard: str) -> dict:
         _WORKER.clear()             # one configuration at a time: an environment holds PyBullet worlds
         _WORKER[key] = (make_env(cfg), make_agent(cfg, 0))
     env, agent = _WORKER[key]
+    if weights is None:         # the true-key policy: the scenes' ceiling
+        return run_episode(env.unwrapped, TrueKeyAgent(env), seed, explore=False, keyboard=keyboard)
     agent.policy_module().load_state_dict(weights)
     return run_episode(env, agent, seed, explore=False, keyboard=keyboard)
+
+
+def describe_test(test: dict) -> str:
+    """A run's test figure in words: "81.2% (ceiling 93.8%, where reachable 84.8%)"."""
+    if "ceiling" not in test:           # (runs before the trainer ran the ceiling)
+        return f"{test['success_rate']:.1%}"
+    reach = test["success_where_reachable"]
+    return (f"{test['success_rate']:.1%} (ceiling {test['ceiling']:.1%}, where reachable "
+            f"{'-' if reach is None else f'{reach:.1%}'})")
+
+
+def against_ceiling(policy: dict, ceiling: dict) -> dict:
+    """A policy's `evaluate(..., episodes=True)` against the true-key policy's on the same scenes: the
+    ceiling (the share of scenes the true-key policy completes) and the policy's success where
+    reachable (on those scenes alone; None where there are none)."""
+    reached = {(e["seed"], e["keyboard"]): e["success"] for e in ceiling["episodes"]}
+    if {(e["seed"], e["keyboard"]) for e in policy["episodes"]} != set(reached):
+        raise ValueError("the policy's and the ceiling's episodes are not of the same scenes")
+    feasible = [e["success"] for e in policy["episodes"] if reached[(e["seed"], e["keyboard"])]]
+    return {"ceiling": ceiling["success_rate"],
+            "success_where_reachable": float(np.mean(feasible)) if feasible else None}
 
 
 @dataclass
@@ -282,14 +311,22 @@ def train(algo: str, episodes: int, seed: int, out: Path, resume: bool = False, 
         policy.load_state_dict(best_state)
     if cfg.get("test_per_keyboard"):
         test_started = time.perf_counter()
-        result.test = {"episode": result.best.get("episode"), "seed_base": TEST_SEED_BASE,
-                       **evaluate(evaluation_env(), agent, cfg["test_per_keyboard"], pool=eval_pool, cfg=cfg,
-                                  seed_base=TEST_SEED_BASE),
+        on_test = evaluate(evaluation_env(), agent, cfg["test_per_keyboard"], pool=eval_pool, cfg=cfg,
+                           seed_base=TEST_SEED_BASE, episodes=True)
+        ceiling = {}
+        if cfg.get("test_ceiling", True):     # (with a pool, each worker's true-key agent reads its own env)
+            truth = TrueKeyAgent(evaluation_env())
+            ceiling = against_ceiling(on_test, evaluate(evaluation_env(), truth, cfg["test_per_keyboard"],
+                                                        pool=eval_pool, cfg=cfg, seed_base=TEST_SEED_BASE,
+                                                        episodes=True))
+        on_test.pop("episodes")
+        result.test = {"episode": result.best.get("episode"), "seed_base": TEST_SEED_BASE, **on_test, **ceiling,
                        "scenes": cfg["test_per_keyboard"] * len(BUILTIN_NAMES),
                        "wall_s": time.perf_counter() - test_started}
         paths["test"].unlink(missing_ok=True)     # one row: the policy this run ships
-        _append_csv(paths["test"], ("episode", "seed_base", "scenes", "success_rate", "mean_error_mm", "wall_s",
-                                    *BUILTIN_NAMES), {**result.test, **result.test["per_keyboard"]})
+        _append_csv(paths["test"], ("episode", "seed_base", "scenes", "success_rate", "mean_error_mm", "ceiling",
+                                    "success_where_reachable", "wall_s", *BUILTIN_NAMES),
+                    {**result.test, **result.test["per_keyboard"]})
     if eval_env is not None:
         eval_env.close()
     meta = {"command": command, "algo": algo, "seed": seed, "episodes": episodes,

@@ -30,4 +30,5 @@ huber: true                # Mnih et al. 2015: the TD error's gradient clipped a
 eval_every: 100
 eval_per_keyboard: 8
 test_per_keyboard: 16
+test_ceiling: true
 checkpoint_every: 100

@@ -31,4 +31,5 @@ press_pos_weight: 5.0       # a press is about one state in six (the start's vie
 eval_every: 100
 eval_per_keyboard: 8
 test_per_keyboard: 16
+test_ceiling: true
 checkpoint_every: 100

@@ -40,4 +40,5 @@ full_press: true            # a press is a yes/no decision at full force, as the
 eval_every: 100
 eval_per_keyboard: 8
 test_per_keyboard: 16
+test_ceiling: true
 checkpoint_every: 100

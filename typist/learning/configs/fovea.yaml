@@ -26,4 +26,5 @@ travel_input: false         # true: the student also takes how far each fingerti
 eval_every: 100
 eval_per_keyboard: 8
 test_per_keyboard: 16       # after training: the shipped policy on fresh scenes, never picked on (0: none)
+test_ceiling: true          # and the true-key policy on the same scenes: their ceiling
 checkpoint_every: 100

@@ -34,4 +34,5 @@ demo_fraction: 0.0          # episodes a teacher on the true keys drives, into t
 eval_every: 100             # greedy evaluation on held-out scenes every this many episodes
 eval_per_keyboard: 8
 test_per_keyboard: 16
+test_ceiling: true
 checkpoint_every: 100
