@@ -14,7 +14,7 @@ their figure flatters it; fresh scenes do not. `--policy truth` runs the true-ke
 reads the simulator's key centres and presses once over the middle third of the key's cap,
 `reference_policies.TrueKeyAgent`, as the trainer's test ceiling): the same scenes' ceiling, where a
 start too far off for 30 steps of 2 mm fails any policy. `--with MODEL ...` evaluates an ensemble:
-the students' raw outputs averaged.
+the students' raw outputs averaged; `--shift-copies PX` averages each over its image shifted by PX pixels.
 
 Prints one JSON object: success rate, mean press error and success per keyboard.
 """
@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 import torch
+import torch.nn.functional as F
 
 from typist.learning.config import load_config
 from typist.learning.actions import full_force
@@ -40,17 +41,27 @@ from typist.policies import POLICY_KIND
 
 
 class EnsembleAgent:
-    """Several students of one config as one: the mean of their raw outputs (offset estimates and press
-    outputs) turned into an action as each student turns its own."""
+    """Several students of one config as one, and each over shifted copies of its image: the mean of
+    their raw outputs (offset estimates and press outputs) turned into an action as one student turns
+    its own. `shift_px` > 0 also shows every student its image moved by -s, 0 and +s pixels along each
+    axis (9 copies; the students trained on shifts of up to `augment_shift`, labels unchanged)."""
 
-    def __init__(self, agents):
-        self.agents = agents
+    def __init__(self, agents, shift_px: int = 0):
+        self.agents, self.shift = agents, shift_px
+
+    def _copies(self, x: torch.Tensor) -> torch.Tensor:
+        if not self.shift:
+            return x
+        s, (h, w) = self.shift, x.shape[-2:]
+        padded = F.pad(x, (s, s, s, s), mode="replicate")
+        return torch.cat([padded[..., s + dy:s + dy + h, s + dx:s + dx + w]
+                          for dy in (-s, 0, s) for dx in (-s, 0, s)])
 
     def act(self, obs, explore):
         first = self.agents[0]
         with torch.no_grad():
-            x = to_batch(obs, first.in_channels)
-            out = np.mean([a.actor(x, None)[0].numpy() for a in self.agents], axis=0)
+            x = self._copies(to_batch(obs, first.in_channels))
+            out = np.mean([a.actor(x, None).numpy() for a in self.agents], axis=(0, 1))
         if first.offset_range_mm:
             return offset_action(out, first.offset_range_mm, first.cfg["step_mm"], first.cfg["press_tolerance_mm"])
         return full_force(out, first.press_threshold)
@@ -67,6 +78,8 @@ def main() -> None:
     ap.add_argument("--episodes", action="store_true", help="every episode's row too")
     ap.add_argument("--with", dest="others", nargs="*", default=[], metavar="MODEL",
                     help="more students of the same config: their outputs averaged with --policy's")
+    ap.add_argument("--shift-copies", type=int, default=0, metavar="PX",
+                    help="average each student over its image shifted by -PX, 0, +PX pixels (9 copies)")
     ap.add_argument("--seed-base", type=int, default=EVAL_SEED_BASE, help="the first scene's seed")
     args = ap.parse_args()
     cfg = {**load_config(args.algo, args.config), "start": args.start}
@@ -81,10 +94,10 @@ def main() -> None:
             path = Path(name) if name.endswith(".pt") else model_path(f"{name}.pt")
             agents.append(make_agent(cfg, 0))
             agents[-1].policy_module().load_state_dict(load_model(path, POLICY_KIND, "check --policy")["state_dict"])
-        agent = EnsembleAgent(agents) if args.others else agents[0]
+        agent = EnsembleAgent(agents, args.shift_copies) if args.others or args.shift_copies else agents[0]
     t = time.time()
     ev = evaluate(env, agent, args.per_keyboard, cfg=cfg, episodes=args.episodes, seed_base=args.seed_base)
-    print(json.dumps({"policy": args.policy, "with": args.others, "start": args.start, "press_threshold": args.press_threshold,
+    print(json.dumps({"policy": args.policy, "with": args.others, "shift_copies": args.shift_copies, "start": args.start, "press_threshold": args.press_threshold,
                       "seed_base": args.seed_base, **ev,
                       "wall_s": round(time.time() - t, 1)}))
 
