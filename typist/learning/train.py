@@ -148,7 +148,7 @@ def _greedy_episode(cfg: dict, weights: dict, seed: int, keyboard: str) -> dict:
 
 
 def describe_test(test: dict) -> str:
-    """A run's test figure in words: "81.2% (ceiling 93.8%, where reachable 84.8%)"."""
+    """A run's test figure in words: "81.2% (ceiling 95.5%, where reachable 84.1%)"."""
     if "ceiling" not in test:           # (runs before the trainer ran the ceiling)
         return f"{test['success_rate']:.1%}"
     reach = test["success_where_reachable"]
