@@ -208,6 +208,7 @@ def test_bench_tables_fit_80_columns_and_never_cut_a_name():
                  " iso-105 ", " my/A ", " x/b ", " y/b "):    # a file by its name, and folders where it is taken
         assert word in text, word
     assert "reference/kle" not in text and ".json" not in text
+    assert "retries" in text and "retried" not in text     # success after retries, not "every trial retried"
 
 
 def calibrate_with_models_from(capsys, monkeypatch, models_dir, policy):

@@ -140,7 +140,7 @@ def rows_table(rows: list[dict], title: str):
     min_widths = {"keyboard": longest_word(["keyboard", *shown.values()]),
                   "policy": longest_word(["policy", *policies])}
     t = Table(title=title, box=box.SIMPLE_HEAD, padding=0, pad_edge=False)
-    for col in ("keyboard", "policy", "detector", "success", "retried", "err\nmm", "max\nmm", "camera\nmm/deg",
+    for col in ("keyboard", "policy", "detector", "first\npress", "after\nretries", "err\nmm", "max\nmm", "camera\nmm/deg",
                 "misses", "wall\ns"):
         t.add_column(col, justify="left" if col in ("keyboard", "policy", "detector") else "right",
                      min_width=min_widths.get(col))
