@@ -29,11 +29,11 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from typist.learning.config import load_config
 from typist.learning.actions import full_force
+from typist.learning.config import load_config
 from typist.learning.distill import offset_action
-from typist.learning.networks import to_batch
 from typist.learning.env import STARTS
+from typist.learning.networks import to_batch
 from typist.learning.reference_policies import TrueKeyAgent
 from typist.learning.train import EVAL_SEED_BASE, evaluate, make_agent, make_env
 from typist.model_files import load_model, model_path
@@ -85,6 +85,8 @@ def main() -> None:
     cfg = {**load_config(args.algo, args.config), "start": args.start}
     if args.press_threshold is not None:
         cfg["press_threshold"] = args.press_threshold
+    if (args.others or args.shift_copies) and cfg.get("travel_input"):
+        raise SystemExit("error: --with and --shift-copies average images only; a travel student needs its travel too")
     env = make_env(cfg)
     if args.policy == "truth":
         agent = TrueKeyAgent(env)
@@ -97,8 +99,8 @@ def main() -> None:
         agent = EnsembleAgent(agents, args.shift_copies) if args.others or args.shift_copies else agents[0]
     t = time.time()
     ev = evaluate(env, agent, args.per_keyboard, cfg=cfg, episodes=args.episodes, seed_base=args.seed_base)
-    print(json.dumps({"policy": args.policy, "with": args.others, "shift_copies": args.shift_copies, "start": args.start, "press_threshold": args.press_threshold,
-                      "seed_base": args.seed_base, **ev,
+    print(json.dumps({"policy": args.policy, "with": args.others, "shift_copies": args.shift_copies,
+                      "start": args.start, "press_threshold": args.press_threshold, "seed_base": args.seed_base, **ev,
                       "wall_s": round(time.time() - t, 1)}))
 
 
