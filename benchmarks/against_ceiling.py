@@ -17,7 +17,7 @@ import argparse
 import json
 from collections import Counter
 
-from typist.learning.train import against_ceiling
+from typist.learning.train import against_ceiling, reachable_episodes
 
 REFERENCE = {"left": "a", "right": "l"}
 
@@ -31,12 +31,10 @@ def main() -> None:
     if "episodes" not in policy or "episodes" not in truth:
         raise SystemExit("error: both files need heldout_eval.py's --episodes rows")
     try:
-        figures = against_ceiling(policy, truth)
+        figures, feasible = against_ceiling(policy, truth), reachable_episodes(policy, truth)
     except ValueError:
         raise SystemExit("error: the two files are not of the same scenes (--seed-base, --per-keyboard)") from None
-    reached = {(e["seed"], e["keyboard"]): e["success"] for e in truth["episodes"]}
     rows = policy["episodes"]
-    feasible = [e for e in rows if reached[(e["seed"], e["keyboard"])]]
     kinds: Counter = Counter()
     for e in feasible:
         if e["success"]:

@@ -29,9 +29,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from typist.learning.actions import full_force
 from typist.learning.config import load_config
-from typist.learning.distill import offset_action
 from typist.learning.env import STARTS
 from typist.learning.networks import to_batch
 from typist.learning.reference_policies import TrueKeyAgent
@@ -62,9 +60,7 @@ class EnsembleAgent:
         with torch.no_grad():
             x = self._copies(to_batch(obs, first.in_channels))
             out = np.mean([a.actor(x, None).numpy() for a in self.agents], axis=(0, 1))
-        if first.offset_range_mm:
-            return offset_action(out, first.offset_range_mm, first.cfg["step_mm"], first.cfg["press_tolerance_mm"])
-        return full_force(out, first.press_threshold)
+        return first.to_action(out)
 
 
 def main() -> None:

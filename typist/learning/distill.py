@@ -116,6 +116,10 @@ class DistillAgent:
         with torch.no_grad():
             extra = None if side is None else torch.as_tensor(np.asarray(side, np.float32))
             out = self.actor(to_batch(obs, self.in_channels), extra)[0].numpy()
+        return self.to_action(out)
+
+    def to_action(self, out: np.ndarray) -> np.ndarray:
+        """The network's raw output (6 values) as the Box(6) action this student takes."""
         if self.offset_range_mm:
             return offset_action(out, self.offset_range_mm, self.cfg["step_mm"], self.cfg["press_tolerance_mm"])
         return full_force(out, self.press_threshold)

@@ -48,9 +48,8 @@ class TrueKeyAgent:
     the key). For scoring only: it is no policy the robot could run."""
 
     def __init__(self, env: ReferenceKeysEnv | None):
-        self.env = env
         self.policy = TrueKeyPolicy(env)
 
     def act(self, obs, explore: bool) -> np.ndarray:
-        self.policy.tolerance = self.env.unwrapped.keyboard.keycap_mm / 3 / 1000     # this episode's keyboard
+        self.policy.tolerance = self.policy.env.unwrapped.keyboard.keycap_mm / 3 / 1000     # this episode's keyboard
         return self.policy()

@@ -156,14 +156,20 @@ def describe_test(test: dict) -> str:
             f"{'-' if reach is None else f'{reach:.1%}'})")
 
 
-def against_ceiling(policy: dict, ceiling: dict) -> dict:
-    """A policy's `evaluate(..., episodes=True)` against the true-key policy's on the same scenes: the
-    ceiling (the share of scenes the true-key policy completes) and the policy's success where
-    reachable (on those scenes alone; None where there are none)."""
+def reachable_episodes(policy: dict, ceiling: dict) -> list[dict]:
+    """The policy's episode rows (`evaluate(..., episodes=True)`) on the scenes the true-key policy's
+    evaluation of the same scenes completes."""
     reached = {(e["seed"], e["keyboard"]): e["success"] for e in ceiling["episodes"]}
     if {(e["seed"], e["keyboard"]) for e in policy["episodes"]} != set(reached):
         raise ValueError("the policy's and the ceiling's episodes are not of the same scenes")
-    feasible = [e["success"] for e in policy["episodes"] if reached[(e["seed"], e["keyboard"])]]
+    return [e for e in policy["episodes"] if reached[(e["seed"], e["keyboard"])]]
+
+
+def against_ceiling(policy: dict, ceiling: dict) -> dict:
+    """A policy's evaluation against the true-key policy's on the same scenes: the ceiling (the share
+    of scenes the true-key policy completes) and the policy's success where reachable (on those
+    scenes alone; None where there are none)."""
+    feasible = [e["success"] for e in reachable_episodes(policy, ceiling)]
     return {"ceiling": ceiling["success_rate"],
             "success_where_reachable": float(np.mean(feasible)) if feasible else None}
 
