@@ -155,6 +155,7 @@ def test_bench_json_contract(capsys):
     assert row["detector"] == "opencv" and payload["paper"]["simulation_average"]["hddpg"] == 0.9614
     assert row["camera_calibration"] is True and row["closed_loop"] is True
     assert row["camera_error_mm"] < 2.0 and row["success_after_retries"] >= row["success_rate"]
+    assert "row 1/1" not in err         # --json to a pipe or file: stderr stays clean
 
 
 def test_bench_compares_policies_with_the_paper_and_draws_fig_8(capsys, tmp_path):
@@ -163,6 +164,10 @@ def test_bench_compares_policies_with_the_paper_and_draws_fig_8(capsys, tmp_path
                          "--policy", "scripted", "--chart", str(chart))
     assert code == 0, err
     assert "(paper)" in out and "92.00%" in out and "96.14%" in out       # Table 4's A, Fig. 8's average
+    # a line per finished row on stderr, so a bench logged to a file is not silent until its end
+    lines = [line for line in err.splitlines() if line.startswith("row ")]
+    assert [line.split(":")[0] for line in lines] == ["row 1/2 A / hddpg / hybrid", "row 2/2 A / scripted / opencv"]
+    assert all(" first press, " in line and line.endswith(" s so far") for line in lines)
     assert chart.stat().st_size > 5_000
 
 

@@ -597,6 +597,15 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
         raise JobFailed("")
 
 
+def _bench_row_line(row: dict, done: int, total: int, elapsed_s: float) -> str:
+    """One finished bench row as a progress line (stderr), e.g. for a bench logged to a file."""
+    switches = "".join(f", {name} off" for name, on in (("camera calibration", row["camera_calibration"]),
+                                                         ("closed loop", row["closed_loop"])) if not on)
+    error = f"{row['mean_error_mm']:.2f} mm" if row["mean_error_mm"] is not None else "no press"
+    return (f"row {done}/{total} {row['keyboard']} / {row['policy']} / {row['detector']}{switches}: "
+            f"{row['successes']}/{row['trials']} first press, {error}; {elapsed_s:.0f} s so far")
+
+
 @app.command("bench")
 def bench_cmd(keyboard: Annotated[Optional[list[str]], typer.Option("--keyboard", help="Built-in keyboard (repeatable; default all seven).")] = None,
               keyboard_file: Annotated[Optional[list[Path]], typer.Option("--keyboard-file", help="KLE file (repeatable).")] = None,
@@ -645,8 +654,8 @@ def bench_cmd(keyboard: Annotated[Optional[list[str]], typer.Option("--keyboard"
         raise InputError(str(e)) from None
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                   console=err, transient=True, disable=_quiet(as_json)) as progress, pool_cm as pool:
-        task = progress.add_task("bench", total=len(kbs) * len(policies) * len(detectors) * len(cameras)
-                                 * len(loops) * trials)
+        row_count = len(kbs) * len(policies) * len(detectors) * len(cameras) * len(loops)
+        task = progress.add_task("bench", total=row_count * trials)
         for label, kb in kbs:
             for pol, det, cam, loop in itertools.product(policies, detectors, cameras, loops):
                 det = det or get_policy(pol).detector
@@ -654,6 +663,9 @@ def bench_cmd(keyboard: Annotated[Optional[list[str]], typer.Option("--keyboard"
                 rows.append(bench_row(kb, label, pol, trials, seed, yaw_range, on_trial=lambda: progress.advance(task),
                                       pool=pool, detector=det, randomize=randomize, camera=cam, closed_loop=loop,
                                       faults=tuple(fault or ())))
+                if not _quiet(as_json):     # a line per row: the bar alone shows nothing in a log file until the end
+                    progress.console.print(_bench_row_line(rows[-1].as_dict(), len(rows), row_count,
+                                                           time.perf_counter() - start), highlight=False)
     total = time.perf_counter() - start
     payload = {"rows": [r.as_dict() for r in rows], "seed": seed, "trials": trials, "yaw_range_deg": yaw_range,
                "randomize": randomize, "faults": list(fault or []), "jobs": jobs, "ray": ray, "seconds": round(total, 2),
