@@ -253,3 +253,22 @@ def test_views_around_the_start_label_nearby_states_and_come_back():
         np.testing.assert_allclose(env._teacher_state(), info["teacher_state"], atol=1e-5)
     finally:
         env.close()
+
+
+def test_the_progress_reward_is_what_the_true_fingertips_closed_on_their_keys():
+    """A training config's `progress_reward`: from the teacher's state (the physics' fingertips), per cm
+    closed by each arm that had not pressed; the arm that pressed in an earlier step counts no more."""
+    from typist.learning.train import progress_reward
+    env = make_env({**load_config("hddpg"), "start": "fit"}, keyboards="C")
+    _, info = env.reset(seed=5)
+    policy = TrueKeyPolicy(env)
+    _, _, _, _, after = env.step(policy() * np.array([1, 1, 0, 1, 1, 0], np.float32))     # move, no press
+    closed = [np.hypot(*info["teacher_state"][3 * i:3 * i + 2]) - np.hypot(*after["teacher_state"][3 * i:3 * i + 2])
+              for i in range(2)]
+    assert sum(closed) > 0.1                # cm: both arms walked at their keys
+    assert progress_reward(info["teacher_state"], after["teacher_state"], 2.0) == pytest.approx(2.0 * sum(closed))
+    _, _, _, _, pressed = env.step(np.array([0, 0, 1, 0, 0, 0], np.float32))          # the left arm presses
+    _, _, _, _, later = env.step(np.array([0, 0, 0, 1, 0, 0], np.float32))
+    right = (np.hypot(*pressed["teacher_state"][3:5]) - np.hypot(*later["teacher_state"][3:5]))
+    assert progress_reward(pressed["teacher_state"], later["teacher_state"], 1.0) == pytest.approx(right)
+    env.close()

@@ -36,3 +36,23 @@ def test_the_both_arms_bonus_is_a_setting_whose_default_is_the_papers():
     assert eq8(1.0, 2.0, together=0.0) == pytest.approx(1 / 5)
     assert eq8(1.0, 2.0) == eq8(1.0, 2.0, together=1.0)
     assert eq8(1.0, None, together=0.0) == eq8(1.0, None)       # one arm: no bonus either way
+
+
+def test_the_progress_reward_pays_the_distance_closed_by_the_arms_yet_to_press():
+    from typist.learning.reward import progress
+    assert progress({"left": 3.0, "right": 2.0}, {"left": 2.8, "right": 2.2}, per_cm=2.5) == pytest.approx(0.0)
+    assert progress({"left": 3.0}, {"left": 2.8, "right": 9.0}, per_cm=2.5) == pytest.approx(0.5)  # right pressed
+    assert progress({"left": 1.0}, {"left": 1.2}, per_cm=1.0) == pytest.approx(-0.2)       # moving away costs
+
+
+def test_with_the_progress_reward_no_step_towards_the_keys_is_worth_less_than_pressing_now():
+    """Eq. 8 alone: from 37 mm, walking at the keys is worth less than pressing at once for 12 steps
+    (the valley, benchmarks/eq8_valley.py); the progress reward makes each step worth more than the last."""
+    import sys
+    from pathlib import Path
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    from eq8_valley import valley, walk_values
+    assert valley(37.0, 0.98) == (True, 13)
+    assert valley(37.0, 0.98, progress_per_cm=2.5) == (False, 1)
+    v = walk_values(37.0, 0.98, progress_per_cm=2.5)
+    assert (v[1:19] > v[:18]).all() and v.argmax() == 18        # walked to the key, then pressed

@@ -16,6 +16,12 @@ continuous and bounded instead of exploding near zero.
 from the keys: from 37 mm off, pressing both arms now earns 1.04, more than any of the first 11 steps
 towards the keys is worth (benchmarks/eq8_valley.py). The training configs' `together_bonus` changes
 it for experiments (without it the agents still do not learn the walk: models/eq7/README.md).
+
+`progress` is a remedy of typist's for that valley, off by default: a reward for each centimetre a
+fingertip truly closes on its key in a step (and a charge for each it moves away), so that every step
+towards the keys is worth more than pressing where it starts. It is a potential -c * distance that
+stops counting when the arm presses, so, unlike potential-based shaping (Ng et al. 1999), it does
+change which policy is best: walking before pressing pays the distance walked.
 """
 from __future__ import annotations
 
@@ -37,3 +43,9 @@ def eq8(left_cm: float | None, right_cm: float | None, together: float = TOGETHE
     if dr is not None:
         return 1.0 / (dr * dr)
     return 0.0
+
+
+def progress(before_cm: dict[str, float], after_cm: dict[str, float], per_cm: float) -> float:
+    """The progress reward for one step: `per_cm` times the distance (cm) each arm's fingertip closed on
+    its key, over the arms in `before_cm` (those that had not pressed yet)."""
+    return per_cm * sum(before_cm[arm] - after_cm[arm] for arm in before_cm)

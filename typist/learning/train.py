@@ -33,6 +33,7 @@ import torch
 from ..keyboard import BUILTIN_NAMES
 from ..model_files import save_model
 from ..policies import POLICY_KIND
+from ..robot_model import ARMS
 from .config import load_config
 from .ddpg import DDPGAgent
 from .distill import OFFSET_SETTINGS, DistillAgent
@@ -41,7 +42,7 @@ from .env import ReferenceKeysEnv
 from .observation import CONTROLLER_STATE_SIZE, observation_shape
 from .reference_policies import TrueKeyAgent, TrueKeyPolicy
 from .replay import ReplayBuffer
-from .reward import TOGETHER
+from .reward import TOGETHER, progress
 from .wrappers import DiscreteActions
 
 EVAL_SEED_BASE = 900_000_000     # the held-out scenes training picks its best policy on
@@ -63,6 +64,15 @@ def make_env(cfg: dict, keyboards=None):
                            yaw_range_deg=cfg["yaw_range_deg"], start=cfg["start"], max_steps=cfg["max_steps"],
                            together_bonus=cfg.get("together_bonus", TOGETHER))
     return DiscreteActions(env) if cfg["agent"] == "dql" else env
+
+
+def progress_reward(before: np.ndarray, after: np.ndarray, per_cm: float) -> float:
+    """`reward.progress` from two `teacher_state`s (per arm: the true fingertip's offset from its key in
+    cm, x and y, then whether it has pressed): over the arms that had not pressed before the step."""
+    b, a = np.asarray(before).reshape(len(ARMS), 3), np.asarray(after).reshape(len(ARMS), 3)
+    open_arms = [i for i in range(len(ARMS)) if not b[i, 2]]
+    return progress({ARMS[i]: float(np.hypot(*b[i, :2])) for i in open_arms},
+                    {ARMS[i]: float(np.hypot(*a[i, :2])) for i in open_arms}, per_cm)
 
 
 def run_episode(env, agent, seed: int, explore: bool, keyboard: str | None = None,
@@ -262,6 +272,8 @@ def train(algo: str, episodes: int, seed: int, out: Path, resume: bool = False, 
         # With the steps used in the state the time limit is part of the task, so its end is a terminal
         # (Pardo et al. 2018); without, truncation bootstraps, as the paper's agents do.
         final = terminated or (over and bool(cfg.get("time_state")))
+        if cfg.get("progress_reward"):
+            reward += progress_reward(info["teacher_state"], next_info["teacher_state"], cfg["progress_reward"])
         reward = reward * cfg["reward_scale"]
         if cfg.get("reward_clip") is not None:
             reward = min(reward, cfg["reward_clip"])

@@ -16,6 +16,7 @@ epsilon: 1.0                # epsilon-greedy, multiplied by epsilon_decay after 
 epsilon_decay: 0.99         # paper-like 0.998 over 14,000 episodes; 0.99 reaches the floor within 400
 epsilon_min: 0.05
 reward_scale: 1.0           # Eq. 8 as it is (paper); the 1 mm maximum is 100
+progress_reward: 0.0        # per cm each fingertip truly closes on its key in a step (0: Eq. 8 alone, the paper's)
 together_bonus: 1.0         # Eq. 8's "+1" for pressing with both arms in one step (paper; an experiment's setting)
 warmup_steps: 300
 updates_per_step: 1

@@ -19,6 +19,7 @@ noise_sigma: 0.15           # Eq. 5's Gaussian noise, smaller: the start policy 
 noise_decay: 0.998
 noise_min: 0.05
 reward_scale: 0.01          # Eq. 8 / 100: the 1 mm maximum is 1 for the critic's regression
+progress_reward: 0.0        # per cm each fingertip truly closes on its key in a step (0: Eq. 8 alone, the paper's)
 together_bonus: 1.0         # Eq. 8's "+1" for pressing with both arms in one step (paper; an experiment's setting)
 warmup_steps: 300
 updates_per_step: 1

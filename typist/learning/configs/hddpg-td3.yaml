@@ -18,6 +18,7 @@ noise_sigma: 0.3            # Eq. 5: Gaussian exploration noise on the actor's a
 noise_decay: 0.999          # ... multiplied by r_d after every episode ...
 noise_min: 0.05             # ... down to this floor
 reward_scale: 1.0           # Eq. 8 as it is (paper); the 1 mm maximum is 100
+progress_reward: 0.0        # per cm each fingertip truly closes on its key in a step (0: Eq. 8 alone, the paper's)
 together_bonus: 1.0         # Eq. 8's "+1" for pressing with both arms in one step (paper; an experiment's setting)
 warmup_steps: 300           # random-noise steps before the first update
 updates_per_step: 1         # paper: one update per step
