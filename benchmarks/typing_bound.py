@@ -46,7 +46,8 @@ from revision import revision_tree
 PANGRAM = "The quick brown fox jumps over the lazy dog."
 
 
-def bound_seconds(driver, typewriter, strokes) -> float:
+def bound_seconds(driver, typewriter, strokes, downs: list | None = None) -> float:
+    """The bound's time for `strokes`; `downs`, when given, gets each key-down's (time, key name)."""
     from typist.drivers.base import rest_to_rest
     from typist.motion import CLEAR_M, other
     from typist.typewriter import LANDING_M, TYPING_HOVER_M
@@ -79,6 +80,8 @@ def bound_seconds(driver, typewriter, strokes) -> float:
         move = max(rest_to_rest(d, model.velocity_limit, model.acceleration_limit) for d in here - before)
         last_down = max(clear + move + landing, clear + descent, last_down + 1e-3)
         free_at[arm] = (last_down + press_up, again, here)
+        if downs is not None:
+            downs.append((last_down, key.name))
 
     for s in strokes:
         if s.shift is not None and held != (other(s.arm), s.shift.index):
@@ -122,13 +125,18 @@ def one(keyboard: str, seed: int, randomize: bool, text: str) -> dict:
     try:
         # The strokes typing makes, arms and all: calibration's keys erased, then the text.
         strokes = [writer.backspace] * len(editor.chars) + writer.plan(text)
-        bound = bound_seconds(robot, writer, strokes)
+        bound_downs: list = []
+        bound = bound_seconds(robot, writer, strokes, bound_downs)
+        t0 = driver.time()
         report = writer.type_text(text)
+        downs = [(ev.time - t0, ev.name) for ev in report.events if ev.down]
         wpm = lambda s: len(text) / 5 / (s / 60)
         return {"keyboard": keyboard, "seed": seed, "exact": report.exact, "seconds": round(report.sim_seconds, 3),
                 "wpm": round(wpm(report.sim_seconds), 1), "bound_seconds": round(bound, 3),
                 "bound_wpm": round(wpm(bound), 1), "ratio": round(report.sim_seconds / bound, 3),
-                **{k: v for k, v in driver.safety.summary().items() if k.startswith("peak_joint")}}
+                **{k: v for k, v in driver.safety.summary().items() if k.startswith("peak_joint")},
+                # key-downs, (s from the start of typing, key), typing's and the bound's (--strokes)
+                "downs": [(round(t, 4), k) for t, k in downs], "bound_downs": [(round(t, 4), k) for t, k in bound_downs]}
     finally:
         driver.close()
 
@@ -157,6 +165,20 @@ def baseline_rows(rev: str, keyboards, seeds, randomize: bool, text: str, jobs: 
     return sorted(rows, key=lambda r: order[(r["keyboard"], r["seed"])])
 
 
+def stroke_table(row: dict) -> str:
+    """Where a scene's time goes: each key-down's gap from the one before, typing's against the bound's,
+    the strokes that lose most first."""
+    if [k for _, k in row["downs"]] != [k for _, k in row["bound_downs"]]:
+        return "    (typing's key-downs are not the bound's strokes: a retry or a wrong key; no table)"
+    gaps = []
+    for i, ((t, key), (b, _)) in enumerate(zip(row["downs"], row["bound_downs"])):
+        before = (row["downs"][i - 1][0], row["bound_downs"][i - 1][0], row["downs"][i - 1][1]) if i else (0.0, 0.0, "start")
+        gaps.append((t - before[0] - (b - before[1]), f"{before[2]}->{key}", t - before[0], b - before[1]))
+    worst = sorted(gaps, key=lambda g: -g[0])[:8]
+    return "\n".join(f"    {name:18s} typing {t * 1000:6.0f} ms, bound {b * 1000:6.0f} ms, lost {lost * 1000:5.0f} ms"
+                     for lost, name, t, b in worst)
+
+
 def summary(rows: list[dict]) -> str:
     mean = lambda k: float(np.mean([r[k] for r in rows]))
     return (f"{mean('wpm'):.1f} WPM against a bound of {mean('bound_wpm'):.1f} WPM ({mean('ratio'):.2f}x its time); "
@@ -173,6 +195,7 @@ def main() -> None:
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--baseline", metavar="REV", help="also run the same scenes at this git revision, side by side")
     ap.add_argument("--out", help="write the rows as JSON")
+    ap.add_argument("--strokes", action="store_true", help="per scene, the key-downs that lose most time against the bound")
     args = ap.parse_args()
     start = time.perf_counter()
     before = None
@@ -186,6 +209,8 @@ def main() -> None:
         print(f"{r['keyboard']:9s} seed {r['seed']}: {'exact' if r['exact'] else 'NOT exact'}, {r['wpm']:5.1f} WPM "
               f"({r['seconds']:.2f} s); bound {r['bound_wpm']:5.1f} WPM ({r['bound_seconds']:.2f} s); "
               f"{r['ratio']:.2f}x the bound; peaks {r['peak_joint_speed']:.2f} / {r['peak_joint_accel']:.2f}{was}")
+        if args.strokes:
+            print(stroke_table(r))
     if before:
         print(f"before ({args.baseline}): {summary(before)}")
         # The scenes and strokes are the same, so the bound is too, but an older script may time it
