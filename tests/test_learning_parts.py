@@ -83,3 +83,13 @@ def test_training_curves_draw_runs_with_a_model_or_evaluations_and_skip_other_cs
     assert list(_logs(tmp_path)) == ["saved", "stopped"]      # the stray CSV is no training log
     assert [p.name for p in plot_training(tmp_path, window=2)] == [
         "training_reward.png", "training_error.png", "training_heldout.png"]
+
+
+def test_every_policy_gets_a_colour_however_many_runs_a_folder_holds():
+    """models/eq7 holds more training logs than there are spare colours (`typist train` ended in a
+    StopIteration traceback drawing its curves there): the spare colours go round again."""
+    from typist.colours import POLICY_COLOURS, SPARE_COLOURS, colours_for
+    names = ["hddpg", *[f"run-{i}" for i in range(26)]]
+    colours = colours_for(names)
+    assert colours["hddpg"] == POLICY_COLOURS["hddpg"] and set(colours) == set(names)
+    assert colours["run-0"] == colours[f"run-{len(SPARE_COLOURS)}"] == SPARE_COLOURS[0]
