@@ -63,7 +63,8 @@ def main() -> None:
     for path in args.log:
         with open(path, newline="") as f:
             starts = [float(r["start_error_mm"]) for r in csv.DictReader(f) if r.get("start_error_mm")]
-        far = [k for inside, k in (valley(d, args.gamma, args.together, args.progress) for d in starts) if inside]   # inside: a far side
+        classified = (valley(d, args.gamma, args.together, args.progress) for d in starts)
+        far = [k for inside, k in classified if inside]   # inside: a far side
         print(f"{path}: {len(starts)} starts, mean {np.mean(starts):.1f} mm; inside the valley "
               f"{len(far) / len(starts):.1%}; its far side {np.median(far) if far else '-'} steps away (median)")
 

@@ -136,7 +136,8 @@ def one(keyboard: str, seed: int, randomize: bool, text: str) -> dict:
                 "bound_wpm": round(wpm(bound), 1), "ratio": round(report.sim_seconds / bound, 3),
                 **{k: v for k, v in driver.safety.summary().items() if k.startswith("peak_joint")},
                 # key-downs, (s from the start of typing, key), typing's and the bound's (--strokes)
-                "downs": [(round(t, 4), k) for t, k in downs], "bound_downs": [(round(t, 4), k) for t, k in bound_downs]}
+                "downs": [(round(t, 4), k) for t, k in downs],
+                "bound_downs": [(round(t, 4), k) for t, k in bound_downs]}
     finally:
         driver.close()
 
@@ -171,9 +172,9 @@ def stroke_table(row: dict) -> str:
     if [k for _, k in row["downs"]] != [k for _, k in row["bound_downs"]]:
         return "    (typing's key-downs are not the bound's strokes: a retry or a wrong key; no table)"
     gaps = []
-    for i, ((t, key), (b, _)) in enumerate(zip(row["downs"], row["bound_downs"])):
-        before = (row["downs"][i - 1][0], row["bound_downs"][i - 1][0], row["downs"][i - 1][1]) if i else (0.0, 0.0, "start")
-        gaps.append((t - before[0] - (b - before[1]), f"{before[2]}->{key}", t - before[0], b - before[1]))
+    previous = [(0.0, 0.0, "start")] + [(t, b, key) for (t, key), (b, _) in zip(row["downs"], row["bound_downs"])]
+    for (t, key), (b, _), (t0, b0, key0) in zip(row["downs"], row["bound_downs"], previous):
+        gaps.append((t - t0 - (b - b0), f"{key0}->{key}", t - t0, b - b0))
     worst = sorted(gaps, key=lambda g: -g[0])[:8]
     return "\n".join(f"    {name:18s} typing {t * 1000:6.0f} ms, bound {b * 1000:6.0f} ms, lost {lost * 1000:5.0f} ms"
                      for lost, name, t, b in worst)
@@ -195,7 +196,8 @@ def main() -> None:
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--baseline", metavar="REV", help="also run the same scenes at this git revision, side by side")
     ap.add_argument("--out", help="write the rows as JSON")
-    ap.add_argument("--strokes", action="store_true", help="per scene, the key-downs that lose most time against the bound")
+    ap.add_argument("--strokes", action="store_true",
+                    help="per scene, the key-downs that lose most time against the bound")
     args = ap.parse_args()
     start = time.perf_counter()
     before = None
