@@ -291,3 +291,24 @@ def test_a_truncated_or_code_carrying_model_file_is_refused(capsys, monkeypatch,
     assert code == 2 and "is not a typist model" in err, err
     assert len([line for line in err.splitlines() if line.strip()]) == 1
     assert not ran.exists()
+
+
+def test_a_chart_that_cannot_be_drawn_after_training_costs_a_warning_not_the_run(capsys, monkeypatch, tmp_path):
+    """`typist train` draws its curves after the model is saved: a failure there (it was a StopIteration
+    in a folder of many logs) warns in one line, and the summary and exit code are the run's."""
+    import typist.learning.plots as plots
+    import typist.learning.train as train
+
+    def trained(algo, episodes, seed, out, *args, **kwargs):
+        return train.TrainResult(algo, episodes, 1.0, {"episode": 1, "success_rate": 0.5}, None, [], {})
+
+    def broken(folder):
+        raise StopIteration
+    monkeypatch.setattr(train, "train", trained)
+    monkeypatch.setattr(plots, "plot_training", broken)
+    code, out, err = run(capsys, "train", "--algo", "hddpg", "--episodes", "1", "--out", str(tmp_path / "h.pt"),
+                         "--json")
+    assert code == 0, err
+    payload = json.loads(out)
+    assert payload["episodes"] == 1 and payload["plots"] == [] and payload["best"]["success_rate"] == 0.5
+    assert "warning: training curves not drawn" in err and "Traceback" not in err

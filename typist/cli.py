@@ -842,7 +842,12 @@ def _train_agent(algo, episodes, resume, config, out_file, seed, as_json, jobs=1
             bar.update(task, completed=row["episode"], stats=stats)
         with pool_cm as pool:
             result = train(algo, episodes, seed, out_file, resume, config, command, on_episode, eval_pool=pool)
-    plots = plot_training(out_file.parent)
+    try:
+        plots = plot_training(out_file.parent)
+    except Exception as e:      # the model and its logs are saved: a chart is no reason to lose the run's summary
+        err.print(f"warning: training curves not drawn in {out_file.parent} ({type(e).__name__}: {e})",
+                  highlight=False)
+        plots = []
     payload = {"algo": algo, "out": str(out_file), "seed": seed, "episodes": result.episodes,
                "seconds": round(result.seconds, 1), "best": result.best, "episodes_to_96": result.episodes_to_goal,
                "test": result.test, "log": str(out_file.with_suffix(".csv")), "plots": [str(p) for p in plots]}
@@ -852,7 +857,7 @@ def _train_agent(algo, episodes, resume, config, out_file, seed, as_json, jobs=1
         out.print(f"wrote {out_file} ({payload['seconds']} s); best held-out success {b.get('success_rate', 0):.1%} "
                   f"at episode {b.get('episode')}, episodes to 96%: {result.episodes_to_goal or 'not reached'}; "
                   + (f"on {result.test['scenes']} fresh test scenes {describe_test(result.test)}; " if result.test else "")
-                  + f"log {payload['log']}; plots {', '.join(payload['plots'])}")
+                  + f"log {payload['log']}; plots {', '.join(payload['plots']) or 'none'}")
 
 
 @app.command("camera")
