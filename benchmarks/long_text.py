@@ -78,7 +78,7 @@ def run(keyboard: str, seed: int, chars: int) -> dict:
     from typist.typewriter import TypingAborted
     stopped, report = None, None
     try:
-        report = Typewriter(driver, kb, cal.frame, editor).type_text(text, progress)
+        report = Typewriter(driver, kb, cal.frame, editor, tops=cal.key_tops).type_text(text, progress)
     except (TypingAborted, IKError, DriverError) as e:      # reported, with how far it got
         stopped = str(e)
     wall = time.perf_counter() - start

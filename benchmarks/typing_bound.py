@@ -113,7 +113,7 @@ def ready_to_type(keyboard: str, seed: int, randomize: bool):
         cal = calibrate(robot, kb, get_policy("scripted"), save_camera=False)
         editor = Editor(kb)
         editor.feed(cal.events)             # the computer shows what calibration typed, as in `typist type`
-        return driver, robot, Typewriter(robot, kb, cal.frame, editor)
+        return driver, robot, Typewriter(robot, kb, cal.frame, editor, tops=cal.key_tops)
     except BaseException:
         driver.close()
         raise

@@ -10,7 +10,7 @@ from typist.drivers.base import KeyEvent
 from typist.editor import Editor
 from typist.keyboard import BUILTIN_NAMES, builtin_keyboard, load_keyboard
 from typist.policies import get_policy
-from typist.typewriter import CLEARANCE_M, TypingError, plan_strokes, split_x, type_text
+from typist.typewriter import CLEARANCE_M, ROW_RISE_M, TypingError, plan_strokes, split_x, type_text
 
 PANGRAM = "The quick brown fox jumps over the lazy dog."
 KLE = Path(__file__).resolve().parents[2] / "shared" / "reference" / "kle"
@@ -406,6 +406,47 @@ def test_a_waiting_finger_comes_down_by_its_own_arms_key_heights(sim):
     assert abs(left - right) > 1.5e-3
 
 
+def typing_after_calibration(sim, monkeypatch, text: str):
+    """laptop-a seed 131 randomised, calibrated, then `text` typed as `typist type` types it (with
+    calibration's key tops); returns the keyboard, the calibration, the report and each lowering
+    and press of a finger, (what, arm), in order."""
+    from typist.typewriter import Typewriter
+    kb = builtin_keyboard("laptop-a")
+    driver, _ = sim(kb, seed=131, randomize=True)
+    cal = calibrate(driver, kb, get_policy("scripted"), save_camera=False)
+    editor = Editor(kb)
+    editor.feed(cal.events)
+    acts, lower, press = [], driver.lower, driver.press
+    monkeypatch.setattr(driver, "lower", lambda arm, *args: (acts.append(("lower", arm)), lower(arm, *args))[1])
+    monkeypatch.setattr(driver, "press", lambda arm, *a, **kw: (acts.append(("press", arm)), press(arm, *a, **kw))[1])
+    report = Typewriter(driver, kb, cal.frame, editor, tops=cal.key_tops).type_text(text)
+    return kb, cal, report, acts
+
+
+def test_calibrations_presses_tell_each_arm_its_home_rows_tops_and_the_first_wait_is_low(sim, monkeypatch):
+    """Calibration's reference presses found 'a''s top (left arm) and 'l''s (right arm), each by its own
+    arm's forward kinematics (on laptop-a seed 131 randomised, about 2 mm apart). Typing given them
+    has the left finger wait low over 's' while the right arm types "l'": its first home-row key,
+    where without them it waited at the full hover height."""
+    kb, cal, report, acts = typing_after_calibration(sim, monkeypatch, "l's")
+    a, l = kb.find("a").index, kb.find("l").index
+    assert set(cal.key_tops["left"]) == {a} and set(cal.key_tops["right"]) == {l}, cal.key_tops
+    assert abs(cal.key_tops["left"][a] - cal.key_tops["right"][l]) > 1.5e-3     # each arm's own heights
+    assert report.typed == "l's" and report.exact and report.corrections == 0, report
+    left = [what for what, arm in acts if arm == "left"]
+    assert left[:2] == ["lower", "press"], acts         # the left finger waited low before its first press
+
+
+def test_a_finger_waits_low_over_a_row_its_arm_has_not_pressed_by_the_rows_it_has(sim, monkeypatch):
+    """The left arm has pressed only 'a' (calibration): waiting over 'c', a row nearer, while the right
+    arm types 'k', its finger comes down to ROW_RISE_M above 'a''s top (plus the landing margin), not
+    to the top of a row it has not felt, and the text comes out exact with nothing pressed early."""
+    kb, cal, report, acts = typing_after_calibration(sim, monkeypatch, "kc")
+    assert report.typed == "kc" and report.exact and report.corrections == 0 and report.wrong_keystrokes == 0
+    left = [what for what, arm in acts if arm == "left"]
+    assert left[:2] == ["lower", "press"], acts
+
+
 def test_a_waiting_finger_that_puts_its_key_down_early_goes_up_and_waits_higher(sim, monkeypatch):
     """Should a waiting finger's height for its key still be too low (here, as it was before the test
     above's fix: the left arm given the right arm's height for 's', 2 mm too low), the early key-down
@@ -431,7 +472,8 @@ def test_a_waiting_finger_trusts_the_highest_top_its_arm_found_in_the_row():
     """One press whose keystroke came late (its fingertip already deeper) puts that key's top low: on
     laptop-b seed 501 randomised, 'm' 1.1 mm under 'n', 'b', ',' and '.', and the finger waiting over
     'm' pressed it early. The height a finger waits at is its arm's highest in the row, its own key's
-    included; the other arm's heights are never used."""
+    included; in a row that arm has not pressed, what its felt rows allow, a row's rise each row
+    away; the other arm's heights are never used."""
     from types import SimpleNamespace
 
     from typist.typewriter import Typewriter
@@ -442,8 +484,12 @@ def test_a_waiting_finger_trusts_the_highest_top_its_arm_found_in_the_row():
     top_of = Typewriter._top_of
     assert top_of(tw, kb.find("m"), "right") == pytest.approx(-0.14401)     # not its own -0.14513
     assert top_of(tw, kb.find("b"), "right") == pytest.approx(-0.14401)     # the row's, never the left arm's
-    assert top_of(tw, kb.find("l"), "right") is None                        # no press of the right arm in that row
-    assert top_of(tw, kb.find("a"), "left") is None
+    # A row the arm has not pressed: the nearest felt row's highest, plus ROW_RISE_M a row between.
+    assert top_of(tw, kb.find("l"), "right") == pytest.approx(-0.14401 + ROW_RISE_M)
+    assert top_of(tw, kb.find("7"), "right") == pytest.approx(-0.14401 + 3 * ROW_RISE_M)
+    assert top_of(tw, kb.find("a"), "left") == pytest.approx(-0.1430 + ROW_RISE_M)   # never the right arm's
+    tw._tops["left"] = {}
+    assert top_of(tw, kb.find("a"), "left") is None                         # no press of that arm has told
 
 
 def test_a_run_of_spaces_the_arms_take_in_turns_reports_no_chattering(sim):

@@ -52,6 +52,9 @@ class Calibration:
     retries: list[PressResult] = field(default_factory=list)   # the presses keystroke feedback asked for
     camera: CameraCalibration | None = None     # None: the camera taken as mounted as drawn
     table_z: float | None = None        # the table's height as touched
+    # arm -> key index -> that key's top (base frame) as the arm's presses here found it: the tip at
+    # the keystroke plus the actuation depth, for a press that put that key alone down (see Typewriter)
+    key_tops: dict[str, dict[int, float]] = field(default_factory=dict)
 
     @property
     def pressed(self) -> dict[str, str | None]:
@@ -221,4 +224,14 @@ def calibrate(driver: Driver, keyboard: Keyboard, policy: ReferencePolicy, detec
         if all(_is_reference(presses[arm], expected[arm]) for arm in ARMS):
             reason += f", but {', '.join(repr(ev.name) for ev in extra_downs)} registered as well"
     return Calibration(success, presses, frame, detection, events, driver.time() - start, reason, after, made,
-                       cam_cal, driver.table_z)
+                       cam_cal, driver.table_z, felt_tops(list(presses.values()) + made, keyboard.actuation_mm / 1000))
+
+
+def felt_tops(presses: list[PressResult], act: float) -> dict[str, dict[int, float]]:
+    """Each arm's key tops as its presses found them, the latest press of a key counting: a press that
+    put one key down, with the fingertip known at its keystroke, was `act` below that key's top."""
+    tops: dict[str, dict[int, float]] = {arm: {} for arm in ARMS}
+    for r in presses:
+        if r.event is not None and r.tip is not None and not any(e.down for e in r.other_events):
+            tops[r.arm][r.event.key_index] = float(r.tip[2]) + act
+    return tops

@@ -532,7 +532,7 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
             if stopped is None:
                 from .calibrate import look_again
                 writer = Typewriter(robot, kb, cal.frame, editor, keep=len(already),
-                                    look_again=lambda: look_again(robot, kb, detector))
+                                    look_again=lambda: look_again(robot, kb, detector), tops=cal.key_tops)
                 # One line on stderr (with --json too: a log, not output) saying the typing has begun.
                 err.print(f"calibrated; typing {len(text) - len(already)} characters", highlight=False)
 

@@ -56,6 +56,9 @@ TYPING_HOVER_M = 0.006     # fingertip over the key tops between keys (a press s
 LANDING_M = 0.001           # a press that sets off while its arm still moves (_move_overlapped) has its
                            # fingertip this far above the key tops when the arm comes to rest
 EARLY_PRESS_RADIUS_M = 0.003   # ... and its fingertip (by the encoders) is this near its key's aim point
+ROW_RISE_M = 0.0015        # a row's key tops stand at most this much higher than a neighbouring row's (a
+                           # keyboard's tilt, keycaps sculpted row by row): where a finger waits in a row its
+                           # arm has not pressed yet (_top_of); LANDING_M and the actuation depth are margin beyond
 TIME_SLACK_S = 0.06         # two arms' waypoints this far apart in time may meet (_keeps_clear): late control
                            # ticks, servo noise; plus how far behind its commands either arm has lately been
 LAG_FORGET = 0.1           # ... that lag forgotten at this many seconds per second (_behind)
@@ -197,11 +200,13 @@ class Typewriter:
     """Types text through a driver, given a calibrated key frame."""
 
     def __init__(self, driver: Driver, keyboard: Keyboard, frame: KeyFrame, editor: Editor | None = None,
-                 keep: int = 0, look_again=None):
+                 keep: int = 0, look_again=None, tops: dict[str, dict[int, float]] | None = None):
         """`keep`: how many characters of the editor's text were there before calibration typed its
         'a' and 'l' (a text being continued); calibration's keystrokes are erased back to there.
         `look_again()`, if given, finds the keyboard with the camera once more (the arms out of its
-        view) and returns its pose (x, y, yaw): used when the presses say the keyboard has moved."""
+        view) and returns its pose (x, y, yaw): used when the presses say the keyboard has moved. `tops`: the
+        key tops each arm's presses found before typing (calibration's, `Calibration.key_tops`): the
+        first keys typed in those rows have their fingers waiting low (_lower_waiting) too."""
         self.look_again = look_again
         self._moved = False
         self.looks = 0
@@ -223,7 +228,7 @@ class Typewriter:
         self._upcoming: tuple[str, Key, np.ndarray] | None = None   # the idle arm's next key, its hover point
         # arm -> key index -> its top's height (base frame) as that arm's last press of it found it. Per
         # arm: each arm's encoders carry their own zero offsets, so one arm's heights are not the other's.
-        self._tops: dict[str, dict[int, float]] = {a: {} for a in ARMS}
+        self._tops: dict[str, dict[int, float]] = {a: dict((tops or {}).get(a, {})) for a in ARMS}
         self._joints = {a: set(driver.model.arms[a].joints) for a in ARMS}
         q = driver.joint_positions()       # each key's pose is solved from here (_plan)
         self._home_pose = {n: q[n] for n in driver.model.arm_joints}
@@ -405,16 +410,22 @@ class Typewriter:
 
     def _top_of(self, key: Key, arm: str) -> float | None:
         """The height of `key`'s top as `arm`'s presses found it: the highest of the keys that arm pressed
-        in its row, its own last press included (keyboards tilt, and keycaps are sculpted, row by row);
-        None where no press of that arm has told. The row's highest, not the key's own alone: a press
+        in its row, its own last press included (keyboards tilt, and keycaps are sculpted, row by row).
+        In a row that arm has not pressed yet, the most its rows found could let it stand: each felt
+        row's top plus ROW_RISE_M for every row between, the lowest of those; None where no press of
+        that arm has told. The row's highest, not the key's own alone: a press
         whose keystroke came late (the fingertip already deeper) puts its key's top low (laptop-b seed
         501 randomised: 'm' 1.1 mm under the four keys beside it, and the finger waiting over it pressed
         it early). Only `arm`'s own: the other arm's forward kinematics puts the same key top
         millimetres higher or lower (laptop-a seed 131 randomised: 2.1 mm), and a finger lowered by the
         other arm's height pressed its key before its turn."""
-        row = [z for i, z in self._tops[arm].items()
-               if abs(self.keyboard.keys[i].center[1] - key.center[1]) < 0.5 * self.keyboard.pitch[1]]
-        return max(row) if row else None
+        rows: dict[int, float] = {}     # rows from `key`'s (signed, in key pitches) -> the highest top felt there
+        for i, z in self._tops[arm].items():
+            r = round((self.keyboard.keys[i].center[1] - key.center[1]) / self.keyboard.pitch[1])
+            rows[r] = max(z, rows.get(r, -np.inf))
+        if 0 in rows:
+            return rows[0]
+        return min((z + ROW_RISE_M * abs(r) for r, z in rows.items()), default=None)
 
     def _raise(self, arm: str) -> None:
         """A lowered finger (_lower_waiting) goes back up unpressed, rising as a pressing one does: its arm
@@ -429,9 +440,9 @@ class Typewriter:
     def _lower_waiting(self) -> None:
         """The next stroke's arm, at rest over its key while this stroke's arm moves and presses: its
         finger goes down to LANDING_M above its key's top meanwhile, so that its own press, once this
-        one's key has registered, has only the last millimetres to go. Only where the key's top has
-        been found by a press (_top_of): a tilted keyboard's rows and sculpted keycaps are not at the
-        one height the key frame has. Presses still follow one another (which finger pressed
+        one's key has registered, has only the last millimetres to go. Only by the key tops its own arm's
+        presses have found (_top_of, calibration's included): a tilted keyboard's rows and sculpted
+        keycaps are not at the one height the key frame has. Presses still follow one another (which finger pressed
         is known: one at a time); a lowered finger is not clear of the key tops, so its arm moves only
         once it is raised again (_raise). It may go down in its arm's last millimetres, as a press does
         (_arrive_for_press), and once its last press's finger is clear (that press stays in the books
