@@ -3,6 +3,7 @@ what typist achieves on the same scene.
 
     python benchmarks/typing_bound.py --keyboards A E laptop-a --seeds 0 1 --randomize
     python benchmarks/typing_bound.py --seeds 0 1 2 3 4 --randomize --jobs 2 --baseline 8717e07
+    python benchmarks/typing_bound.py --keyboards A B C D E --seeds 0 1 2 3 4 --randomize --tilt 6 --jobs 2
 
 `--baseline REV` runs the same scenes with typist as it was at git revision REV (a temporary
 worktree, that revision's own copy of this script) and prints the two side by side. (Copies before
@@ -25,7 +26,8 @@ which key) from the same key frame, the same IK and the same limits:
 - key-downs in the text's order, one at a time; otherwise the arms are independent: the torso they
   share, the hands' spacing and settling are left out, and each can only add time. (Copies of this
   script before Shift was added, in December 2026, leave it out: their bounds are lower.)
-The bound is the longest path through those constraints. Prints a row per scene and the means.
+The bound is the longest path through those constraints (on a keyboard tilted with `--tilt`, every key
+at the home row's height). Prints a row per scene and the means.
 """
 from __future__ import annotations
 
@@ -96,7 +98,7 @@ def bound_seconds(driver, typewriter, strokes, downs: list | None = None) -> flo
     return float(last_down)      # from the start of typing, as typing time is counted
 
 
-def ready_to_type(keyboard: str, seed: int, randomize: bool):
+def ready_to_type(keyboard: str, seed: int, randomize: bool, tilt: float = 0.0):
     """A simulated scene calibrated with the defaults, as `typist type` has it before the text: the
     driver, the robot's view of it and the typewriter (the computer showing what calibration typed)."""
     from typist.calibrate import calibrate
@@ -107,7 +109,7 @@ def ready_to_type(keyboard: str, seed: int, randomize: bool):
     from typist.policies import get_policy
     from typist.typewriter import Typewriter
     kb = builtin_keyboard(keyboard)
-    driver, _ = open_sim(kb, seed, randomize=randomize)
+    driver, _ = open_sim(kb, seed, randomize=randomize, tilt_deg=tilt)
     try:
         robot = robot_view(driver)
         cal = calibrate(robot, kb, get_policy("scripted"), save_camera=False)
@@ -119,8 +121,8 @@ def ready_to_type(keyboard: str, seed: int, randomize: bool):
         raise
 
 
-def one(keyboard: str, seed: int, randomize: bool, text: str) -> dict:
-    driver, robot, writer = ready_to_type(keyboard, seed, randomize)
+def one(keyboard: str, seed: int, randomize: bool, text: str, tilt: float = 0.0) -> dict:
+    driver, robot, writer = ready_to_type(keyboard, seed, randomize, tilt)
     editor = writer.editor
     try:
         # The strokes typing makes, arms and all: calibration's keys erased, then the text.
@@ -132,6 +134,7 @@ def one(keyboard: str, seed: int, randomize: bool, text: str) -> dict:
         downs = [(ev.time - t0, ev.name) for ev in report.events if ev.down]
         wpm = lambda s: len(text) / 5 / (s / 60)
         return {"keyboard": keyboard, "seed": seed, "exact": report.exact, "seconds": round(report.sim_seconds, 3),
+                "wrong_keystrokes": report.wrong_keystrokes, "corrections": report.corrections,
                 "wpm": round(wpm(report.sim_seconds), 1), "bound_seconds": round(bound, 3),
                 "bound_wpm": round(wpm(bound), 1), "ratio": round(report.sim_seconds / bound, 3),
                 **{k: v for k, v in driver.safety.summary().items() if k.startswith("peak_joint")},
@@ -142,10 +145,11 @@ def one(keyboard: str, seed: int, randomize: bool, text: str) -> dict:
         driver.close()
 
 
-def run_rows(keyboards, seeds, randomize: bool, text: str, jobs: int) -> list[dict]:
+def run_rows(keyboards, seeds, randomize: bool, text: str, jobs: int, tilt: float = 0.0) -> list[dict]:
     scenes = [(kb, seed) for kb in keyboards for seed in seeds]
     with ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
-        return list(pool.map(one, *zip(*scenes), [randomize] * len(scenes), [text] * len(scenes)))
+        return list(pool.map(one, *zip(*scenes), [randomize] * len(scenes), [text] * len(scenes),
+                             [tilt] * len(scenes)))
 
 
 def baseline_rows(rev: str, keyboards, seeds, randomize: bool, text: str, jobs: int) -> list[dict]:
@@ -198,17 +202,22 @@ def main() -> None:
     ap.add_argument("--out", help="write the rows as JSON")
     ap.add_argument("--strokes", action="store_true",
                     help="per scene, the key-downs that lose most time against the bound")
+    ap.add_argument("--tilt", type=float, default=0.0, metavar="DEG",
+                    help="the keyboards up on their feet, their rows rising towards the back at this angle")
     args = ap.parse_args()
+    if args.tilt and args.baseline:
+        ap.error("--tilt and --baseline: an older revision's scenes have no tilt")
     start = time.perf_counter()
     before = None
     if args.baseline:
         before = baseline_rows(args.baseline, args.keyboards, args.seeds, args.randomize, args.text, args.jobs)
         print(f"baseline ({args.baseline}) done in {time.perf_counter() - start:.0f} s", flush=True)
-    rows = run_rows(args.keyboards, args.seeds, args.randomize, args.text, args.jobs)
+    rows = run_rows(args.keyboards, args.seeds, args.randomize, args.text, args.jobs, args.tilt)
     for i, r in enumerate(rows):
         was = (f"   before: {'exact' if before[i]['exact'] else 'NOT exact'}, {before[i]['wpm']:5.1f} WPM, "
                f"bound {before[i]['bound_wpm']:5.1f}" if before else "")
-        print(f"{r['keyboard']:9s} seed {r['seed']}: {'exact' if r['exact'] else 'NOT exact'}, {r['wpm']:5.1f} WPM "
+        print(f"{r['keyboard']:9s} seed {r['seed']}: {'exact' if r['exact'] else 'NOT exact'} "
+              f"({r['wrong_keystrokes']} wrong, {r['corrections']} corrected), {r['wpm']:5.1f} WPM "
               f"({r['seconds']:.2f} s); bound {r['bound_wpm']:5.1f} WPM ({r['bound_seconds']:.2f} s); "
               f"{r['ratio']:.2f}x the bound; peaks {r['peak_joint_speed']:.2f} / {r['peak_joint_accel']:.2f}{was}")
         if args.strokes:
@@ -224,7 +233,7 @@ def main() -> None:
     if args.out:
         with open(args.out, "w") as f:
             json.dump({"rows": rows, "baseline": before, "baseline_rev": args.baseline,
-                       "randomize": args.randomize, "text": args.text}, f, indent=1)
+                       "randomize": args.randomize, "tilt_deg": args.tilt, "text": args.text}, f, indent=1)
 
 
 if __name__ == "__main__":

@@ -1,5 +1,6 @@
 """Keystrokes come from physics: a key registers only when its switch travels past actuation."""
 import numpy as np
+import pytest
 
 from typist.keyboard import builtin_keyboard
 from typist.motion import HOVER_M, move_tips_and_wait, wait_retracted
@@ -41,6 +42,27 @@ def test_a_press_registers_once_and_the_stop_holds(sim):
     assert up.time > down.time
     # Nothing else moved: every other key is at rest.
     assert max(world.key_travel(k.index) for k in KB.keys if k.index != g.index) < 1e-5
+
+
+def test_a_keyboard_up_on_its_feet_rises_towards_the_back_and_its_front_keys_still_register(sim):
+    """Tilted 6 degrees about its home row (the layout's height is the home row's), the number row's
+    tops stand two rows' rise higher and the bottom row's one lower, and a press on the lowest keys
+    still travels past actuation (the case stays under them). A keyboard too thin for the tilt is
+    refused, not built with keys that cannot travel."""
+    driver, truth = sim(KB, seed=2, tilt_deg=6)
+    rise = np.tan(np.radians(6)) * KB.pitch[1] / 1000
+    top = {name: truth.key_centre(KB.find(name).index)[2] for name in ("5", "g", "b", "a")}
+    assert top["5"] - top["g"] == pytest.approx(2 * rise, abs=2e-4)
+    assert top["b"] - top["g"] == pytest.approx(-rise, abs=2e-4)
+    assert top["a"] == pytest.approx(truth.table_z + KB.height_mm / 1000)      # the home row as laid out
+    left_ctrl = min((k for k in KB.keys if k.center[0] < 0), key=lambda k: k.center[1])   # a bottom-row key
+    move_tips_and_wait(driver, {"left": over(truth, left_ctrl)})
+    driver.press("left")
+    events = run(driver, 0.3)
+    driver.release("left")
+    assert [(e.name, e.down) for e in events][:1] == [(left_ctrl.name, True)], events
+    with pytest.raises(ValueError, match="too thin"):
+        sim(builtin_keyboard("laptop-a"), seed=2, tilt_deg=6)
 
 
 def test_hovering_touching_or_pushing_below_the_spring_force_registers_nothing(sim):

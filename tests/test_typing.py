@@ -447,6 +447,23 @@ def test_a_finger_waits_low_over_a_row_its_arm_has_not_pressed_by_the_rows_it_ha
     assert left[:2] == ["lower", "press"], acts
 
 
+def test_on_a_keyboard_up_on_its_feet_nothing_is_pressed_early(sim):
+    """Keyboard C tilted 6 degrees (2 mm a row), randomised: the right arm has felt the number row
+    (Backspace), the home row (calibration's 'l') and the space bar's row when its finger waits over
+    'u', three rows up from the space bar. By the space bar's top and 1.5 mm a row it came down 1.5 mm
+    too low and put 'u' down before its turn (two corrections); by the steepest rise between the rows
+    it felt, it waits high enough."""
+    from typist.typewriter import Typewriter
+    kb = builtin_keyboard("C")
+    driver, _ = sim(kb, seed=0, randomize=True, tilt_deg=6)
+    cal = calibrate(driver, kb, get_policy("scripted"), save_camera=False)
+    editor = Editor(kb)
+    editor.feed(cal.events)
+    report = Typewriter(driver, kb, cal.frame, editor, tops=cal.key_tops).type_text("The 7 quick")
+    assert report.typed == "The 7 quick" and report.exact, report
+    assert report.corrections == 0 and report.wrong_keystrokes == 0, report
+
+
 def test_a_waiting_finger_that_puts_its_key_down_early_goes_up_and_waits_higher(sim, monkeypatch):
     """Should a waiting finger's height for its key still be too low (here, as it was before the test
     above's fix: the left arm given the right arm's height for 's', 2 mm too low), the early key-down

@@ -56,9 +56,10 @@ TYPING_HOVER_M = 0.006     # fingertip over the key tops between keys (a press s
 LANDING_M = 0.001           # a press that sets off while its arm still moves (_move_overlapped) has its
                            # fingertip this far above the key tops when the arm comes to rest
 EARLY_PRESS_RADIUS_M = 0.003   # ... and its fingertip (by the encoders) is this near its key's aim point
-ROW_RISE_M = 0.0015        # a row's key tops stand at most this much higher than a neighbouring row's (a
-                           # keyboard's tilt, keycaps sculpted row by row): where a finger waits in a row its
-                           # arm has not pressed yet (_top_of); LANDING_M and the actuation depth are margin beyond
+ROW_RISE_M = 0.0015        # a row's key tops stand at most this much higher than a neighbouring row's, or as
+                           # much as the felt rows rise (a keyboard's tilt, keycaps sculpted row by row): where a
+                           # finger waits in a row its arm has not pressed yet (_top_of); LANDING_M and the
+                           # actuation depth are margin beyond
 TIME_SLACK_S = 0.06         # two arms' waypoints this far apart in time may meet (_keeps_clear): late control
                            # ticks, servo noise; plus how far behind its commands either arm has lately been
 LAG_FORGET = 0.1           # ... that lag forgotten at this many seconds per second (_behind)
@@ -412,8 +413,9 @@ class Typewriter:
         """The height of `key`'s top as `arm`'s presses found it: the highest of the keys that arm pressed
         in its row, its own last press included (keyboards tilt, and keycaps are sculpted, row by row).
         In a row that arm has not pressed yet, the most its rows found could let it stand: each felt
-        row's top plus ROW_RISE_M for every row between, the lowest of those; None where no press of
-        that arm has told. The row's highest, not the key's own alone: a press
+        row's top plus, for every row between, ROW_RISE_M or the steepest rise a row between two felt
+        rows (a keyboard up on its feet: 2 mm a row at 6 degrees), the lowest of those; None where no
+        press of that arm has told. The row's highest, not the key's own alone: a press
         whose keystroke came late (the fingertip already deeper) puts its key's top low (laptop-b seed
         501 randomised: 'm' 1.1 mm under the four keys beside it, and the finger waiting over it pressed
         it early). Only `arm`'s own: the other arm's forward kinematics puts the same key top
@@ -425,7 +427,8 @@ class Typewriter:
             rows[r] = max(z, rows.get(r, -np.inf))
         if 0 in rows:
             return rows[0]
-        return min((z + ROW_RISE_M * abs(r) for r, z in rows.items()), default=None)
+        rise = max([ROW_RISE_M] + [abs(rows[a] - rows[b]) / abs(a - b) for a in rows for b in rows if a != b])
+        return min((z + rise * abs(r) for r, z in rows.items()), default=None)
 
     def _raise(self, arm: str) -> None:
         """A lowered finger (_lower_waiting) goes back up unpressed, rising as a pressing one does: its arm

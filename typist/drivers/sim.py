@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 import os
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import cv2
 import numpy as np
@@ -103,7 +103,11 @@ class SimWorld:
         self._wall0 = None
         self.unknowns = unknowns
         self.faults = None       # injected faults (sim_faults.SimFaults), if any
-        self._truth = _Truth(pose, keyboard, self.table_z)
+        # Each key's top above or below the home row's: the keyboard's tilt (Unknowns.keyboard_tilt_deg).
+        home = reference_keys(keyboard)[0].center[1]
+        self._key_rise = math.tan(math.radians(unknowns.keyboard_tilt_deg)) * \
+            (np.array([k.center[1] for k in keyboard.keys]) - home) / 1000
+        self._truth = _Truth(pose, keyboard, self.table_z, self._key_rise)
         self.steps = 0
         self._build()
         self._rest_state = None
@@ -139,8 +143,13 @@ class SimWorld:
         self.table = self._box([*self._table_xy, table_top - half[2]], half, TABLE_COLOR)
         kb = self.keyboard
         height = kb.height_mm / 1000
-        # The case top stays below the keycaps even at full travel, so only the stop limits a key.
-        case_h = max(height - CAP_THICKNESS_M - kb.travel_mm / 1000 - 0.001, 0.002)
+        # The case top stays below the keycaps even at full travel (the lowest, on a tilted keyboard), so
+        # only the stop limits a key.
+        case_h = height + min(0.0, float(self._key_rise.min())) - CAP_THICKNESS_M - kb.travel_mm / 1000 - 0.001
+        if case_h < 0.002 and self.unknowns.keyboard_tilt_deg:
+            raise ValueError(f"keyboard '{kb.name}' is too thin for the simulator to tilt it "
+                             f"{self.unknowns.keyboard_tilt_deg:g} deg (its front keys would sink into the case)")
+        case_h = max(case_h, 0.002)
         case_xy = keyboard_to_base(truth.pose, np.zeros(2))[0]
         self.case = self._box([case_xy[0], case_xy[1], table_top + case_h / 2],
                               [kb.case_size[1] / 2000, kb.case_size[0] / 2000, case_h / 2], CASE_COLOR,
@@ -149,8 +158,8 @@ class SimWorld:
         self._key_z = table_top + height - CAP_THICKNESS_M / 2
         self.key_bodies = []
         centres = keyboard_to_base(truth.pose, np.array([k.center for k in kb.keys]))
-        for key, xy in zip(kb.keys, centres):
-            self.key_bodies.append(self._key_body(key, xy, self._key_z))
+        for key, xy, rise in zip(kb.keys, centres, self._key_rise):
+            self.key_bodies.append(self._key_body(key, xy, self._key_z + rise))
         self._key_of_body = {body: i for i, body in enumerate(self.key_bodies)}
         self._keys_asleep()
         self.key_down = [False] * len(kb.keys)
@@ -171,6 +180,8 @@ class SimWorld:
         if self._rest_state is not None:
             p.restoreState(self._rest_state, physicsClientId=c)
         if unknowns is not None:
+            if unknowns.keyboard_tilt_deg != self.unknowns.keyboard_tilt_deg:
+                raise ValueError("a keyboard's tilt is the scene's as built: it does not change with set_pose")
             dz = unknowns.table_dz_m - self.unknowns.table_dz_m
             self.unknowns = unknowns
             self._case_z += dz
@@ -199,14 +210,14 @@ class SimWorld:
     def _place_keyboard(self, pose: ScenePose) -> None:
         """The case and every key body at `pose` (the truth moves with them)."""
         c, kb = self.client, self.keyboard
-        self._truth = _Truth(pose, kb, self.table_z)
+        self._truth = _Truth(pose, kb, self.table_z, self._key_rise)
         case_xy = keyboard_to_base(pose, np.zeros(2))[0]
         p.resetBasePositionAndOrientation(self.case, [case_xy[0], case_xy[1], self._case_z],
                                           p.getQuaternionFromEuler([0, 0, pose.yaw]), physicsClientId=c)
-        for key, body, xy in zip(kb.keys, self.key_bodies, self._truth.key_centres):
+        for key, body, xy, rise in zip(kb.keys, self.key_bodies, self._truth.key_centres, self._key_rise):
             yaw = pose.yaw + math.radians(key.angle_deg)
-            p.resetBasePositionAndOrientation(body, [xy[0], xy[1], self._key_z], p.getQuaternionFromEuler([0, 0, yaw]),
-                                              physicsClientId=c)
+            p.resetBasePositionAndOrientation(body, [xy[0], xy[1], self._key_z + rise],
+                                              p.getQuaternionFromEuler([0, 0, yaw]), physicsClientId=c)
 
     def mark_rest_state(self) -> None:
         """Remember the physics state now (the robot as its driver set it up, keys at rest) for set_pose."""
@@ -409,11 +420,12 @@ class SimWorld:
 class _Truth:
     """The scene's ground truth, kept apart so that only SimGroundTruth hands it out."""
 
-    def __init__(self, pose: ScenePose, keyboard: Keyboard, table_z: float):
+    def __init__(self, pose: ScenePose, keyboard: Keyboard, table_z: float, rise: np.ndarray):
         self.pose = pose
         self.table_z = table_z
         self.key_centres = keyboard_to_base(pose, np.array([k.center for k in keyboard.keys]))
-        self.key_top_z = table_z + keyboard.height_mm / 1000
+        self.key_top_z = table_z + keyboard.height_mm / 1000      # the home row's
+        self.key_tops = self.key_top_z + rise                     # each key's
 
 
 class SimGroundTruth:
@@ -430,7 +442,7 @@ class SimGroundTruth:
     def key_centre(self, key_index: int) -> np.ndarray:
         """Base-frame xyz (m) of the top centre of a key at rest."""
         t = self._world._truth
-        return np.array([*t.key_centres[key_index], t.key_top_z])
+        return np.array([*t.key_centres[key_index], t.key_tops[key_index]])
 
     def press_error_mm(self, key_index: int, tip: np.ndarray) -> float:
         """Distance in the keyboard plane from a fingertip to the key's true centre."""
@@ -693,16 +705,20 @@ def scene_unknowns(seed: int, model: RobotModel) -> Unknowns:
 
 
 def open_sim(keyboard: Keyboard, seed: int, yaw_range_deg: float = 5.0, gui: bool = False,
-             randomize: bool = False, faults=(), count: str = "characters") -> tuple[SimDriver, SimGroundTruth]:
+             randomize: bool = False, faults=(), count: str = "characters",
+             tilt_deg: float = 0.0) -> tuple[SimDriver, SimGroundTruth]:
     """A fresh simulated scene for one run: the driver (for the robot's side) and the ground truth
     (for scoring only; never hand it to calibration or typing). `randomize` draws the scene's look
     (light, colours, camera mounting, noise) and its unknowns (table height, joint zero offsets) from
     the seed as well (sim_appearance). `faults` (sim_faults.Fault) are injected as the run reaches them
-    (`count`: characters of a text, or keystrokes); the ground truth's `faults` drives and reports them."""
+    (`count`: characters of a text, or keystrokes); the ground truth's `faults` drives and reports them.
+    `tilt_deg`: the keyboard up on its feet, its rows rising towards the back (Unknowns.keyboard_tilt_deg)."""
     config = SceneConfig(yaw_range_deg=yaw_range_deg)
     model = load_robot()
     appearance = sample_appearance(np.random.default_rng([seed, 1])) if randomize else PLAIN
     unknowns = scene_unknowns(seed, model) if randomize else KNOWN
+    if tilt_deg:
+        unknowns = replace(unknowns, keyboard_tilt_deg=float(tilt_deg))
     world = SimWorld(keyboard, sample_pose(keyboard, seed, config), model=model, config=config, gui=gui,
                      appearance=appearance, unknowns=unknowns)
     driver = SimDriver(world)

@@ -96,6 +96,9 @@ class Unknowns:
     the height the robot was set up for, and each joint's zero offset (true angle = encoder + offset)."""
     table_dz_m: float = 0.0
     joint_offsets: tuple[tuple[str, float], ...] = ()      # (joint name, rad)
+    # The keyboard up on its feet: its rows rise towards the back at this angle, about its home row (the
+    # layout's height is the home row's). Not drawn by a randomised scene (open_sim's `tilt_deg`).
+    keyboard_tilt_deg: float = 0.0
 
     @cached_property
     def offsets(self) -> dict[str, float]:
