@@ -104,9 +104,11 @@ class SimWorld:
         self.unknowns = unknowns
         self.faults = None       # injected faults (sim_faults.SimFaults), if any
         # Each key's top above or below the home row's: the keyboard's tilt (Unknowns.keyboard_tilt_deg).
-        home = reference_keys(keyboard)[0].center[1]
-        self._key_rise = math.tan(math.radians(unknowns.keyboard_tilt_deg)) * \
-            (np.array([k.center[1] for k in keyboard.keys]) - home) / 1000
+        self._key_rise = np.zeros(len(keyboard.keys))
+        if unknowns.keyboard_tilt_deg:
+            home = reference_keys(keyboard)[0].center[1]
+            self._key_rise = math.tan(math.radians(unknowns.keyboard_tilt_deg)) * \
+                (np.array([k.center[1] for k in keyboard.keys]) - home) / 1000
         self._truth = _Truth(pose, keyboard, self.table_z, self._key_rise)
         self.steps = 0
         self._build()
