@@ -122,6 +122,9 @@ def ready_to_type(keyboard: str, seed: int, randomize: bool, tilt: float = 0.0):
 
 
 def one(keyboard: str, seed: int, randomize: bool, text: str, tilt: float = 0.0) -> dict:
+    from typist.drivers.base import DriverError
+    from typist.kinematics import IKError
+    from typist.typewriter import TypingAborted
     driver, robot, writer = ready_to_type(keyboard, seed, randomize, tilt)
     editor = writer.editor
     try:
@@ -130,7 +133,11 @@ def one(keyboard: str, seed: int, randomize: bool, text: str, tilt: float = 0.0)
         bound_downs: list = []
         bound = bound_seconds(robot, writer, strokes, bound_downs)
         t0 = driver.time()
-        report = writer.type_text(text)
+        try:
+            report = writer.type_text(text)
+        except (TypingAborted, IKError, DriverError) as e:     # a row that says so, with what it typed
+            return {"keyboard": keyboard, "seed": seed, "exact": False, "stopped": str(e),
+                    "typed": getattr(e, "typed", writer.editor.text), "bound_seconds": round(bound, 3)}
         downs = [(ev.time - t0, ev.name) for ev in report.events if ev.down]
         wpm = lambda s: len(text) / 5 / (s / 60)
         return {"keyboard": keyboard, "seed": seed, "exact": report.exact, "seconds": round(report.sim_seconds, 3),
@@ -185,10 +192,15 @@ def stroke_table(row: dict) -> str:
 
 
 def summary(rows: list[dict]) -> str:
-    mean = lambda k: float(np.mean([r[k] for r in rows]))
+    done = [r for r in rows if "stopped" not in r]       # the means are of the runs that finished
+    if not done:
+        return f"0/{len(rows)} exact: every run stopped"
+    mean = lambda k: float(np.mean([r[k] for r in done]))
+    stopped = f" ({len(rows) - len(done)} stopped, left out of the means)" if len(done) < len(rows) else ""
     return (f"{mean('wpm'):.1f} WPM against a bound of {mean('bound_wpm'):.1f} WPM ({mean('ratio'):.2f}x its time); "
-            f"{sum(r['exact'] for r in rows)}/{len(rows)} exact; peak joint speed / acceleration "
-            f"{max(r['peak_joint_speed'] for r in rows):.3f} / {max(r['peak_joint_accel'] for r in rows):.3f} of the limits")
+            f"{sum(r['exact'] for r in rows)}/{len(rows)} exact{stopped}; peak joint speed / acceleration "
+            f"{max(r['peak_joint_speed'] for r in done):.3f} / {max(r['peak_joint_accel'] for r in done):.3f} "
+            "of the limits")
 
 
 def main() -> None:
@@ -214,8 +226,12 @@ def main() -> None:
         print(f"baseline ({args.baseline}) done in {time.perf_counter() - start:.0f} s", flush=True)
     rows = run_rows(args.keyboards, args.seeds, args.randomize, args.text, args.jobs, args.tilt)
     for i, r in enumerate(rows):
-        was = (f"   before: {'exact' if before[i]['exact'] else 'NOT exact'}, {before[i]['wpm']:5.1f} WPM, "
-               f"bound {before[i]['bound_wpm']:5.1f}" if before else "")
+        if "stopped" in r:
+            print(f"{r['keyboard']:9s} seed {r['seed']}: STOPPED after {r['typed']!r}: {r['stopped']}")
+            continue
+        was = ("" if not before else "   before: STOPPED" if "stopped" in before[i] else
+               f"   before: {'exact' if before[i]['exact'] else 'NOT exact'}, {before[i]['wpm']:5.1f} WPM, "
+               f"bound {before[i]['bound_wpm']:5.1f}")
         print(f"{r['keyboard']:9s} seed {r['seed']}: {'exact' if r['exact'] else 'NOT exact'} "
               f"({r['wrong_keystrokes']} wrong, {r['corrections']} corrected), {r['wpm']:5.1f} WPM "
               f"({r['seconds']:.2f} s); bound {r['bound_wpm']:5.1f} WPM ({r['bound_seconds']:.2f} s); "
@@ -226,9 +242,10 @@ def main() -> None:
         print(f"before ({args.baseline}): {summary(before)}")
         # The scenes and strokes are the same, so the bound is too, but an older script may time it
         # with less (see bound_seconds): both against today's.
-        ratios = [b["seconds"] / r["bound_seconds"] for b, r in zip(before, rows)]
-        print(f"before ({args.baseline}) against this bound: {np.mean(ratios):.2f}x its time "
-              f"({min(ratios):.2f}-{max(ratios):.2f})")
+        ratios = [b["seconds"] / r["bound_seconds"] for b, r in zip(before, rows) if "stopped" not in b]
+        if ratios:
+            print(f"before ({args.baseline}) against this bound: {np.mean(ratios):.2f}x its time "
+                  f"({min(ratios):.2f}-{max(ratios):.2f})")
     print(f"{'now' if before else 'mean'}: {summary(rows)}; {time.perf_counter() - start:.0f} s with {args.jobs} jobs")
     if args.out:
         with open(args.out, "w") as f:

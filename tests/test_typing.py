@@ -101,6 +101,16 @@ def test_a_character_that_always_comes_out_wrong_ends_the_run(sim, monkeypatch):
     assert strokes.count("q") == MAX_TRIES_PER_CHAR
 
 
+def test_a_stopped_run_comes_back_whole_from_a_worker_process():
+    """A run stopped in a worker process (a benchmark's, --jobs) is sent back pickled: it arrives with
+    its reason and what it typed. Without both it could not be rebuilt, and the pool broke."""
+    import pickle
+
+    from typist.typewriter import TypingAborted
+    e = pickle.loads(pickle.dumps(TypingAborted("the 'q' key stays down", "The 7")))
+    assert isinstance(e, TypingAborted) and str(e) == "the 'q' key stays down" and e.typed == "The 7"
+
+
 def test_the_space_bar_goes_to_the_arm_its_neighbours_leave_free():
     kb = builtin_keyboard("A")
     assert [s.arm for s in plan_strokes(kb, "j k")] == ["right", "left", "right"]

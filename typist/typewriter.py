@@ -101,6 +101,10 @@ class TypingAborted(RuntimeError):
         super().__init__(message)
         self.typed = typed
 
+    def __reduce__(self):
+        # Rebuilt with both arguments: a run in a worker process (benchmarks, --jobs) hands it back whole.
+        return type(self), (str(self), self.typed)
+
 
 @dataclass(frozen=True)
 class Stroke:
