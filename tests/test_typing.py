@@ -515,6 +515,9 @@ def test_a_waiting_finger_trusts_the_highest_top_its_arm_found_in_the_row():
     assert top_of(tw, kb.find("l"), "right") == pytest.approx(-0.14401 + ROW_RISE_M)
     assert top_of(tw, kb.find("7"), "right") == pytest.approx(-0.14401 + 3 * ROW_RISE_M)
     assert top_of(tw, kb.find("a"), "left") == pytest.approx(-0.1430 + ROW_RISE_M)   # never the right arm's
+    # Two felt rows 2.5 mm a row apart (a keyboard up on its feet): that rise, not ROW_RISE_M, a row on.
+    tw._tops["left"] = {idx["v"]: -0.1430, idx["a"]: -0.1405}
+    assert top_of(tw, kb.find("q"), "left") == pytest.approx(-0.1405 + 0.0025)
     tw._tops["left"] = {}
     assert top_of(tw, kb.find("a"), "left") is None                         # no press of that arm has told
 
