@@ -474,6 +474,25 @@ def test_on_a_keyboard_up_on_its_feet_nothing_is_pressed_early(sim):
     assert report.corrections == 0 and report.wrong_keystrokes == 0, report
 
 
+def test_on_a_keyboard_up_on_its_feet_a_raised_rows_keystroke_counts_for_its_own_press(sim, monkeypatch):
+    """Keyboard A tilted 6 degrees: the number row stands 4 mm over the home row, so its keys register
+    before the finger has extended the 5 mm a flat row needs. Each press still takes its keystroke as
+    its own (it used to read it as another's and run on to the stroke's end, about 100 ms a stroke)."""
+    import typist.typewriter as tw_module
+    from typist.typewriter import Typewriter
+    kb = builtin_keyboard("A")
+    driver, _ = sim(kb, seed=0, randomize=True, tilt_deg=6)
+    cal = calibrate(driver, kb, get_policy("scripted"), save_camera=False)
+    editor = Editor(kb)
+    editor.feed(cal.events)
+    results, press_once = [], tw_module.press_once
+    monkeypatch.setattr(tw_module, "press_once", lambda *a, **kw: results.append(press_once(*a, **kw)) or results[-1])
+    report = Typewriter(driver, kb, cal.frame, editor, tops=cal.key_tops).type_text("5 8")
+    assert report.typed == "5 8" and report.exact and report.corrections == 0, report
+    pressed = [r.event.name if r.event else None for r in results]
+    assert pressed[-3:] == ["5", "space", "8"], pressed
+
+
 def test_a_waiting_finger_that_puts_its_key_down_early_goes_up_and_waits_higher(sim, monkeypatch):
     """Should a waiting finger's height for its key still be too low (here, as it was before the test
     above's fix: the left arm given the right arm's height for 's', 2 mm too low), the early key-down

@@ -111,7 +111,7 @@ def move_tips_and_wait(driver: Driver, targets: dict[str, np.ndarray], lock_tors
 
 def press_once(driver: Driver, arm: str, actuation_m: float, hold: bool = False,
                force_fraction: float = 1.0, each_tick=None, wait_clear: bool = True,
-               foreign: frozenset[int] = frozenset()) -> PressResult:
+               foreign: frozenset[int] = frozenset(), min_extension: float = MIN_PRESS_EXTENSION_M) -> PressResult:
     """Press with `arm` until a key registers; release it unless `hold` (Shift is held this way).
     The press also ends when the stroke runs out or the finger stalls (it pushes on something that is
     not a key, or too weakly to move one): the actuator's own sensing, no keystroke.
@@ -119,7 +119,8 @@ def press_once(driver: Driver, arm: str, actuation_m: float, hold: bool = False,
     or, without `wait_clear`, as soon as it is on its way up: the caller then waits for the result's
     `clear_at` before this arm moves or presses again (the other arm may press meanwhile).
     `each_tick()`, if given, runs after every control tick meanwhile (the other arm's motions).
-    Key-downs of the `foreign` keys (the other finger's, still on its way up) are never this press's."""
+    Key-downs of the `foreign` keys (the other finger's, still on its way up) are never this press's,
+    nor any before the finger has extended `min_extension` (it could not have reached a key yet)."""
     driver.press(arm, force_fraction)
     start = driver.time()
     event, tip, ext, others, stall_tip = None, None, 0.0, [], None
@@ -133,7 +134,7 @@ def press_once(driver: Driver, arm: str, actuation_m: float, hold: bool = False,
             # A key-down before the finger could have reached the key tops is not this press's (a
             # keystroke the keyboard reported late, or another finger's).
             if ev.down and event is None and ev.key_index not in foreign and \
-                    driver.press_extension(arm) >= MIN_PRESS_EXTENSION_M:
+                    driver.press_extension(arm) >= min_extension:
                 event = ev
                 ext = driver.press_extension(arm)
                 tip = driver.tip_positions(pressing=True)[arm]

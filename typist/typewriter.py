@@ -31,7 +31,8 @@ from .editor import Editor
 from .keyboard import Key, Keyboard, reference_keys
 from .keyframe import KeyFrame
 from .kinematics import IKError
-from .motion import CLEAR_M, WAYPOINT_SPACING_M, joint_line, move_tips, other, plan_tips, press_once, wait_retracted
+from .motion import (CLEAR_M, MIN_PRESS_EXTENSION_M, WAYPOINT_SPACING_M, joint_line, move_tips, other, plan_tips,
+                     press_once, wait_retracted)
 from .perception.keyboard_detector import DetectionError
 from .robot_model import ARMS
 
@@ -60,6 +61,7 @@ ROW_RISE_M = 0.0015        # a row's key tops stand at most this much higher tha
                            # much as the felt rows rise (a keyboard's tilt, keycaps sculpted row by row): where a
                            # finger waits in a row its arm has not pressed yet (_top_of); LANDING_M and the
                            # actuation depth are margin beyond
+REACH_MARGIN_M = 0.0015    # a press's keystroke counts from this far above where its key's top should be
 TIME_SLACK_S = 0.06         # two arms' waypoints this far apart in time may meet (_keeps_clear): late control
                            # ticks, servo noise; plus how far behind its commands either arm has lately been
 LAG_FORGET = 0.1           # ... that lag forgotten at this many seconds per second (_behind)
@@ -601,8 +603,14 @@ class Typewriter:
             # its finger is still waited for (its clear height stays).
             self._retire(o)
             self._rising[o] = _Rising(None, rising.clear_at, [])
+        # A keystroke counts once the finger could have reached the key's top as its arm's presses found
+        # it (a row raised on a tilted keyboard registers before the 5 mm a flat one's would: its press
+        # read its own keystroke as another's and ran on to the stroke's end).
+        top = self._top_of(stroke.key, stroke.arm)
+        reach = (self.frame.top_z + TYPING_HOVER_M - top) if top is not None else TYPING_HOVER_M
         result = press_once(self.driver, stroke.arm, self.act, each_tick=self._send_during_press,
-                            wait_clear=False, foreign=frozenset(self._foreign(stroke.arm)))
+                            wait_clear=False, foreign=frozenset(self._foreign(stroke.arm)),
+                            min_extension=min(MIN_PRESS_EXTENSION_M, max(reach - REACH_MARGIN_M, REACH_MARGIN_M)))
         self._take(result.events)
         if result.event is not None and result.event.key_index == stroke.key.index and result.tip is not None:
             self._tops[stroke.arm][stroke.key.index] = float(result.tip[2]) + self.act   # it registers `act` below its top
