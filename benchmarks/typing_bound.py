@@ -26,8 +26,10 @@ which key) from the same key frame, the same IK and the same limits:
 - key-downs in the text's order, one at a time; otherwise the arms are independent: the torso they
   share, the hands' spacing and settling are left out, and each can only add time. (Copies of this
   script before Shift was added, in December 2026, leave it out: their bounds are lower.)
-The bound is the longest path through those constraints (on a keyboard tilted with `--tilt`, every key
-at the home row's height). Prints a row per scene and the means.
+The bound is the longest path through those constraints; its poses are typing's hover points as
+calibration leaves them (over the rows calibration felt, and over the most the others may stand: on a
+keyboard tilted with `--tilt`, its presses each start TYPING_HOVER_M over their own key's top).
+Prints a row per scene and the means.
 """
 from __future__ import annotations
 

@@ -47,6 +47,14 @@ def test_each_fault_is_noticed_and_handled(capsys, spec, recoverable, noticed):
         assert any(noticed in r["what"] for r in run["recovered"]), run["recovered"]
 
 
+def test_a_chattering_last_key_is_erased_too(capsys):
+    """The text's last key chatters: its echo comes after the whole text has been typed, and is erased
+    before the run ends (it was left standing, "the foxx", with a note saying it was erased)."""
+    code, run = typist_type(capsys, "--fault", "chatter:x", text="the fox")
+    assert code == 0 and run["exact"] and run["typed"] == "the fox", run
+    assert any("registered 2 times" in r["what"] for r in run["recovered"]), run["recovered"]
+
+
 def test_a_stuck_key_and_a_blocked_arm_say_so(capsys):
     _, sticky = typist_type(capsys, "--fault", "sticky:u")
     assert "'u' key stays down" in sticky["stopped"]

@@ -10,6 +10,7 @@ from typist.drivers.base import KeyEvent
 from typist.editor import Editor
 from typist.keyboard import BUILTIN_NAMES, builtin_keyboard, load_keyboard
 from typist.policies import get_policy
+from typist.robot_model import ARMS
 from typist.typewriter import CLEARANCE_M, ROW_RISE_M, TypingError, plan_strokes, split_x, type_text
 
 PANGRAM = "The quick brown fox jumps over the lazy dog."
@@ -416,10 +417,10 @@ def test_a_waiting_finger_comes_down_by_its_own_arms_key_heights(sim):
     assert abs(left - right) > 1.5e-3
 
 
-def typing_after_calibration(sim, monkeypatch, text: str):
+def typing_after_calibration(sim, monkeypatch, text: str, moves: bool = False):
     """laptop-a seed 131 randomised, calibrated, then `text` typed as `typist type` types it (with
     calibration's key tops); returns the keyboard, the calibration, the report and each lowering
-    and press of a finger, (what, arm), in order."""
+    and press of a finger, (what, arm), in order (with `moves`, each arm's motions too, ("move", arm))."""
     from typist.typewriter import Typewriter
     kb = builtin_keyboard("laptop-a")
     driver, _ = sim(kb, seed=131, randomize=True)
@@ -429,8 +430,26 @@ def typing_after_calibration(sim, monkeypatch, text: str):
     acts, lower, press = [], driver.lower, driver.press
     monkeypatch.setattr(driver, "lower", lambda arm, *args: (acts.append(("lower", arm)), lower(arm, *args))[1])
     monkeypatch.setattr(driver, "press", lambda arm, *a, **kw: (acts.append(("press", arm)), press(arm, *a, **kw))[1])
+    if moves:
+        move_path = driver.move_path
+
+        def noting_moves(waypoints):
+            acts.extend(("move", arm) for arm in ARMS if set(waypoints[0]) & set(driver.model.arms[arm].joints))
+            return move_path(waypoints)
+        monkeypatch.setattr(driver, "move_path", noting_moves)
     report = Typewriter(driver, kb, cal.frame, editor, tops=cal.key_tops).type_text(text)
     return kb, cal, report, acts
+
+
+def test_the_same_key_again_is_pressed_from_where_the_arm_is(sim, monkeypatch):
+    """The two Backspaces that erase calibration's 'a' and 'l': the first finds the number row's top,
+    which brings that key's hover point 3 mm down, and the second is pressed from where the first left
+    the arm (the finger goes the 3 mm), with no move of the right arm between them."""
+    kb, cal, report, acts = typing_after_calibration(sim, monkeypatch, "x", moves=True)
+    assert report.typed == "x" and report.exact, report
+    right = [what for what, arm in acts if arm == "right"]
+    first = right.index("press")
+    assert right[first + 1] == "press", right           # the second Backspace: no move before it
 
 
 def test_calibrations_presses_tell_each_arm_its_home_rows_tops_and_the_first_wait_is_low(sim, monkeypatch):
@@ -457,19 +476,27 @@ def test_a_finger_waits_low_over_a_row_its_arm_has_not_pressed_by_the_rows_it_ha
     assert left[:2] == ["lower", "press"], acts
 
 
+def ready_to_type(sim, name: str, seed: int, **scene):
+    """Keyboard `name`'s randomised scene `seed` (with `scene`'s options: tilt_deg), calibrated with the
+    defaults; returns the keyboard, the ground truth and a Typewriter as `typist type` makes it (the
+    computer showing calibration's keys, calibration's key tops)."""
+    from typist.typewriter import Typewriter
+    kb = builtin_keyboard(name)
+    driver, truth = sim(kb, seed=seed, randomize=True, **scene)
+    cal = calibrate(driver, kb, get_policy("scripted"), save_camera=False)
+    editor = Editor(kb)
+    editor.feed(cal.events)
+    return kb, truth, Typewriter(driver, kb, cal.frame, editor, tops=cal.key_tops)
+
+
 def test_on_a_keyboard_up_on_its_feet_nothing_is_pressed_early(sim):
     """Keyboard C tilted 6 degrees (2 mm a row), randomised: the right arm has felt the number row
     (Backspace), the home row (calibration's 'l') and the space bar's row when its finger waits over
     'u', three rows up from the space bar. By the space bar's top and 1.5 mm a row it came down 1.5 mm
     too low and put 'u' down before its turn (two corrections); by the steepest rise between the rows
     it felt, it waits high enough."""
-    from typist.typewriter import Typewriter
-    kb = builtin_keyboard("C")
-    driver, _ = sim(kb, seed=0, randomize=True, tilt_deg=6)
-    cal = calibrate(driver, kb, get_policy("scripted"), save_camera=False)
-    editor = Editor(kb)
-    editor.feed(cal.events)
-    report = Typewriter(driver, kb, cal.frame, editor, tops=cal.key_tops).type_text("The 7 quick")
+    _, _, writer = ready_to_type(sim, "C", 0, tilt_deg=6)
+    report = writer.type_text("The 7 quick")
     assert report.typed == "The 7 quick" and report.exact, report
     assert report.corrections == 0 and report.wrong_keystrokes == 0, report
 
@@ -493,9 +520,41 @@ def test_on_a_keyboard_up_on_its_feet_a_raised_rows_keystroke_counts_for_its_own
     assert pressed[-3:] == ["5", "space", "8"], pressed
 
 
+def test_on_a_keyboard_steeply_up_on_its_feet_the_finger_keeps_over_the_back_rows(sim):
+    """Keyboard A tilted 10 degrees: the number row stands 6.7 mm over the home row. A fingertip moving
+    at 6 mm over the home row's height (the key frame's) ran through Backspace's cap, which stayed
+    down ("stuck"), and typing stopped at its first Backspace. Over a row its arm has not pressed, the
+    fingertip keeps over the most that row may stand by the rows the arm has felt; over a felt row,
+    over that row's own height."""
+    _, _, writer = ready_to_type(sim, "A", 0, tilt_deg=10)
+    report = writer.type_text("5 8 b")
+    assert report.typed == "5 8 b" and report.exact, report
+
+
+def test_a_waiting_finger_stays_over_its_keys_top_however_late_its_last_keystroke_was_read(sim, monkeypatch):
+    """laptop-b (0.65 mm actuation), seed 9802 randomised: a keystroke is read at the control tick after
+    its switch actuated, the finger up to 1 mm further on, so a press says its key's top is lower than
+    it is. The right finger waiting over the space bar by its one press of it rested 0.35 mm inside
+    the bar's cap, 0.3 mm from putting it down (on a longer text it did, and it was erased). Every
+    finger waiting low stays over its key's true top (the simulator's truth checks; typing never sees it)."""
+    import typist.typewriter as tw_module
+    kb, truth, writer = ready_to_type(sim, "laptop-b", 9802)
+    above, press = [], tw_module.Typewriter._press
+
+    def noting_waiting_fingers(self, stroke):
+        if stroke.arm in self._lowered:     # it has waited low over this key until now
+            above.append((truth.tips()[stroke.arm][2] - truth.key_centre(stroke.key.index)[2]) * 1000)
+        return press(self, stroke)
+    monkeypatch.setattr(tw_module.Typewriter, "_press", noting_waiting_fingers)
+    report = writer.type_text(PANGRAM)
+    assert report.exact and report.corrections == 0, report
+    assert len(above) >= 5 and min(above) > 0.5, above
+
+
 def test_a_waiting_finger_that_puts_its_key_down_early_goes_up_and_waits_higher(sim, monkeypatch):
     """Should a waiting finger's height for its key still be too low (here, as it was before the test
-    above's fix: the left arm given the right arm's height for 's', 2 mm too low), the early key-down
+    above's fix: the left arm given the right arm's height for 's', 2 mm too low, and that less the
+    margin typing keeps for a keystroke read late, so that the finger still comes down 2 mm too low), the early key-down
     is the lowered finger's, not the other arm's press: the finger goes up at once, its arm takes that
     key's top from where it registered, and the editor erases the early character. Without that the
     finger came down early on every retry and the run stopped."""
@@ -504,7 +563,8 @@ def test_a_waiting_finger_that_puts_its_key_down_early_goes_up_and_waits_higher(
 
     def too_low_for_s(key, arm):
         if arm == "left" and key.index == s.index and s.index not in tw._tops["left"]:
-            return tw._tops["right"].get(l.index)
+            right = tw._tops["right"].get(l.index)
+            return None if right is None else right - tw._seen_late
         return own_top(key, arm)
     monkeypatch.setattr(tw, "_top_of", too_low_for_s)
     report = tw.type_text("l's")
@@ -519,14 +579,15 @@ def test_a_waiting_finger_trusts_the_highest_top_its_arm_found_in_the_row():
     laptop-b seed 501 randomised, 'm' 1.1 mm under 'n', 'b', ',' and '.', and the finger waiting over
     'm' pressed it early. The height a finger waits at is its arm's highest in the row, its own key's
     included; in a row that arm has not pressed, what its felt rows allow, a row's rise each row
-    away; the other arm's heights are never used."""
+    away (the steepest either arm felt: a tilt is the keyboard's); the other arm's heights are never used."""
     from types import SimpleNamespace
 
     from typist.typewriter import Typewriter
     kb = builtin_keyboard("laptop-b")
-    idx = {name: kb.find(name).index for name in ("m", "n", ",", "v", "a", "l")}
-    tw = SimpleNamespace(keyboard=kb, _tops={"right": {idx["m"]: -0.14513, idx["n"]: -0.14401, idx[","]: -0.14402},
-                                            "left": {idx["v"]: -0.1430}})
+    idx = {name: kb.find(name).index for name in ("m", "n", ",", "v", "a", "l", "p")}
+    tw = Typewriter.__new__(Typewriter)        # the height rules alone, no robot
+    tw.keyboard, tw.backspace = kb, SimpleNamespace(key=kb.find("backspace"))
+    tw._tops = {"right": {idx["m"]: -0.14513, idx["n"]: -0.14401, idx[","]: -0.14402}, "left": {idx["v"]: -0.1430}}
     top_of = Typewriter._top_of
     assert top_of(tw, kb.find("m"), "right") == pytest.approx(-0.14401)     # not its own -0.14513
     assert top_of(tw, kb.find("b"), "right") == pytest.approx(-0.14401)     # the row's, never the left arm's
@@ -537,6 +598,8 @@ def test_a_waiting_finger_trusts_the_highest_top_its_arm_found_in_the_row():
     # Two felt rows 2.5 mm a row apart (a keyboard up on its feet): that rise, not ROW_RISE_M, a row on.
     tw._tops["left"] = {idx["v"]: -0.1430, idx["a"]: -0.1405}
     assert top_of(tw, kb.find("q"), "left") == pytest.approx(-0.1405 + 0.0025)
+    # ... and the right arm, which felt only its bottom row, takes that rise from the left arm's rows.
+    assert top_of(tw, kb.find("l"), "right") == pytest.approx(-0.14401 + 0.0025)
     tw._tops["left"] = {}
     assert top_of(tw, kb.find("a"), "left") is None                         # no press of that arm has told
 

@@ -233,8 +233,9 @@ class Typewriter:
         self._rising: dict[str, _Rising] = {}    # arm -> its finger's last press, on its way up
         self._lowered: dict[str, tuple[Key, np.ndarray]] = {}   # arm -> the key and hover point its finger waits low over (_lower_waiting)
         self._upcoming: tuple[str, Key, np.ndarray] | None = None   # the idle arm's next key, its hover point
-        # arm -> key index -> its top's height (base frame) as that arm's last press of it found it. Per
-        # arm: each arm's encoders carry their own zero offsets, so one arm's heights are not the other's.
+        # arm -> key index -> its top's height (base frame), the highest that arm's presses of it found it
+        # (each reading is low by as far as the finger went on before its keystroke was read: _seen_late).
+        # Per arm: each arm's encoders carry their own zero offsets, so one arm's heights are not the other's.
         self._tops: dict[str, dict[int, float]] = {a: dict((tops or {}).get(a, {})) for a in ARMS}
         self._joints = {a: set(driver.model.arms[a].joints) for a in ARMS}
         q = driver.joint_positions()       # each key's pose is solved from here (_plan)
@@ -253,6 +254,9 @@ class Typewriter:
         self._caps_ours = False                   # whether Caps Lock is on because the text's capitals asked for it
         self.events: list[KeyEvent] = []
         self.act = keyboard.actuation_mm / 1000
+        # How far a pressing finger may go on before its keystroke is read: a key's top may stand this much
+        # higher than a press of it says (the simulator's tick, 1 mm; the robot's tick and USB polling, 0.8 mm).
+        self._seen_late = driver.keystroke_overrun_m
         backspace = keyboard.find("backspace")
         self.backspace = Stroke("\b", backspace, arm_for(keyboard, backspace), None)
         caps = keyboard.named("caps lock")
@@ -271,7 +275,39 @@ class Typewriter:
         return np.asarray(key.center, float) + along + self.nudge.get(key.index, np.zeros(2))
 
     def hover(self, key: Key, arm: str | None = None) -> np.ndarray:
-        return np.array([*self.frame.to_base(self.aim(key, arm))[0], self.frame.top_z + TYPING_HOVER_M])
+        arm = arm or arm_for(self.keyboard, key)
+        return np.array([*self.frame.to_base(self.aim(key, arm))[0], self._hover_z(key, arm)])
+
+    def _hover_z(self, key: Key, arm: str) -> float:
+        """How high `arm`'s fingertip waits over `key` (and moves there): TYPING_HOVER_M over its row's top
+        as that arm's presses found it. In a row it has not pressed yet, TYPING_HOVER_M over the key
+        frame's height, or over the most its felt rows let that row stand (_top_of), whichever is higher;
+        once the rows' rise is measured (_rise), CLEAR_M (where a rising finger counts as clear of the
+        key tops) over that most is enough. A keyboard up on its feet puts its back rows higher than the
+        home row the key frame's height is (10 degrees: the number row 6.7 mm higher, in the way of a
+        fingertip 6 mm over the home row) and its front rows lower (the press has further to go)."""
+        top = self._top_of(key, arm)
+        if top is not None and self._felt_row(key, arm):
+            return top + TYPING_HOVER_M
+        if top is None:
+            return self.frame.top_z + TYPING_HOVER_M
+        return max(self.frame.top_z + TYPING_HOVER_M, top + (CLEAR_M if self._rise()[1] else TYPING_HOVER_M))
+
+    def _over(self, key: Key, arm: str) -> np.ndarray:
+        """Where `arm` goes to press `key`: its hover point, or where the arm is if that is right over the
+        point and at most a hover higher or a millimetre lower: the same key again, its row's height
+        found by the press before (a Backspace after a Backspace; the hover came down 3 mm), is pressed
+        from there, the finger's 3 mm quicker than an arm's move down."""
+        goal, at = self.hover(key, arm), self.tips.get(arm)
+        if at is not None and np.linalg.norm(at[:2] - goal[:2]) < 5e-4 and -1e-3 <= at[2] - goal[2] <= TYPING_HOVER_M:
+            return at.copy()
+        return goal
+
+    def _planned_at(self, key: Key, arm: str) -> np.ndarray:
+        """Where the plan's judgements (which arm, kept for the whole text: _judged) take `arm` over `key`:
+        its hover point at the key frame's height, so that they do not turn on how high the rows each
+        arm has pressed so far stand (a millimetre either way)."""
+        return np.array([*self.hover(key, arm)[:2], self.frame.top_z + TYPING_HOVER_M])
 
     def _aim_away(self, key: Key, downs: list[KeyEvent]) -> None:
         """A press meant for `key` that put another key down (too) was aimed too near that one: later
@@ -387,7 +423,9 @@ class Typewriter:
         """What a press of `key` says about the keyboard itself: a press that registered nothing at all
         (a lost keystroke, or a dead switch when it happens again), or one key registered twice."""
         if result.event is None and not any(e.down for e in result.other_events):
-            bottom = self.frame.top_z - self.keyboard.travel_mm / 1000
+            # (The key's row as this arm felt it: a tilted keyboard's rows stand at heights of their own.)
+            top = self._top_of(key, result.arm) if self._felt_row(key, result.arm) else self.frame.top_z
+            bottom = top - self.keyboard.travel_mm / 1000
             if result.stall_tip is None or abs(result.stall_tip[2] - bottom) > KEY_BOTTOM_TOL_M:
                 self.note(f"a press for '{key.name}' found no key there (it stopped "
                           f"{'nowhere' if result.stall_tip is None else f'{(bottom - result.stall_tip[2]) * 1000:.1f} mm below a key bottom'})")
@@ -417,24 +455,43 @@ class Typewriter:
 
     def _top_of(self, key: Key, arm: str) -> float | None:
         """The height of `key`'s top as `arm`'s presses found it: the highest of the keys that arm pressed
-        in its row, its own last press included (keyboards tilt, and keycaps are sculpted, row by row).
+        in its row, its own presses included (keyboards tilt, and keycaps are sculpted, row by row).
         In a row that arm has not pressed yet, the most its rows found could let it stand: each felt
         row's top plus, for every row between, ROW_RISE_M or the steepest rise a row between two felt
-        rows (a keyboard up on its feet: 2 mm a row at 6 degrees), the lowest of those; None where no
-        press of that arm has told. The row's highest, not the key's own alone: a press
+        rows either arm felt (_rise; a keyboard up on its feet: 2 mm a row at 6 degrees), the lowest of
+        those; None where no press of that arm has told. The row's highest, not the key's own alone: a press
         whose keystroke came late (the fingertip already deeper) puts its key's top low (laptop-b seed
         501 randomised: 'm' 1.1 mm under the four keys beside it, and the finger waiting over it pressed
         it early). Only `arm`'s own: the other arm's forward kinematics puts the same key top
         millimetres higher or lower (laptop-a seed 131 randomised: 2.1 mm), and a finger lowered by the
         other arm's height pressed its key before its turn."""
-        rows: dict[int, float] = {}     # rows from `key`'s (signed, in key pitches) -> the highest top felt there
+        rows = self._felt_rows(key, arm)
+        if 0 in rows:
+            return rows[0]
+        return min((z + self._rise()[0] * abs(r) for r, z in rows.items()), default=None)
+
+    def _rise(self) -> tuple[float, bool]:
+        """How much higher a row may stand than the next: ROW_RISE_M, or the steepest rise a row between
+        two rows either arm has felt (a keyboard's tilt is the keyboard's: the first Backspace, on the
+        number row, tells the left arm too); and whether any arm has felt two rows (before, only
+        calibration's home row: nothing has measured a rise)."""
+        rise, measured = ROW_RISE_M, False
+        for arm in ARMS:
+            rows = self._felt_rows(self.backspace.key, arm)
+            measured = measured or len(rows) > 1
+            rise = max([rise] + [abs(rows[a] - rows[b]) / abs(a - b) for a in rows for b in rows if a != b])
+        return rise, measured
+
+    def _felt_rows(self, key: Key, arm: str) -> dict[int, float]:
+        """Rows from `key`'s (signed, in key pitches) -> the highest top `arm`'s presses felt there."""
+        rows: dict[int, float] = {}
         for i, z in self._tops[arm].items():
             r = round((self.keyboard.keys[i].center[1] - key.center[1]) / self.keyboard.pitch[1])
             rows[r] = max(z, rows.get(r, -np.inf))
-        if 0 in rows:
-            return rows[0]
-        rise = max([ROW_RISE_M] + [abs(rows[a] - rows[b]) / abs(a - b) for a in rows for b in rows if a != b])
-        return min((z + rise * abs(r) for r, z in rows.items()), default=None)
+        return rows
+
+    def _felt_row(self, key: Key, arm: str) -> bool:
+        return 0 in self._felt_rows(key, arm)
 
     def _raise(self, arm: str) -> None:
         """A lowered finger (_lower_waiting) goes back up unpressed, rising as a pressing one does: its arm
@@ -450,8 +507,10 @@ class Typewriter:
         """The next stroke's arm, at rest over its key while this stroke's arm moves and presses: its
         finger goes down to LANDING_M above its key's top meanwhile, so that its own press, once this
         one's key has registered, has only the last millimetres to go. Only by the key tops its own arm's
-        presses have found (_top_of, calibration's included): a tilted keyboard's rows and sculpted
-        keycaps are not at the one height the key frame has. Presses still follow one another (which finger pressed
+        presses have found (_top_of, calibration's included), and as high as a top may stand over what
+        a press of it said (_seen_late: laptop-b seed 9802 randomised, a finger over the space bar by its
+        one press of it, read 0.4 mm late, put it down before its turn): a tilted keyboard's rows and
+        sculpted keycaps are not at the one height the key frame has. Presses still follow one another (which finger pressed
         is known: one at a time); a lowered finger is not clear of the key tops, so its arm moves only
         once it is raised again (_raise). It may go down in its arm's last millimetres, as a press does
         (_arrive_for_press), and once its last press's finger is clear (that press stays in the books
@@ -459,16 +518,18 @@ class Typewriter:
         if self._upcoming is None:
             return
         arm, key, target = self._upcoming
-        top = self._top_of(key, arm)
-        if top is None or arm in self._lowered or not self._is_clear(arm) or self.holding[arm] is not None or \
+        if arm in self._lowered or not self._is_clear(arm) or self.holding[arm] is not None or \
                 any(a == arm for a, _ in self._pending) or \
                 self.driver.motion_left(self._joints[arm]) > self._press_lead() + 1e-9 or \
                 np.linalg.norm(self.tips.get(arm, target + 1) - target) >= 5e-4:
             return      # (a finger on its way to the key sets off as a press would: its arm's last millimetres)
+        top = self._top_of(key, arm)      # (after the checks above: this runs every control tick)
+        if top is None:
+            return
         tip = self.driver.tip_positions()[arm]
         if np.linalg.norm(tip[:2] - target[:2]) > EARLY_PRESS_RADIUS_M:
             return      # (an arm late on its commands, or blocked: it presses as it would have)
-        depth = min(float(tip[2]) - top - LANDING_M, TYPING_HOVER_M - LANDING_M)
+        depth = min(float(tip[2]) - top - self._seen_late - LANDING_M, TYPING_HOVER_M - LANDING_M)
         if depth > 1e-3:
             self.driver.lower(arm, depth)
             self._lowered[arm] = (key, target)
@@ -589,7 +650,7 @@ class Typewriter:
         while it rises; this arm waits for it before it moves or presses again). A finger lowered
         over the key (_lower_waiting) presses on from there."""
         lowered = self._lowered.get(stroke.arm)
-        if lowered is not None and np.linalg.norm(lowered[1] - self.hover(stroke.key, stroke.arm)) < 5e-4:
+        if lowered is not None and np.linalg.norm(lowered[1] - self._over(stroke.key, stroke.arm)) < 5e-4:
             del self._lowered[stroke.arm]
             if stroke.arm in self._rising:       # (lowered only once that finger was clear)
                 self._retire(stroke.arm)
@@ -607,13 +668,16 @@ class Typewriter:
         # it (a row raised on a tilted keyboard registers before the 5 mm a flat one's would: its press
         # read its own keystroke as another's and ran on to the stroke's end).
         top = self._top_of(stroke.key, stroke.arm)
-        reach = (self.frame.top_z + TYPING_HOVER_M - top) if top is not None else TYPING_HOVER_M
+        at = self.tips.get(stroke.arm)
+        reach = ((at[2] if at is not None else self._hover_z(stroke.key, stroke.arm)) - top) if top is not None \
+            else TYPING_HOVER_M
         result = press_once(self.driver, stroke.arm, self.act, each_tick=self._send_during_press,
                             wait_clear=False, foreign=frozenset(self._foreign(stroke.arm)),
                             min_extension=min(MIN_PRESS_EXTENSION_M, max(reach - REACH_MARGIN_M, REACH_MARGIN_M)))
         self._take(result.events)
         if result.event is not None and result.event.key_index == stroke.key.index and result.tip is not None:
-            self._tops[stroke.arm][stroke.key.index] = float(result.tip[2]) + self.act   # it registers `act` below its top
+            top = float(result.tip[2]) + self.act       # it registers `act` below its top
+            self._tops[stroke.arm][stroke.key.index] = max(top, self._tops[stroke.arm].get(stroke.key.index, -np.inf))
         if result.event is not None:     # its key's events until it is clear say whether it chattered
             self._rising[stroke.arm] = _Rising(stroke.key, result.clear_at,
                                                [e for e in result.events if e.key_index == stroke.key.index])
@@ -636,7 +700,7 @@ class Typewriter:
     def _stroke(self, stroke: Stroke, strokes: list[Stroke], position: int) -> None:
         """Move for, then press, one stroke; the idle arm gets ready for what follows."""
         arm, idle = stroke.arm, other(stroke.arm)
-        target = self.hover(stroke.key, arm)
+        target = self._over(stroke.key, arm)
         self._settle_all()
         self._release_unwanted(stroke.shift, arm, wait=False)
         after = strokes[position + 1] if position + 1 < len(strokes) and strokes[position] is stroke else None
@@ -644,7 +708,7 @@ class Typewriter:
         # (Not over the key this stroke presses, a space bar both arms use: that key's events are this press's.)
         if after is not None and after.arm == idle and after.shift is None and stroke.shift is None and \
                 after.key.index != stroke.key.index:
-            self._upcoming = (idle, after.key, self.hover(after.key, idle))
+            self._upcoming = (idle, after.key, self._over(after.key, idle))
         idle_goal = None
         shift_first = stroke.shift is not None and self.holding[idle] is None    # a Shift to press first
         if shift_first:
@@ -814,10 +878,10 @@ class Typewriter:
         return self._judged[key]
 
     def _path_is_smooth(self, arm: str, first: Key, then: Key) -> bool:
-        start = self._rest_pose({arm: self.hover(first, arm)})
+        a, b = self._planned_at(first, arm), self._planned_at(then, arm)
+        start = self._rest_pose({arm: a})
         if start is None:
             return False
-        a, b = self.hover(first, arm), self.hover(then, arm)
         q, path = start, []
         for f in np.linspace(0, 1, max(1, int(np.ceil(np.linalg.norm(b - a) / WAYPOINT_SPACING_M))) + 1)[1:]:
             try:
@@ -969,7 +1033,7 @@ class Typewriter:
             return False
         key = ("close", a.arm, a.key.index, b.key.index)
         if key not in self._judged:
-            q = self._rest_pose({a.arm: self.hover(a.key, a.arm), b.arm: self.hover(b.key, b.arm)})
+            q = self._rest_pose({a.arm: self._planned_at(a.key, a.arm), b.arm: self._planned_at(b.key, b.arm)})
             self._judged[key] = q is not None and self.clearance.distance(q) < CLEARANCE_M
         return self._judged[key]
 
@@ -1030,7 +1094,13 @@ class Typewriter:
             if not cleaning and right == n == len(text):
                 if self._caps_to_turn_off():
                     continue
-                break
+                # Done once every finger is up and every key open, and the text is still right: the last
+                # keystrokes may still be on their way (keyboard E seed 2, a chattering 'o': its echo came
+                # after the 'x' that ends "fox", and "foxo" was left standing).
+                self._finish()
+                if self._right_now(text) == len(self.editor.chars) == len(text):
+                    break
+                continue
             if n != last_len:
                 last_len = n
                 if progress:
@@ -1068,7 +1138,6 @@ class Typewriter:
             else:
                 self.corrections += not cleaning
                 self._stroke(self.backspace, strokes, n)
-        self._finish()
         if progress:
             progress(self.editor.text)
         return TypingReport(text, self.editor.text, self.editor.keystrokes - keystrokes_before, self.wrong,

@@ -489,6 +489,13 @@ class Driver(abc.ABC):
         self._pose_seed: dict[str, float] = {}   # joints no motion has streamed yet: where they were
         self._last_stamp: float | None = None
 
+    @property
+    def keystroke_overrun_m(self) -> float:
+        """How far a pressing finger may have gone on past its key's actuation when the key-down is
+        read (m): a control tick's travel, the key-down being read at the first tick after it. Where a
+        press says a key's top is, the top may stand this much higher."""
+        return self.model.press_speed * self.speed_scale * self.control_dt
+
     # Whether a finger stopped by a surface shows it (the press stalls): then the table can be found by
     # touch. The simulated finger's force-limited actuator does; the stock THORMANG3 arm has no sensing
     # for it, so the real driver keeps the table height it was set up with.

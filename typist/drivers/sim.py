@@ -450,6 +450,10 @@ class SimGroundTruth:
         """Distance in the keyboard plane from a fingertip to the key's true centre."""
         return float(np.linalg.norm(np.asarray(tip)[:2] - self.key_centre(key_index)[:2]) * 1000)
 
+    def tips(self) -> dict[str, np.ndarray]:
+        """Where both pressing points truly are now (base frame)."""
+        return self._world.true_tips()
+
     def tip_at(self, event: KeyEvent, arm: str) -> np.ndarray:
         """Where `arm`'s pressing point truly was when the key-down `event` happened (base frame)."""
         return self._world._event_tips[event][arm]

@@ -42,6 +42,7 @@ from ..robot_model import ARMS, RobotModel, load_robot
 from .base import Driver, DriverError, KeyEvent, fit_frame
 
 CONTROL_DT = 0.008          # the framework's control cycle
+USB_POLL_S = 0.008          # a full-speed USB keyboard's slowest polling interval (125 Hz)
 STALE_S = 0.25              # joint states older than this (31 cycles) stop the motion
 SETTLE_TOL_RAD = 0.003      # a motion has arrived when every joint is this close to its goal (~1 mm at a tip) ...
 SETTLE_TIME_S = 1.0         # ... within this long after its trajectory ends, or the motion is stopped
@@ -199,6 +200,12 @@ class Thormang3Driver(Driver):
     commands stream every 8 ms of it. Connecting runs the framework's start-up (see the module's text)."""
 
     control_dt = CONTROL_DT
+
+    @property
+    def keystroke_overrun_m(self) -> float:
+        # The finger descends by IK at PRESS_SPEED_M_S; the keyboard reports to its USB host at its own
+        # polling interval, and the next control tick reads it.
+        return PRESS_SPEED_M_S * self.speed_scale * (CONTROL_DT + USB_POLL_S)
 
     def __init__(self, bus: RosBus, keyboard: Keyboard, key_input: KeyInput, model: RobotModel | None = None,
                  sleep: Callable[[float], None] | None = None, clock: Callable[[], float] | None = None,
