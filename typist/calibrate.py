@@ -228,10 +228,11 @@ def calibrate(driver: Driver, keyboard: Keyboard, policy: ReferencePolicy, detec
 
 
 def felt_tops(presses: list[PressResult], act: float) -> dict[str, dict[int, float]]:
-    """Each arm's key tops as its presses found them, the latest press of a key counting: a press that
-    put one key down, with the fingertip known at its keystroke, was `act` below that key's top."""
+    """Each arm's key tops as its presses found them (PressResult.key_top), a key's highest counting
+    (the others' keystrokes were read later), from the presses that put one key down."""
     tops: dict[str, dict[int, float]] = {arm: {} for arm in ARMS}
     for r in presses:
-        if r.event is not None and r.tip is not None and not any(e.down for e in r.other_events):
-            tops[r.arm][r.event.key_index] = float(r.tip[2]) + act
+        top = r.key_top(act)
+        if top is not None and not any(e.down for e in r.other_events):
+            tops[r.arm][r.event.key_index] = max(top, tops[r.arm].get(r.event.key_index, -np.inf))
     return tops

@@ -41,6 +41,11 @@ class PressResult:
     stall_tip: np.ndarray | None = None   # where the tip stopped when the finger stalled on something
     clear_at: float = 0.0       # the extension at which the finger is clear of the key tops again
 
+    def key_top(self, actuation_m: float) -> float | None:
+        """Where this press says its key's top is (base frame): `actuation_m` above the fingertip at
+        its keystroke. A keystroke read late puts it low (Driver.keystroke_overrun_m)."""
+        return None if self.event is None or self.tip is None else float(self.tip[2]) + actuation_m
+
     @property
     def events(self) -> list[KeyEvent]:
         """Everything the keyboard reported during the press, the registering event first."""

@@ -675,8 +675,8 @@ class Typewriter:
                             wait_clear=False, foreign=frozenset(self._foreign(stroke.arm)),
                             min_extension=min(MIN_PRESS_EXTENSION_M, max(reach - REACH_MARGIN_M, REACH_MARGIN_M)))
         self._take(result.events)
-        if result.event is not None and result.event.key_index == stroke.key.index and result.tip is not None:
-            top = float(result.tip[2]) + self.act       # it registers `act` below its top
+        top = result.key_top(self.act)
+        if top is not None and result.event.key_index == stroke.key.index:
             self._tops[stroke.arm][stroke.key.index] = max(top, self._tops[stroke.arm].get(stroke.key.index, -np.inf))
         if result.event is not None:     # its key's events until it is clear say whether it chattered
             self._rising[stroke.arm] = _Rising(stroke.key, result.clear_at,
