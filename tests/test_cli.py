@@ -33,6 +33,9 @@ def no_robot(monkeypatch):
     (["bench", "--trials", "many"], "Invalid value for '--trials'"),
     (["type", "hi", "--seed", "-1"], "Invalid value for '--seed'"),     # (was numpy's traceback)
     (["type", "hi", "--yaw-range", "40"], "--yaw-range must be between 0 and 15"),
+    (["type", "hi", "--tilt", "20"], "--tilt must be between 0 and 15"),
+    (["calibrate", "--keyboard", "laptop-a", "--tilt", "6"], "too thin for the simulator to tilt it 6 deg"),
+    (["type", "hi", "--robot", "thormang3", "--tilt", "5"], "--tilt is the simulator's"),
     (["type", "hi", "--record", "out.avi"], ".mp4"),
     (["type", ""], "nothing to type"),
     (["type", "hi", "--robot", "thormang3"], "needs --key-device"),
@@ -259,6 +262,16 @@ def test_text_from_standard_input(capsys, monkeypatch):
     code, out, err = run(capsys, "type", "-", "--keyboard", "C", "--json")
     assert code == 0, err
     assert json.loads(out)["typed"] == "a\tb\n"
+
+
+def test_a_keyboard_up_on_its_feet(capsys, monkeypatch):
+    """`--tilt` stands the simulated keyboard on its feet; the robot is not told."""
+    import typist.drivers.sim as sim_module
+    tilts, open_sim = [], sim_module.open_sim
+    monkeypatch.setattr(sim_module, "open_sim", lambda *a, **kw: (tilts.append(kw.get("tilt_deg")), open_sim(*a, **kw))[1])
+    code, out, err = run(capsys, "type", "5 b", "--keyboard", "A", "--tilt", "8", "--json")
+    assert code == 0, err
+    assert json.loads(out)["typed"] == "5 b" and tilts == [8.0]
 
 
 def test_a_missing_detector_model_says_how_to_train_one(capsys, monkeypatch, no_robot):

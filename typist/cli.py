@@ -165,6 +165,7 @@ KeyTopicOpt = Annotated[Optional[str], typer.Option("--key-topic", help="thorman
 SpeedOpt = Annotated[float, typer.Option("--speed-scale", help="Every motion slower by this factor (0 < F <= 1), for first runs on hardware.")]
 DryRunOpt = Annotated[Optional[float], typer.Option("--dry-run-mm", help="The fingertips never go lower than this many mm above the key tops: nothing is pressed.")]
 DetectorOpt = Annotated[Optional[str], typer.Option("--detector", help="Keyboard detector for calibration: opencv (outline + layout), learned (models/detector.pt) or hybrid; default the policy's own (hybrid for the agents, opencv for scripted).")]
+TiltOpt = Annotated[float, typer.Option("--tilt", help="Simulator: the keyboard up on its feet, its rows rising towards the back at this angle (degrees, 0 to 15).")]
 RandomizeOpt = Annotated[bool, typer.Option("--randomize", help="Simulator: randomise light, colours (light keyboards too), the camera's mounting, the table's height, joint zero offsets, noise and blur.")]
 CameraCalOpt = Annotated[bool, typer.Option("--camera-calibration/--no-camera-calibration", help="Measure the camera's mounting with the hands' markers, or reuse this setup's valid calibration (default); off: trust the drawing.")]
 ClosedLoopOpt = Annotated[bool, typer.Option("--closed-loop/--no-closed-loop", help="Aim the reference presses by the fingertip the camera sees (default).")]
@@ -193,12 +194,12 @@ class RobotLink:
 
 
 def _open_driver(robot: str, kb: Keyboard, seed: int, yaw: float, gui: bool, link: RobotLink, randomize: bool = False,
-                 faults=(), count: str = "characters"):
+                 faults=(), count: str = "characters", tilt: float = 0.0):
     """(driver, ground truth or None). The real robot has no ground truth: its errors are null."""
     link.check(robot)
     if robot == "sim":
         from .drivers.sim import open_sim
-        driver, truth = open_sim(kb, seed, yaw, gui, randomize, faults, count)
+        driver, truth = open_sim(kb, seed, yaw, gui, randomize, faults, count, tilt_deg=tilt)
     else:
         driver, truth = _open_thormang3(kb, link), None
     driver.speed_scale = link.speed_scale
@@ -250,6 +251,20 @@ def _check_detector(detector: str) -> None:
 def _check_yaw(yaw: float) -> None:
     if not 0 <= yaw <= 15:
         raise InputError(f"--yaw-range must be between 0 and 15 degrees, not {yaw:g}")
+
+
+def _check_tilt(tilt: float, kb: Keyboard, robot: str) -> None:
+    if not tilt:
+        return
+    if not 0 <= tilt <= 15:
+        raise InputError(f"--tilt must be between 0 and 15 degrees, not {tilt:g}")
+    if robot != "sim":
+        raise InputError("--tilt is the simulator's: the real keyboard stands as it stands")
+    from .drivers.sim import check_tilt
+    try:
+        check_tilt(kb, tilt)
+    except ValueError as e:
+        raise InputError(str(e)) from None
 
 
 _json_out = None      # where --json writes: the real stdout, kept apart from library noise
@@ -315,11 +330,11 @@ def _attach(recorder, driver, view: str, caption=None) -> None:
 
 @contextmanager
 def _session(robot, kb, seed, yaw_range, gui, link, record, view, caption=None, randomize=False, faults=(),
-             count="characters"):
+             count="characters", tilt=0.0):
     """An opened driver (and ground truth, None on the real robot) with the video recorder attached;
     both are closed however the job ends."""
     rec = _recorder(record, view)
-    driver, truth = _open_driver(robot, kb, seed, yaw_range, gui, link, randomize, faults, count)
+    driver, truth = _open_driver(robot, kb, seed, yaw_range, gui, link, randomize, faults, count, tilt)
     try:
         _attach(rec, driver, view, caption)
         yield driver, truth
@@ -399,7 +414,7 @@ def calibrate_cmd(keyboard: KeyboardOpt = None, keyboard_file: KeyboardFileOpt =
              key_topic: KeyTopicOpt = None, speed_scale: SpeedOpt = 1.0, dry_run_mm: DryRunOpt = None,
                   detector: DetectorOpt = None, randomize: RandomizeOpt = False,
                   camera_calibration: CameraCalOpt = True, closed_loop: ClosedLoopOpt = True,
-                  retries: RetriesOpt = 2, fault: FaultOpt = None) -> None:
+                  retries: RetriesOpt = 2, fault: FaultOpt = None, tilt: TiltOpt = 0.0) -> None:
     """Measure the camera and the table, find the keyboard, press 'A' (left arm) and 'L' (right arm), fit the key frame."""
     from .policies import get_policy
     from .scoring import frame_error, press_errors_mm
@@ -410,10 +425,11 @@ def calibrate_cmd(keyboard: KeyboardOpt = None, keyboard_file: KeyboardFileOpt =
     detector = detector or pol.detector
     _check_detector(detector)
     faults = _faults(fault, kb, robot)
+    _check_tilt(tilt, kb, robot)
     interrupted, arms = None, None
     with _session(robot, kb, seed, yaw_range, gui,
                   RobotLink(ros_master, key_device, key_topic, speed_scale, dry_run_mm), record, view,
-                  randomize=randomize, faults=faults, count="keystrokes") as (driver, truth), \
+                  randomize=randomize, faults=faults, count="keystrokes", tilt=tilt) as (driver, truth), \
             _signals_stop_the_job(driver):
         injected = truth.faults if truth is not None else None
         robot = robot_view(driver)      # all that calibration gets: the Driver interface
@@ -480,7 +496,7 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
              escapes: Annotated[bool, typer.Option("--escapes", help="Read \\n, \\t and \\\\ in TEXT as newline, tab, backslash.")] = False,
              detector: DetectorOpt = None, randomize: RandomizeOpt = False,
              camera_calibration: CameraCalOpt = True, closed_loop: ClosedLoopOpt = True,
-             retries: RetriesOpt = 2, fault: FaultOpt = None,
+             retries: RetriesOpt = 2, fault: FaultOpt = None, tilt: TiltOpt = 0.0,
              continue_from: Annotated[Optional[str], typer.Option("--continue", help="What the computer's text already shows (the \"typed\" of a run that stopped): typing goes on from there.")] = None) -> None:
     """Calibrate, then type TEXT, checking every keystroke; reports what the computer received."""
     from .drivers.base import DriverError
@@ -509,13 +525,14 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
     detector = detector or pol.detector
     _check_detector(detector)
     faults = _faults(fault, kb, robot, len(text))
+    _check_tilt(tilt, kb, robot)
     editor = Editor(kb, already)
     writer, report, cal, arms = None, None, None, None
     stopped, interrupted = None, None
     start_wall = time.perf_counter()
     with _session(robot, kb, seed, yaw_range, gui,
                   RobotLink(ros_master, key_device, key_topic, speed_scale, dry_run_mm), record, view,
-                  caption=lambda: editor.text, randomize=randomize, faults=faults) as (driver, truth), \
+                  caption=lambda: editor.text, randomize=randomize, faults=faults, tilt=tilt) as (driver, truth), \
             _signals_stop_the_job(driver):
         injected = truth.faults if truth is not None else None
         robot = robot_view(driver)      # all that calibration and typing get: the Driver interface

@@ -104,11 +104,7 @@ class SimWorld:
         self.unknowns = unknowns
         self.faults = None       # injected faults (sim_faults.SimFaults), if any
         # Each key's top above or below the home row's: the keyboard's tilt (Unknowns.keyboard_tilt_deg).
-        self._key_rise = np.zeros(len(keyboard.keys))
-        if unknowns.keyboard_tilt_deg:
-            home = reference_keys(keyboard)[0].center[1]
-            self._key_rise = math.tan(math.radians(unknowns.keyboard_tilt_deg)) * \
-                (np.array([k.center[1] for k in keyboard.keys]) - home) / 1000
+        self._key_rise = key_rise(keyboard, unknowns.keyboard_tilt_deg)
         self._truth = _Truth(pose, keyboard, self.table_z, self._key_rise)
         self.steps = 0
         self._build()
@@ -145,13 +141,8 @@ class SimWorld:
         self.table = self._box([*self._table_xy, table_top - half[2]], half, TABLE_COLOR)
         kb = self.keyboard
         height = kb.height_mm / 1000
-        # The case top stays below the keycaps even at full travel (the lowest, on a tilted keyboard), so
-        # only the stop limits a key.
-        case_h = height + min(0.0, float(self._key_rise.min())) - CAP_THICKNESS_M - kb.travel_mm / 1000 - 0.001
-        if case_h < 0.002 and self.unknowns.keyboard_tilt_deg:
-            raise ValueError(f"keyboard '{kb.name}' is too thin for the simulator to tilt it "
-                             f"{self.unknowns.keyboard_tilt_deg:g} deg (its front keys would sink into the case)")
-        case_h = max(case_h, 0.002)
+        check_tilt(kb, self.unknowns.keyboard_tilt_deg)
+        case_h = max(_case_height(kb, self._key_rise), MIN_CASE_M)
         case_xy = keyboard_to_base(truth.pose, np.zeros(2))[0]
         self.case = self._box([case_xy[0], case_xy[1], table_top + case_h / 2],
                               [kb.case_size[1] / 2000, kb.case_size[0] / 2000, case_h / 2], CASE_COLOR,
@@ -417,6 +408,31 @@ class SimWorld:
         if self.client is not None and p.isConnected(self.client):
             p.disconnect(self.client)
         self.client = None
+
+
+MIN_CASE_M = 0.002      # the thinnest case the simulator builds under a keyboard's keys
+
+
+def key_rise(keyboard: Keyboard, tilt_deg: float) -> np.ndarray:
+    """Each key's top above (or below) the home row's on a keyboard up on its feet at `tilt_deg`, its
+    rows rising towards the back (m)."""
+    if not tilt_deg:
+        return np.zeros(len(keyboard.keys))
+    home = reference_keys(keyboard)[0].center[1]
+    return math.tan(math.radians(tilt_deg)) * (np.array([k.center[1] for k in keyboard.keys]) - home) / 1000
+
+
+def _case_height(keyboard: Keyboard, rise: np.ndarray) -> float:
+    # The case top stays below the keycaps even at full travel (the lowest, on a tilted keyboard), so
+    # only the stop limits a key.
+    return keyboard.height_mm / 1000 + min(0.0, float(rise.min())) - CAP_THICKNESS_M - keyboard.travel_mm / 1000 - 0.001
+
+
+def check_tilt(keyboard: Keyboard, tilt_deg: float) -> None:
+    """Raises ValueError where the simulator cannot tilt `keyboard` this far: it is too thin."""
+    if tilt_deg and _case_height(keyboard, key_rise(keyboard, tilt_deg)) < MIN_CASE_M:
+        raise ValueError(f"keyboard '{keyboard.name}' is too thin for the simulator to tilt it {tilt_deg:g} deg "
+                         "(its front keys would sink into the case)")
 
 
 class _Truth:
