@@ -276,7 +276,11 @@ class Typewriter:
 
     def hover(self, key: Key, arm: str | None = None) -> np.ndarray:
         arm = arm or arm_for(self.keyboard, key)
-        return np.array([*self.frame.to_base(self.aim(key, arm))[0], self._hover_z(key, arm)])
+        return self._above(key, arm, self._hover_z(key, arm))
+
+    def _above(self, key: Key, arm: str, z: float) -> np.ndarray:
+        """The point at height `z` (base frame) over where `arm` presses `key`."""
+        return np.array([*self.frame.to_base(self.aim(key, arm))[0], z])
 
     def _hover_z(self, key: Key, arm: str) -> float:
         """How high `arm`'s fingertip waits over `key` (and moves there): TYPING_HOVER_M over its row's top
@@ -286,8 +290,8 @@ class Typewriter:
         key tops) over that most is enough. A keyboard up on its feet puts its back rows higher than the
         home row the key frame's height is (10 degrees: the number row 6.7 mm higher, in the way of a
         fingertip 6 mm over the home row) and its front rows lower (the press has further to go)."""
-        top = self._top_of(key, arm)
-        if top is not None and self._felt_row(key, arm):
+        top, felt = self._top_and_felt(key, arm)
+        if felt:
             return top + TYPING_HOVER_M
         if top is None:
             return self.frame.top_z + TYPING_HOVER_M
@@ -307,7 +311,7 @@ class Typewriter:
         """Where the plan's judgements (which arm, kept for the whole text: _judged) take `arm` over `key`:
         its hover point at the key frame's height, so that they do not turn on how high the rows each
         arm has pressed so far stand (a millimetre either way)."""
-        return np.array([*self.hover(key, arm)[:2], self.frame.top_z + TYPING_HOVER_M])
+        return self._above(key, arm, self.frame.top_z + TYPING_HOVER_M)
 
     def _aim_away(self, key: Key, downs: list[KeyEvent]) -> None:
         """A press meant for `key` that put another key down (too) was aimed too near that one: later
@@ -424,8 +428,8 @@ class Typewriter:
         (a lost keystroke, or a dead switch when it happens again), or one key registered twice."""
         if result.event is None and not any(e.down for e in result.other_events):
             # (The key's row as this arm felt it: a tilted keyboard's rows stand at heights of their own.)
-            top = self._top_of(key, result.arm) if self._felt_row(key, result.arm) else self.frame.top_z
-            bottom = top - self.keyboard.travel_mm / 1000
+            top, felt = self._top_and_felt(key, result.arm)
+            bottom = (top if felt else self.frame.top_z) - self.keyboard.travel_mm / 1000
             if result.stall_tip is None or abs(result.stall_tip[2] - bottom) > KEY_BOTTOM_TOL_M:
                 self.note(f"a press for '{key.name}' found no key there (it stopped "
                           f"{'nowhere' if result.stall_tip is None else f'{(bottom - result.stall_tip[2]) * 1000:.1f} mm below a key bottom'})")
@@ -465,10 +469,14 @@ class Typewriter:
         it early). Only `arm`'s own: the other arm's forward kinematics puts the same key top
         millimetres higher or lower (laptop-a seed 131 randomised: 2.1 mm), and a finger lowered by the
         other arm's height pressed its key before its turn."""
+        return self._top_and_felt(key, arm)[0]
+
+    def _top_and_felt(self, key: Key, arm: str) -> tuple[float | None, bool]:
+        """_top_of, and whether `arm` has pressed in `key`'s row (the top is its, not an estimate's)."""
         rows = self._felt_rows(key, arm)
         if 0 in rows:
-            return rows[0]
-        return min((z + self._rise()[0] * abs(r) for r, z in rows.items()), default=None)
+            return rows[0], True
+        return min((z + self._rise()[0] * abs(r) for r, z in rows.items()), default=None), False
 
     def _rise(self) -> tuple[float, bool]:
         """How much higher a row may stand than the next: ROW_RISE_M, or the steepest rise a row between
@@ -477,7 +485,7 @@ class Typewriter:
         calibration's home row: nothing has measured a rise)."""
         rise, measured = ROW_RISE_M, False
         for arm in ARMS:
-            rows = self._felt_rows(self.backspace.key, arm)
+            rows = self._felt_rows(self.backspace.key, arm)     # (rows from any one key: the rises are the same)
             measured = measured or len(rows) > 1
             rise = max([rise] + [abs(rows[a] - rows[b]) / abs(a - b) for a in rows for b in rows if a != b])
         return rise, measured
@@ -489,9 +497,6 @@ class Typewriter:
             r = round((self.keyboard.keys[i].center[1] - key.center[1]) / self.keyboard.pitch[1])
             rows[r] = max(z, rows.get(r, -np.inf))
         return rows
-
-    def _felt_row(self, key: Key, arm: str) -> bool:
-        return 0 in self._felt_rows(key, arm)
 
     def _raise(self, arm: str) -> None:
         """A lowered finger (_lower_waiting) goes back up unpressed, rising as a pressing one does: its arm
@@ -668,9 +673,8 @@ class Typewriter:
         # it (a row raised on a tilted keyboard registers before the 5 mm a flat one's would: its press
         # read its own keystroke as another's and ran on to the stroke's end).
         top = self._top_of(stroke.key, stroke.arm)
-        at = self.tips.get(stroke.arm)
-        reach = ((at[2] if at is not None else self._hover_z(stroke.key, stroke.arm)) - top) if top is not None \
-            else TYPING_HOVER_M
+        start_z = self.tips[stroke.arm][2] if stroke.arm in self.tips else self._hover_z(stroke.key, stroke.arm)
+        reach = start_z - top if top is not None else TYPING_HOVER_M
         result = press_once(self.driver, stroke.arm, self.act, each_tick=self._send_during_press,
                             wait_clear=False, foreign=frozenset(self._foreign(stroke.arm)),
                             min_extension=min(MIN_PRESS_EXTENSION_M, max(reach - REACH_MARGIN_M, REACH_MARGIN_M)))
