@@ -67,10 +67,11 @@ def main() -> None:
     ap.add_argument("--seeds", nargs="*", type=int, default=[0, 1, 2])
     ap.add_argument("--kinds", nargs="*", default=[k for k, _, _ in FAULTS])
     ap.add_argument("--randomize", action="store_true", help="randomised looks and unknowns (typist type --randomize)")
+    ap.add_argument("--extra", nargs="*", default=[], help="more typist type options, e.g. --extra=--tilt=8")
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--out", type=Path)
     args = ap.parse_args()
-    extra = ["--randomize"] if args.randomize else []
+    extra = (["--randomize"] if args.randomize else []) + args.extra
     faults = [f for f in FAULTS if f[0] in args.kinds]
     runs = [(kind, spec, ok, kb, seed) for kind, spec, ok in faults for kb in args.keyboards for seed in args.seeds]
     start = time.perf_counter()

@@ -205,6 +205,14 @@ def summary(rows: list[dict]) -> str:
             "of the limits")
 
 
+def _tilts(check_tilt, keyboard, tilt: float) -> bool:
+    try:
+        check_tilt(keyboard, tilt)
+    except ValueError:
+        return False
+    return True
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--keyboards", nargs="+", default=["A", "B", "C", "D", "E", "laptop-a", "laptop-b"])
@@ -221,6 +229,12 @@ def main() -> None:
     args = ap.parse_args()
     if args.tilt and args.baseline:
         ap.error("--tilt and --baseline: an older revision's scenes have no tilt")
+    if args.tilt:
+        from typist.drivers.sim import check_tilt
+        from typist.keyboard import builtin_keyboard
+        thin = [k for k in args.keyboards if not _tilts(check_tilt, builtin_keyboard(k), args.tilt)]
+        if thin:
+            ap.error(f"too thin for the simulator to tilt {args.tilt:g} deg: {' '.join(thin)} (leave them out of --keyboards)")
     start = time.perf_counter()
     before = None
     if args.baseline:

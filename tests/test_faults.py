@@ -69,6 +69,17 @@ def test_a_dead_key_with_another_way_is_typed_that_way(capsys):
     assert any("dead key, avoided" in r["what"] for r in run["recovered"])
 
 
+def test_a_dead_key_in_a_tilted_keyboards_row_not_pressed_yet_is_a_dead_key(capsys):
+    """Keyboard A up on its feet at 10 degrees: its front rows stand lower than the home row (the '.'
+    row 3.3 mm). A silent press there, before that arm has pressed in the row, stops at a key bottom
+    lower than the home row's: still a key (pressed again, then avoided for the numpad's '.'), not
+    "no key there" (which looked for the keyboard again and again, then gave up)."""
+    code, run = typist_type(capsys, "--fault", "dead:.", "--tilt", "10", text="a.", keyboard="A", seed=1)
+    assert code == 0 and run["exact"], run
+    assert any("dead key, avoided" in r["what"] for r in run["recovered"])
+    assert not any("found no key there" in r["what"] for r in run["recovered"]), run["recovered"]
+
+
 def test_a_dead_shift_is_typed_around_with_caps_lock(capsys):
     """Keyboard A's left Shift dead: 'H' has no Shift left on the other arm's side, and is typed with
     Caps Lock (it stopped there before, the wrong small 'h' left standing)."""

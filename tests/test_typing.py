@@ -520,13 +520,17 @@ def test_on_a_keyboard_up_on_its_feet_a_raised_rows_keystroke_counts_for_its_own
     assert pressed[-3:] == ["5", "space", "8"], pressed
 
 
-def test_on_a_keyboard_steeply_up_on_its_feet_the_finger_keeps_over_the_back_rows(sim):
+@pytest.mark.parametrize("tilt", [10, 15])
+def test_on_a_keyboard_steeply_up_on_its_feet_the_finger_keeps_over_the_back_rows(sim, tilt):
     """Keyboard A tilted 10 degrees: the number row stands 6.7 mm over the home row. A fingertip moving
     at 6 mm over the home row's height (the key frame's) ran through Backspace's cap, which stayed
     down ("stuck"), and typing stopped at its first Backspace. Over a row its arm has not pressed, the
     fingertip keeps over the most that row may stand by the rows the arm has felt; over a felt row,
-    over that row's own height."""
-    _, _, writer = ready_to_type(sim, "A", 0, tilt_deg=10)
+    over that row's own height. At 15 degrees (the most `--tilt` takes) the number row stands 10.2 mm
+    high: a row's rise guessed at 1.5 mm (9 mm in all, with the hover) put the finger inside the
+    first Backspace, which registered once and then never again ("dead"); until a rise is felt, a
+    row behind may stand as high as on the steepest keyboard."""
+    _, _, writer = ready_to_type(sim, "A", 0, tilt_deg=tilt)
     report = writer.type_text("5 8 b")
     assert report.typed == "5 8 b" and report.exact, report
 
@@ -578,28 +582,35 @@ def test_a_waiting_finger_trusts_the_highest_top_its_arm_found_in_the_row():
     """One press whose keystroke came late (its fingertip already deeper) puts that key's top low: on
     laptop-b seed 501 randomised, 'm' 1.1 mm under 'n', 'b', ',' and '.', and the finger waiting over
     'm' pressed it early. The height a finger waits at is its arm's highest in the row, its own key's
-    included; in a row that arm has not pressed, what its felt rows allow, a row's rise each row
-    away (the steepest either arm felt: a tilt is the keyboard's); the other arm's heights are never used."""
+    included; in a row that arm has not pressed, what its felt rows allow: a row behind may stand as
+    much higher as on the steepest keyboard until two rows are felt, then by the steepest rise either
+    arm felt (a tilt is the keyboard's), a row in front ROW_RISE_M higher; the other arm's heights are
+    never used."""
     from types import SimpleNamespace
 
-    from typist.typewriter import Typewriter
+    from typist.typewriter import STEEPEST_TILT_DEG, Typewriter
     kb = builtin_keyboard("laptop-b")
+    steep = np.tan(np.radians(STEEPEST_TILT_DEG)) * kb.pitch[1] / 1000
     idx = {name: kb.find(name).index for name in ("m", "n", ",", "v", "a", "l", "p")}
     tw = Typewriter.__new__(Typewriter)        # the height rules alone, no robot
     tw.keyboard, tw.backspace = kb, SimpleNamespace(key=kb.find("backspace"))
-    tw._tops = {"right": {idx["m"]: -0.14513, idx["n"]: -0.14401, idx[","]: -0.14402}, "left": {idx["v"]: -0.1430}}
-    top_of = Typewriter._top_of
+    tw._tops = {"right": {idx["m"]: -0.14513, idx["n"]: -0.14401, idx[","]: -0.14402}, "left": {idx["a"]: -0.1430}}
+    top_of, span = Typewriter._top_of, Typewriter._top_span
     assert top_of(tw, kb.find("m"), "right") == pytest.approx(-0.14401)     # not its own -0.14513
     assert top_of(tw, kb.find("b"), "right") == pytest.approx(-0.14401)     # the row's, never the left arm's
-    # A row the arm has not pressed: the nearest felt row's highest, plus ROW_RISE_M a row between.
-    assert top_of(tw, kb.find("l"), "right") == pytest.approx(-0.14401 + ROW_RISE_M)
-    assert top_of(tw, kb.find("7"), "right") == pytest.approx(-0.14401 + 3 * ROW_RISE_M)
-    assert top_of(tw, kb.find("a"), "left") == pytest.approx(-0.1430 + ROW_RISE_M)   # never the right arm's
-    # Two felt rows 2.5 mm a row apart (a keyboard up on its feet): that rise, not ROW_RISE_M, a row on.
+    # Rows the arm has not pressed, no rise measured yet: behind, the steepest keyboard's rise a row;
+    # in front, ROW_RISE_M a row.
+    assert top_of(tw, kb.find("l"), "right") == pytest.approx(-0.14401 + steep)
+    assert top_of(tw, kb.find("7"), "right") == pytest.approx(-0.14401 + 3 * steep)
+    assert top_of(tw, kb.find("q"), "left") == pytest.approx(-0.1430 + steep)   # never the right arm's
+    assert span(tw, kb.find("v"), "left") == pytest.approx((-0.1430 - steep, -0.1430 + ROW_RISE_M))
+    # Two felt rows 2.5 mm a row apart (a keyboard up on its feet): that rise a row on, behind.
     tw._tops["left"] = {idx["v"]: -0.1430, idx["a"]: -0.1405}
     assert top_of(tw, kb.find("q"), "left") == pytest.approx(-0.1405 + 0.0025)
-    # ... and the right arm, which felt only its bottom row, takes that rise from the left arm's rows.
+    # ... the right arm, which felt only its bottom row, takes that rise from the left arm's rows,
     assert top_of(tw, kb.find("l"), "right") == pytest.approx(-0.14401 + 0.0025)
+    # ... and a row in front may stand as low as that rise makes it, as high as ROW_RISE_M a row.
+    assert span(tw, kb.find("space"), "left") == pytest.approx((-0.1430 - 0.0025, -0.1430 + ROW_RISE_M))
     tw._tops["left"] = {}
     assert top_of(tw, kb.find("a"), "left") is None                         # no press of that arm has told
 

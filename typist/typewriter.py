@@ -57,10 +57,11 @@ TYPING_HOVER_M = 0.006     # fingertip over the key tops between keys (a press s
 LANDING_M = 0.001           # a press that sets off while its arm still moves (_move_overlapped) has its
                            # fingertip this far above the key tops when the arm comes to rest
 EARLY_PRESS_RADIUS_M = 0.003   # ... and its fingertip (by the encoders) is this near its key's aim point
-ROW_RISE_M = 0.0015        # a row's key tops stand at most this much higher than a neighbouring row's, or as
-                           # much as the felt rows rise (a keyboard's tilt, keycaps sculpted row by row): where a
-                           # finger waits in a row its arm has not pressed yet (_top_of); LANDING_M and the
+ROW_RISE_M = 0.0015        # a row's key tops stand at most this much higher than a neighbouring row's (keycaps
+                           # sculpted row by row), or as much as the felt rows rise (a keyboard's tilt): where a
+                           # finger waits in a row its arm has not pressed yet (_top_span); LANDING_M and the
                            # actuation depth are margin beyond
+STEEPEST_TILT_DEG = 15.0   # the steepest a keyboard stands up on its feet (its feet give 5-12; --tilt goes to 15)
 REACH_MARGIN_M = 0.0015    # a press's keystroke counts from this far above where its key's top should be
 TIME_SLACK_S = 0.06         # two arms' waypoints this far apart in time may meet (_keeps_clear): late control
                            # ticks, servo noise; plus how far behind its commands either arm has lately been
@@ -284,18 +285,21 @@ class Typewriter:
 
     def _hover_z(self, key: Key, arm: str) -> float:
         """How high `arm`'s fingertip waits over `key` (and moves there): TYPING_HOVER_M over its row's top
-        as that arm's presses found it. In a row it has not pressed yet, TYPING_HOVER_M over the key
-        frame's height, or over the most its felt rows let that row stand (_top_of), whichever is higher;
-        once the rows' rise is measured (_rise), CLEAR_M (where a rising finger counts as clear of the
-        key tops) over that most is enough. A keyboard up on its feet puts its back rows higher than the
-        home row the key frame's height is (10 degrees: the number row 6.7 mm higher, in the way of a
-        fingertip 6 mm over the home row) and its front rows lower (the press has further to go)."""
+        as that arm's presses found it. In a row it has not pressed yet, CLEAR_M (where a rising finger
+        counts as clear of the key tops) over the most its felt rows let that row stand (_top_of), or
+        TYPING_HOVER_M over the key frame's height, whichever is higher. A keyboard up on its feet puts
+        its back rows higher than the home row the key frame's height is (10 degrees: the number row
+        6.7 mm higher, in the way of a fingertip 6 mm over the home row) and its front rows lower (the
+        press has further to go). Until some arm has felt a rise, the most a row behind may stand is the
+        steepest keyboard's, not a guess: LANDING_M over it is enough (the first Backspace, 11.2 mm over
+        the home row: 2.2 mm higher than with a guessed 1.5 mm a row and 6 mm over, which put the finger
+        inside it at 15 degrees)."""
         top, felt = self._top_and_felt(key, arm)
         if felt:
             return top + TYPING_HOVER_M
         if top is None:
             return self.frame.top_z + TYPING_HOVER_M
-        return max(self.frame.top_z + TYPING_HOVER_M, top + (CLEAR_M if self._rise()[1] else TYPING_HOVER_M))
+        return max(self.frame.top_z + TYPING_HOVER_M, top + (CLEAR_M if self._rises()[2] else LANDING_M))
 
     def _over(self, key: Key, arm: str) -> np.ndarray:
         """Where `arm` goes to press `key`: its hover point, or where the arm is if that is right over the
@@ -427,12 +431,13 @@ class Typewriter:
         """What a press of `key` says about the keyboard itself: a press that registered nothing at all
         (a lost keystroke, or a dead switch when it happens again), or one key registered twice."""
         if result.event is None and not any(e.down for e in result.other_events):
-            # (The key's row as this arm felt it: a tilted keyboard's rows stand at heights of their own.)
-            top, felt = self._top_and_felt(key, result.arm)
-            bottom = (top if felt else self.frame.top_z) - self.keyboard.travel_mm / 1000
-            if result.stall_tip is None or abs(result.stall_tip[2] - bottom) > KEY_BOTTOM_TOL_M:
+            span = self._top_span(key, result.arm) or (self.frame.top_z,) * 2
+            low, high = np.subtract(span, self.keyboard.travel_mm / 1000)
+            stop = None if result.stall_tip is None else float(result.stall_tip[2])
+            if stop is None or not low - KEY_BOTTOM_TOL_M <= stop <= high + KEY_BOTTOM_TOL_M:
+                off = 0.0 if stop is None else (low - stop if stop < low else high - stop)
                 self.note(f"a press for '{key.name}' found no key there (it stopped "
-                          f"{'nowhere' if result.stall_tip is None else f'{(bottom - result.stall_tip[2]) * 1000:.1f} mm below a key bottom'})")
+                          f"{'nowhere' if stop is None else f'{off * 1000:.1f} mm below a key bottom'})")
                 self._moved = True
                 return
             self._silent[key.index] = self._silent.get(key.index, 0) + 1
@@ -460,10 +465,8 @@ class Typewriter:
     def _top_of(self, key: Key, arm: str) -> float | None:
         """The height of `key`'s top as `arm`'s presses found it: the highest of the keys that arm pressed
         in its row, its own presses included (keyboards tilt, and keycaps are sculpted, row by row).
-        In a row that arm has not pressed yet, the most its rows found could let it stand: each felt
-        row's top plus, for every row between, ROW_RISE_M or the steepest rise a row between two felt
-        rows either arm felt (_rise; a keyboard up on its feet: 2 mm a row at 6 degrees), the lowest of
-        those; None where no press of that arm has told. The row's highest, not the key's own alone: a press
+        In a row that arm has not pressed yet, the most its felt rows let it stand (_top_span); None
+        where no press of that arm has told. The row's highest, not the key's own alone: a press
         whose keystroke came late (the fingertip already deeper) puts its key's top low (laptop-b seed
         501 randomised: 'm' 1.1 mm under the four keys beside it, and the finger waiting over it pressed
         it early). Only `arm`'s own: the other arm's forward kinematics puts the same key top
@@ -473,22 +476,47 @@ class Typewriter:
 
     def _top_and_felt(self, key: Key, arm: str) -> tuple[float | None, bool]:
         """_top_of, and whether `arm` has pressed in `key`'s row (the top is its, not an estimate's)."""
+        span = self._top_span(key, arm)
+        return (None, False) if span is None else (span[1], 0 in self._felt_rows(key, arm))
+
+    def _top_span(self, key: Key, arm: str) -> tuple[float, float] | None:
+        """The lowest and the highest `key`'s top may stand, as far as `arm`'s presses tell (None where
+        none has): its row's top where that arm has pressed in it; elsewhere what each felt row's top
+        allows, given how much higher a row may stand than the one in front of it and than the one
+        behind it (_rises), the narrowest of those. (A silent press on a tilted keyboard's front row,
+        not pressed yet, stops at a key bottom 3.9 mm under the home row's at 10 degrees: a key, not
+        "no key there".)"""
         rows = self._felt_rows(key, arm)
         if 0 in rows:
-            return rows[0], True
-        return min((z + self._rise()[0] * abs(r) for r, z in rows.items()), default=None), False
+            return rows[0], rows[0]
+        if not rows:
+            return None
+        back, front, _ = self._rises()
+        # (r > 0: the felt row is behind the key's.)
+        return (max(z - (back if r > 0 else front) * abs(r) for r, z in rows.items()),
+                min(z + (front if r > 0 else back) * abs(r) for r, z in rows.items()))
 
-    def _rise(self) -> tuple[float, bool]:
-        """How much higher a row may stand than the next: ROW_RISE_M, or the steepest rise a row between
-        two rows either arm has felt (a keyboard's tilt is the keyboard's: the first Backspace, on the
-        number row, tells the left arm too); and whether any arm has felt two rows (before, only
-        calibration's home row: nothing has measured a rise)."""
-        rise, measured = ROW_RISE_M, False
+    def _rises(self) -> tuple[float, float, bool]:
+        """How much higher a row may stand than the one in front of it, and than the one behind it: at
+        least ROW_RISE_M (keycaps sculpted row by row), or as much as any two rows an arm has felt rise
+        that way (a keyboard's tilt is the keyboard's: the first Backspace, on the number row, tells the
+        left arm too). Until some arm has felt two rows (only calibration's home row), a row may stand
+        as much higher than the one in front of it as on the steepest keyboard (STEEPEST_TILT_DEG: 5.1 mm
+        a row; 15 degrees put the number row 10.2 mm over the home row, and a finger 9 mm over it came to
+        rest inside the first Backspace). And whether a rise is measured."""
+        back = front = ROW_RISE_M
+        measured = False
         for arm in ARMS:
             rows = self._felt_rows(self.backspace.key, arm)     # (rows from any one key: the rises are the same)
             measured = measured or len(rows) > 1
-            rise = max([rise] + [abs(rows[a] - rows[b]) / abs(a - b) for a in rows for b in rows if a != b])
-        return rise, measured
+            for a in rows:
+                for b in rows:
+                    if a > b:                                   # (row a behind row b)
+                        back = max(back, (rows[a] - rows[b]) / (a - b))
+                        front = max(front, (rows[b] - rows[a]) / (a - b))
+        if not measured:
+            back = max(back, np.tan(np.radians(STEEPEST_TILT_DEG)) * self.keyboard.pitch[1] / 1000)
+        return back, front, measured
 
     def _felt_rows(self, key: Key, arm: str) -> dict[int, float]:
         """Rows from `key`'s (signed, in key pitches) -> the highest top `arm`'s presses felt there."""
