@@ -37,6 +37,7 @@ def no_robot(monkeypatch):
     (["calibrate", "--keyboard", "laptop-a", "--tilt", "6"], "too thin for the simulator to tilt it 6 deg"),
     (["type", "hi", "--robot", "thormang3", "--tilt", "5"], "--tilt is the simulator's"),
     (["type", "hi", "--record", "out.avi"], ".mp4"),
+    (["type", "hi", "--view", "side"], "--view must be one of overview, head"),     # (without --record too)
     (["type", ""], "nothing to type"),
     (["type", "hi", "--robot", "thormang3"], "needs --key-device"),
     (["type", "hi", "--robot", "marvin"], "--robot must be sim or thormang3"),

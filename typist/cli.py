@@ -306,11 +306,11 @@ class _StdoutForJsonOnly:
 
 
 def _recorder(record: Path | None, view: str):
+    from .recording import VIEWS, VideoRecorder
+    if view not in VIEWS:       # (bad input even with nothing to record)
+        raise InputError(f"--view must be one of {', '.join(VIEWS)}, not {view!r}")
     if record is None:
         return None
-    from .recording import VIEWS, VideoRecorder
-    if view not in VIEWS:
-        raise InputError(f"--view must be one of {', '.join(VIEWS)}")
     try:
         return VideoRecorder(record, render=None)
     except ValueError as e:
