@@ -90,9 +90,10 @@ def test_a_dead_shift_is_typed_around_with_caps_lock(capsys):
 
 def test_a_stop_on_a_dead_key_takes_back_the_wrong_try_before_it(capsys, tmp_path):
     # A 60% board without Caps Lock, its left Shift dead: once the dead Shift is found no way is left
-    # to type 'H', and the small 'h' its press gave is erased before the run stops (it stayed).
+    # to type 'P' (the left arm cannot press it across the middle while the right holds its Shift: too
+    # far), and the small 'p' its press gave is erased before the run stops (it stayed).
     layout = no_caps_lock_60(tmp_path)
-    code = cli.main(["type", "Hi", "--keyboard-file", str(layout), "--seed", "0", "--json", "--fault", "dead:shift"])
+    code = cli.main(["type", "Po", "--keyboard-file", str(layout), "--seed", "0", "--json", "--fault", "dead:shift"])
     run = json.loads(capsys.readouterr().out)
     assert code == 1 and "needs a Shift key" in run["stopped"], run
     assert run["typed"] == "", run

@@ -638,6 +638,28 @@ def test_a_capital_with_its_only_shift_on_its_own_side_is_typed_with_caps_lock(t
         plan_strokes(kb, "A", avoid=frozenset({caps.index}))
 
 
+def test_with_no_shift_on_the_other_side_nor_caps_lock_the_other_arm_presses_the_key_across_the_middle(sim, tmp_path):
+    """A 60% board with neither a right Shift nor Caps Lock: a left-side capital near the middle ('G',
+    'F') is pressed by the right arm, across the split, while the left arm holds the left Shift (it
+    was refused: "needs a Shift key on the other arm's side"). Not a key far past the middle ('A':
+    out of the other arm's way) nor one so near the Shift that the hands would touch ('Z')."""
+    from layouts import ansi_60_rows, write_layout
+
+    from typist.keyboard import load_keyboard
+    rows = ansi_60_rows()
+    rows[3][-1], rows[2][1] = "Fn", "Ctrl"
+    kb = load_keyboard(write_layout(tmp_path, [{"name": "one-shift-no-caps"}, *rows]))
+    g = plan_strokes(kb, "G")[0]
+    assert g.arm == "right" and g.shift is not None and g.shift.center[0] < g.key.center[0]
+    for far in ("A", "Z"):
+        with pytest.raises(TypingError, match="needs a Shift key on the other arm's side"):
+            plan_strokes(kb, far)
+    driver, cal, editor = calibrated(sim, kb, seed=3)
+    report = type_text(driver, kb, cal.frame, "Go Fred", editor)
+    assert report.typed == "Go Fred" and report.exact and report.wrong_keystrokes == 0, report
+    assert driver.safety.summary()["violations"] == 0
+
+
 def test_caps_lock_is_kept_as_each_letter_wants_it(sim, tmp_path):
     # On a 60% board with no right Shift, Caps Lock already on (a press the typing did not mean: every
     # letter would come out a capital, and retyping one would not help): it is pressed off before 'H'

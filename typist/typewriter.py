@@ -37,6 +37,9 @@ from .perception.keyboard_detector import DetectionError
 from .robot_model import ARMS
 
 CLEARANCE_M = 0.010        # the arms' collision shapes stay this far apart in every planned pose (arm_clearance)
+ACROSS_MIN_MM = 50.0       # a key pressed across the split while the other arm holds a Shift this near it
+                           # would bring the hands within the driver's 40 mm (a Planck's 'X' next but one)
+ACROSS_REACH_PITCHES = 3.5 # ... and one no further than this from the split (an arm's reach across the middle)
 MIN_HAND_GAP_MM = 90.0     # an idle arm waits this far along the rows from the pressing one, or nearer where clear
 FAR_MM = 150.0             # fingertips this far apart along the rows are clear of each other without a check
 PARK_STEP_MM = 5.0         # an idle arm's waiting point is looked for outwards in steps of this
@@ -165,7 +168,7 @@ def plan_strokes(keyboard: Keyboard, text: str, avoid: frozenset[int] = frozense
     caps_lock = any(k.index not in avoid for k in keyboard.named("caps lock"))
     cache: dict[str, Stroke] = {}
     for ch in dict.fromkeys(text):
-        ways = []
+        ways, across = [], []
         for key, needs_shift in keyboard.keys_for_char(ch):
             if key.index in avoid:
                 continue
@@ -174,12 +177,21 @@ def plan_strokes(keyboard: Keyboard, text: str, avoid: frozenset[int] = frozense
             if needs_shift:
                 side = [s for s in shifts if arm_for(keyboard, s) == other(arm)]
                 if not side:
-                    # One finger an arm: a letter whose only Shift is on its own side is typed with Caps Lock.
+                    # One finger an arm: a letter whose only Shift is on its own side is typed with Caps
+                    # Lock; failing that (a symbol, a layout without Caps Lock), the other arm presses
+                    # the key across the split while this arm holds that Shift, where the two hands
+                    # keep apart and the key is not far past the middle.
                     if key.is_letter and caps_lock:
                         ways.append(Stroke(ch, key, arm, None, caps=True))
+                    own = [s for s in shifts if arm_for(keyboard, s) == arm]
+                    shift = (own[0] if arm == "left" else own[-1]) if own else None
+                    if shift is not None and np.linalg.norm(np.subtract(key.center, shift.center)) >= ACROSS_MIN_MM and \
+                            abs(key.center[0] - split_x(keyboard)) <= ACROSS_REACH_PITCHES * keyboard.pitch[0]:
+                        across.append(Stroke(ch, key, other(arm), shift))
                     continue
                 shift = side[0] if other(arm) == "left" else side[-1]
             ways.append(Stroke(ch, key, arm, shift))
+        ways = ways or across
         if not ways:
             dead = [k.name for k, _ in keyboard.keys_for_char(ch) if k.index in avoid]
             why = f" (the '{dead[0]}' key does not register)" if dead else ""
