@@ -45,7 +45,8 @@ def main() -> None:
     ap.add_argument("--seeds", nargs="*", type=int, default=[0, 1, 2, 3, 4])
     ap.add_argument("--kle-seeds", nargs="*", type=int, default=[0])
     ap.add_argument("--randomize", action="store_true", help="randomised looks and unknowns (typist type --randomize)")
-    ap.add_argument("--extra", nargs="*", default=[], help="more typist type options, e.g. --extra=--no-closed-loop")
+    ap.add_argument("--extra", action="append", default=[],
+                    help="one more typist type option (repeatable), e.g. --extra=--no-closed-loop --extra=--tilt=8")
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--out", type=Path)
     args = ap.parse_args()
