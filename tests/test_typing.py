@@ -535,6 +535,32 @@ def test_on_a_keyboard_steeply_up_on_its_feet_the_finger_keeps_over_the_back_row
     assert report.typed == "5 8 b" and report.exact, report
 
 
+def test_the_idle_arm_makes_way_for_the_other_arms_next_keys_at_once(sim, monkeypatch):
+    """laptop-a seed 3 randomised, "over the lazy": the right arm presses the space, then the left
+    types 't', 'h', 'e'. The right hand, waiting for its next space, was in the way of 't' and then of
+    'h': it moved out twice, the left arm waiting for it each time (129 ms at 'h'). It now waits clear
+    of the other arm's next keys (up to two) at once: one move out of the way, none at 'h'."""
+    import typist.typewriter as tw_module
+    _, _, writer = ready_to_type(sim, "laptop-a", 3)
+    log, send, stroke = [], tw_module.Typewriter._send_pending, tw_module.Typewriter._stroke
+
+    def sending(self):
+        before = [a for a, _ in self._pending]
+        send(self)
+        log.extend(("sets off", a) for a in before if a not in {b for b, _ in self._pending})
+
+    def stroking(self, s, strokes, n):
+        log.append(("stroke", s.key.name))
+        return stroke(self, s, strokes, n)
+    monkeypatch.setattr(tw_module.Typewriter, "_send_pending", sending)
+    monkeypatch.setattr(tw_module.Typewriter, "_stroke", stroking)
+    report = writer.type_text("over the lazy")
+    assert report.exact and report.corrections == 0, report
+    t = log.index(("stroke", "t"))
+    during_t_and_h = log[t:log.index(("stroke", "e"), t)]
+    assert during_t_and_h.count(("sets off", "right")) == 1, during_t_and_h
+
+
 def test_a_waiting_finger_stays_over_its_keys_top_however_late_its_last_keystroke_was_read(sim, monkeypatch):
     """laptop-b (0.65 mm actuation), seed 9802 randomised: a keystroke is read at the control tick after
     its switch actuated, the finger up to 1 mm further on, so a press says its key's top is lower than

@@ -741,13 +741,28 @@ class Typewriter:
                 return self.hover(s.shift)
         return None
 
+    def _presses_before(self, arm: str, strokes: list[Stroke], after: int, most: int = 2) -> list[np.ndarray]:
+        """Where `arm` presses next (at most `most` keys), until the other arm's next stroke or a Shift."""
+        out = []
+        for s in strokes[after:]:
+            if s.arm != arm or s.shift is not None or len(out) >= most:
+                break
+            out.append(self.hover(s.key, arm))
+        return out
+
+    def _outermost(self, arm: str, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Of two waiting points for `arm`, the one further out along the rows (its own side)."""
+        sign = -1.0 if arm == "left" else 1.0
+        return a if sign * self.frame.to_keyboard(a)[0][0] >= sign * self.frame.to_keyboard(b)[0][0] else b
+
     def _stroke(self, stroke: Stroke, strokes: list[Stroke], position: int) -> None:
         """Move for, then press, one stroke; the idle arm gets ready for what follows."""
         arm, idle = stroke.arm, other(stroke.arm)
         target = self._over(stroke.key, arm)
         self._settle_all()
         self._release_unwanted(stroke.shift, arm, wait=False)
-        after = strokes[position + 1] if position + 1 < len(strokes) and strokes[position] is stroke else None
+        planned = position < len(strokes) and strokes[position] is stroke     # (not a correction's Backspace)
+        after = strokes[position + 1] if planned and position + 1 < len(strokes) else None
         self._upcoming = None
         # (Not over the key this stroke presses, a space bar both arms use: that key's events are this press's.)
         if after is not None and after.arm == idle and after.shift is None and stroke.shift is None and \
@@ -759,10 +774,13 @@ class Typewriter:
             idle_goal = self.hover(stroke.shift)
         elif self.holding[idle] is None:
             nxt = self._next_for(idle, strokes, position + 1)
-            if nxt is not None:
-                idle_goal = self._clear_of(idle, nxt, target)
-            elif idle in self.tips:
-                idle_goal = self._clear_of(idle, self.tips[idle], target)
+            wait_at = nxt if nxt is not None else self.tips.get(idle)
+            if wait_at is not None:
+                idle_goal = self._clear_of(idle, wait_at, target)
+                # (Clear of the keys this arm presses next, before the idle one's turn, too: it makes way
+                # for them all at once, not again at each: "the" after a space, on a laptop's keyboard.)
+                for later in self._presses_before(arm, strokes, position + 1) if planned else ():
+                    idle_goal = self._outermost(idle, idle_goal, self._clear_of(idle, wait_at, later))
         try:
             self._move_overlapped(arm, target, idle, idle_goal, shift_first)
         except (IKError, _PathsCross):
