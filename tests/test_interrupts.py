@@ -10,7 +10,9 @@ import time
 
 import pytest
 
-TEXT = "the quick brown fox jumps over the lazy dog " * 3
+# Long enough that a signal 3-4 s into typing comes mid-text on an idle machine too: three pangrams were
+# typed whole in 4.0 s of wall time once typing got faster (76 WPM), and the signal came after the end.
+TEXT = "the quick brown fox jumps over the lazy dog " * 8
 
 
 def start(*args):
