@@ -205,12 +205,17 @@ def summary(rows: list[dict]) -> str:
             "of the limits")
 
 
-def _tilts(check_tilt, keyboard, tilt: float) -> bool:
-    try:
-        check_tilt(keyboard, tilt)
-    except ValueError:
-        return False
-    return True
+def too_thin(keyboards: list[str], tilt: float) -> list[str]:
+    """The built-in keyboards the simulator cannot tilt `tilt` degrees."""
+    from typist.drivers.sim import check_tilt
+    from typist.keyboard import builtin_keyboard
+    thin = []
+    for name in keyboards:
+        try:
+            check_tilt(builtin_keyboard(name), tilt)
+        except ValueError:
+            thin.append(name)
+    return thin
 
 
 def main() -> None:
@@ -230,9 +235,7 @@ def main() -> None:
     if args.tilt and args.baseline:
         ap.error("--tilt and --baseline: an older revision's scenes have no tilt")
     if args.tilt:
-        from typist.drivers.sim import check_tilt
-        from typist.keyboard import builtin_keyboard
-        thin = [k for k in args.keyboards if not _tilts(check_tilt, builtin_keyboard(k), args.tilt)]
+        thin = too_thin(args.keyboards, args.tilt)
         if thin:
             ap.error(f"too thin for the simulator to tilt {args.tilt:g} deg: {' '.join(thin)} (leave them out of --keyboards)")
     start = time.perf_counter()

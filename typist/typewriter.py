@@ -167,6 +167,11 @@ def plan_strokes(keyboard: Keyboard, text: str, avoid: frozenset[int] = frozense
     shifts = sorted((k for k in keyboard.named("shift") if k.index not in avoid), key=lambda k: k.center[0])
     caps_lock = any(k.index not in avoid for k in keyboard.named("caps lock"))
     cache: dict[str, Stroke] = {}
+
+    def outer_shift(side: str) -> Key | None:      # the Shift furthest out on that arm's side
+        keys = [s for s in shifts if arm_for(keyboard, s) == side]
+        return (keys[0] if side == "left" else keys[-1]) if keys else None
+
     for ch in dict.fromkeys(text):
         ways, across = [], []
         for key, needs_shift in keyboard.keys_for_char(ch):
@@ -175,21 +180,19 @@ def plan_strokes(keyboard: Keyboard, text: str, avoid: frozenset[int] = frozense
             arm = arm_for(keyboard, key)
             shift = None
             if needs_shift:
-                side = [s for s in shifts if arm_for(keyboard, s) == other(arm)]
-                if not side:
+                shift = outer_shift(other(arm))
+                if shift is None:
                     # One finger an arm: a letter whose only Shift is on its own side is typed with Caps
                     # Lock; failing that (a symbol, a layout without Caps Lock), the other arm presses
                     # the key across the split while this arm holds that Shift, where the two hands
                     # keep apart and the key is not far past the middle.
                     if key.is_letter and caps_lock:
                         ways.append(Stroke(ch, key, arm, None, caps=True))
-                    own = [s for s in shifts if arm_for(keyboard, s) == arm]
-                    shift = (own[0] if arm == "left" else own[-1]) if own else None
+                    shift = outer_shift(arm)
                     if shift is not None and np.linalg.norm(np.subtract(key.center, shift.center)) >= ACROSS_MIN_MM and \
                             abs(key.center[0] - split_x(keyboard)) <= ACROSS_REACH_PITCHES * keyboard.pitch[0]:
                         across.append(Stroke(ch, key, other(arm), shift))
                     continue
-                shift = side[0] if other(arm) == "left" else side[-1]
             ways.append(Stroke(ch, key, arm, shift))
         ways = ways or across
         if not ways:
@@ -488,8 +491,9 @@ class Typewriter:
 
     def _top_and_felt(self, key: Key, arm: str) -> tuple[float | None, bool]:
         """_top_of, and whether `arm` has pressed in `key`'s row (the top is its, not an estimate's)."""
-        span = self._top_span(key, arm)
-        return (None, False) if span is None else (span[1], 0 in self._felt_rows(key, arm))
+        rows = self._felt_rows(key, arm)
+        span = self._span(rows)
+        return (None, False) if span is None else (span[1], 0 in rows)
 
     def _top_span(self, key: Key, arm: str) -> tuple[float, float] | None:
         """The lowest and the highest `key`'s top may stand, as far as `arm`'s presses tell (None where
@@ -498,7 +502,10 @@ class Typewriter:
         behind it (_rises), the narrowest of those. (A silent press on a tilted keyboard's front row,
         not pressed yet, stops at a key bottom 3.9 mm under the home row's at 10 degrees: a key, not
         "no key there".)"""
-        rows = self._felt_rows(key, arm)
+        return self._span(self._felt_rows(key, arm))
+
+    def _span(self, rows: dict[int, float]) -> tuple[float, float] | None:
+        """_top_span from a key's felt rows (_felt_rows)."""
         if 0 in rows:
             return rows[0], rows[0]
         if not rows:
