@@ -72,6 +72,9 @@ def no_robot(monkeypatch):
     (["type", "hi", "--fault", "lose@7"], "past the end"),
     (["bench", "--fault", "dead:nokey"], "has no key 'nokey'"),
     (["type", "hi", "--continue", "a much longer text than hi"], "--continue must be"),
+    (["type", "a\\qb", "--escapes"], "TEXT has \\q at character 2"),     # (was typed as it stood)
+    (["type", "ab\\", "--escapes"], "TEXT has a lone \\ at its end"),
+    (["type", "ab", "--escapes", "--continue", "a\\N"], "--continue has \\N at character 2"),
 ])
 def test_bad_input_is_one_line_and_exit_2(capsys, tmp_path, no_robot, args, message):
     bad = tmp_path / "bad.json"
@@ -255,6 +258,10 @@ def test_record_writes_a_video(capsys, tmp_path):
     code, out, err = run(capsys, "type", "ok", "--keyboard", "E", "--record", str(video), "--json")
     assert code == 0, err
     assert video.stat().st_size > 10_000
+
+
+def test_escapes_read_newline_tab_and_backslash_once():
+    assert cli._unescape(r"a\\nb\tc\n") == "a\\nb\tc\n"      # \\n is a backslash, then n
 
 
 def test_text_from_standard_input(capsys, monkeypatch):

@@ -248,6 +248,20 @@ def _check_detector(detector: str) -> None:
             raise InputError(str(e)) from None
 
 
+_ESCAPES = {"n": "\n", "t": "\t", "\\": "\\"}
+
+
+def _unescape(text: str, what: str = "TEXT") -> str:
+    """TEXT with --escapes read; an escape it does not know is refused (a typo such as \\N or a lone \\ at the
+    end would otherwise be typed as it stands)."""
+    def one(m: re.Match) -> str:
+        if m.group(1) not in _ESCAPES:
+            shown = f"\\{m.group(1)} at character {m.start() + 1}" if m.group(1) else "a lone \\ at its end"
+            raise InputError(f"--escapes knows \\n, \\t and \\\\ only; {what} has {shown} (write \\\\ for a backslash)")
+        return _ESCAPES[m.group(1)]
+    return re.sub(r"\\(.?)", one, text, flags=re.S)
+
+
 def _check_yaw(yaw: float) -> None:
     if not 0 <= yaw <= 15:
         raise InputError(f"--yaw-range must be between 0 and 15 degrees, not {yaw:g}")
@@ -493,7 +507,7 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
              record: RecordOpt = None, view: ViewOpt = "overview", robot: RobotOpt = "sim",
              ros_master: RosMasterOpt = None, key_device: KeyDevOpt = None,
              key_topic: KeyTopicOpt = None, speed_scale: SpeedOpt = 1.0, dry_run_mm: DryRunOpt = None,
-             escapes: Annotated[bool, typer.Option("--escapes", help="Read \\n, \\t and \\\\ in TEXT as newline, tab, backslash.")] = False,
+             escapes: Annotated[bool, typer.Option("--escapes", help="Read \\n, \\t and \\\\ in TEXT (and --continue) as newline, tab, backslash; any other escape is refused.")] = False,
              detector: DetectorOpt = None, randomize: RandomizeOpt = False,
              camera_calibration: CameraCalOpt = True, closed_loop: ClosedLoopOpt = True,
              retries: RetriesOpt = 2, fault: FaultOpt = None, tilt: TiltOpt = 0.0,
@@ -507,7 +521,8 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
     if text == "-":     # a file's line ends as Windows or old Macs write them are newlines (Enter)
         text = sys.stdin.read().replace("\r\n", "\n").replace("\r", "\n")
     if escapes:
-        text = text.replace("\\\\", "\0").replace("\\n", "\n").replace("\\t", "\t").replace("\0", "\\")
+        text = _unescape(text)
+        continue_from = _unescape(continue_from, "--continue") if continue_from else continue_from
     if not text:
         raise InputError("nothing to type: TEXT is empty")
     if len(text) > MAX_TEXT_CHARS:
