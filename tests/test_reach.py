@@ -73,3 +73,19 @@ def test_sampled_poses_stay_inside_the_corner_range():
         assert abs(math.degrees(pose.yaw)) <= CFG.yaw_range_deg
         m = keyboard_to_base(pose, mid)[0]
         assert abs(m[0] - CFG.home_row_x) <= CFG.jitter_x and abs(m[1]) <= CFG.jitter_y
+
+
+def test_an_unreachable_goal_names_the_arm_that_fails(monkeypatch):
+    """IKError names the arm whose goal failed, by position or else by the finger's axis (it named the
+    arm with the larger position error, which on an axis-only failure was the other arm, "off by 0.0 mm")."""
+    from typist.kinematics import IKError, IKSolution
+    ik = DualArmIK(MODEL)
+    q0, goal = ik.home().q, {"left": np.array([0.4, 0.2, 0.0])}
+    monkeypatch.setattr(ik, "solve", lambda *a, **k: IKSolution({}, {"left": 1e-5, "right": 1e-4},
+                                                                  {"left": 0.3, "right": 0.0}))
+    with pytest.raises(IKError, match=r"the left arm reaches .* only with the finger about 17 deg off"):
+        ik.solve_or_raise(goal, q0)
+    monkeypatch.setattr(ik, "solve", lambda *a, **k: IKSolution({}, {"left": 1e-5, "right": 0.01},
+                                                                  {"left": 0.0, "right": 0.0}))
+    with pytest.raises(IKError, match=r"the right arm cannot reach .* \(off by 10.0 mm\)"):
+        ik.solve_or_raise(goal, q0)

@@ -476,12 +476,12 @@ def test_a_finger_waits_low_over_a_row_its_arm_has_not_pressed_by_the_rows_it_ha
     assert left[:2] == ["lower", "press"], acts
 
 
-def ready_to_type(sim, name: str, seed: int, **scene):
-    """Keyboard `name`'s randomised scene `seed` (with `scene`'s options: tilt_deg), calibrated with the
-    defaults; returns the keyboard, the ground truth and a Typewriter as `typist type` makes it (the
-    computer showing calibration's keys, calibration's key tops)."""
+def ready_to_type(sim, name, seed: int, **scene):
+    """Keyboard `name`'s (a built-in's name, or a Keyboard) randomised scene `seed` (with `scene`'s
+    options: tilt_deg), calibrated with the defaults; returns the keyboard, the ground truth and a
+    Typewriter as `typist type` makes it (the computer showing calibration's keys, calibration's key tops)."""
     from typist.typewriter import Typewriter
-    kb = builtin_keyboard(name)
+    kb = builtin_keyboard(name) if isinstance(name, str) else name
     driver, truth = sim(kb, seed=seed, randomize=True, **scene)
     cal = calibrate(driver, kb, get_policy("scripted"), save_camera=False)
     editor = Editor(kb)
@@ -533,6 +533,25 @@ def test_on_a_keyboard_steeply_up_on_its_feet_the_finger_keeps_over_the_back_row
     _, _, writer = ready_to_type(sim, "A", 0, tilt_deg=tilt)
     report = writer.type_text("5 8 b")
     assert report.typed == "5 8 b" and report.exact, report
+
+
+def test_a_key_far_behind_the_home_row_is_pressed_from_lower_once_the_stroke_runs_out(sim, tmp_path):
+    """A layout with Backspace on a row of its own 4.6 rows behind the home row. Until a rise is felt,
+    a row that far behind may stand 23 mm over the home row (the steepest keyboard's), and the finger,
+    waiting over that, ran its 25 mm stroke out 2 mm over this flat keyboard's key. That was judged "no
+    key there" ten times, and typing gave up erasing calibration's "al". A press that runs its stroke
+    out where the key may still lie deeper tells how high the key cannot stand: the next starts lower."""
+    from layouts import ansi_60_rows, write_layout
+    rows = ansi_60_rows()
+    rows[0] = rows[0][:-2]
+    kb = load_keyboard(write_layout(tmp_path, [{"name": "backspace-far-behind"},
+                                               [{"x": 13, "w": 2}, "Backspace"], [{"y": 1.6}, *rows[0]],
+                                               *rows[1:]]))
+    _, truth, writer = ready_to_type(sim, kb, 1)
+    report = writer.type_text("ab")
+    assert report.typed == "ab" and report.exact, report
+    noticed = [r["what"] for r in writer.driver.incidents]
+    assert any("ran its stroke out" in w for w in noticed) and not any("no key there" in w for w in noticed), noticed
 
 
 def test_the_idle_arm_makes_way_for_the_other_arms_next_keys_at_once(sim, monkeypatch):
@@ -621,6 +640,7 @@ def test_a_waiting_finger_trusts_the_highest_top_its_arm_found_in_the_row():
     tw = Typewriter.__new__(Typewriter)        # the height rules alone, no robot
     tw.keyboard, tw.backspace = kb, SimpleNamespace(key=kb.find("backspace"))
     tw._tops = {"right": {idx["m"]: -0.14513, idx["n"]: -0.14401, idx[","]: -0.14402}, "left": {idx["a"]: -0.1430}}
+    tw._under = {"left": {}, "right": {}}
     top_of, span = Typewriter._top_of, Typewriter._top_span
     assert top_of(tw, kb.find("m"), "right") == pytest.approx(-0.14401)     # not its own -0.14513
     assert top_of(tw, kb.find("b"), "right") == pytest.approx(-0.14401)     # the row's, never the left arm's

@@ -149,10 +149,17 @@ class DualArmIK:
     def solve_or_raise(self, targets, q_start, lock_torso=False) -> IKSolution:
         sol = self.solve(targets, q_start, lock_torso)
         if not self._converged(sol):
-            worst = max(sol.position_error, key=sol.position_error.get)
-            goal = self.position[worst].target_world
-            raise IKError(f"the {worst} arm cannot reach {np.round(np.asarray(goal), 3).tolist()} m "
-                          f"with the finger down (off by {sol.position_error[worst] * 1000:.1f} mm)")
+            # The arm that fails: by position if one does, else by the finger's axis (naming the arm
+            # with the larger position error alone named the other arm, "off by 0.0 mm").
+            failing = [a for a in ARMS if sol.position_error[a] >= POSITION_TOL] or \
+                [a for a in ARMS if sol.axis_error[a] >= AXIS_TOL]
+            worst = max(failing, key=lambda a: (sol.position_error[a], sol.axis_error[a]))
+            goal = np.round(np.asarray(self.position[worst].target_world), 3).tolist()
+            if sol.position_error[worst] >= POSITION_TOL:
+                raise IKError(f"the {worst} arm cannot reach {goal} m with the finger down "
+                              f"(off by {sol.position_error[worst] * 1000:.1f} mm)")
+            raise IKError(f"the {worst} arm reaches {goal} m only with the finger about "
+                          f"{np.degrees(sol.axis_error[worst]):.0f} deg off pointing down")
         return sol
 
     def home(self) -> IKSolution:

@@ -253,6 +253,9 @@ class Typewriter:
         # (each reading is low by as far as the finger went on before its keystroke was read: _seen_late).
         # Per arm: each arm's encoders carry their own zero offsets, so one arm's heights are not the other's.
         self._tops: dict[str, dict[int, float]] = {a: dict((tops or {}).get(a, {})) for a in ARMS}
+        # arm -> key index -> the most its top may stand: a press of it from that arm ran its whole stroke
+        # out and registered nothing, where the key might still lie deeper (_heard)
+        self._under: dict[str, dict[int, float]] = {a: {} for a in ARMS}
         self._joints = {a: set(driver.model.arms[a].joints) for a in ARMS}
         q = driver.joint_positions()       # each key's pose is solved from here (_plan)
         self._home_pose = {n: q[n] for n in driver.model.arm_joints}
@@ -447,8 +450,20 @@ class Typewriter:
         (a lost keystroke, or a dead switch when it happens again), or one key registered twice."""
         if result.event is None and not any(e.down for e in result.other_events):
             span = self._top_span(key, result.arm) or (self.frame.top_z,) * 2
-            low, high = np.subtract(span, self.keyboard.travel_mm / 1000)
             stop = None if result.stall_tip is None else float(result.stall_tip[2])
+            if stop is None:
+                # The whole stroke and no keystroke: the key's top stands lower than actuation above where
+                # the finger got to. Where the rows felt so far let it stand lower still (a row far behind
+                # the home row, before any rise is felt, may stand anywhere in more than a stroke), that
+                # is no missing key: the next press starts lower.
+                deepest = float(self.driver.tip_positions()[result.arm][2]) - self.driver.model.press_stroke + 5e-4
+                under = deepest + self.act
+                if under > span[0] + 1e-4:
+                    self._under[result.arm][key.index] = under
+                    self.note(f"a press for '{key.name}' ran its stroke out over where its row may stand; "
+                              "pressing from lower")
+                    return
+            low, high = np.subtract(span, self.keyboard.travel_mm / 1000)
             if stop is None or not low - KEY_BOTTOM_TOL_M <= stop <= high + KEY_BOTTOM_TOL_M:
                 off = 0.0 if stop is None else (low - stop if stop < low else high - stop)
                 self.note(f"a press for '{key.name}' found no key there (it stopped "
@@ -492,7 +507,7 @@ class Typewriter:
     def _top_and_felt(self, key: Key, arm: str) -> tuple[float | None, bool]:
         """_top_of, and whether `arm` has pressed in `key`'s row (the top is its, not an estimate's)."""
         rows = self._felt_rows(key, arm)
-        span = self._span(rows)
+        span = self._span(rows, self._under[arm].get(key.index))
         return (None, False) if span is None else (span[1], 0 in rows)
 
     def _top_span(self, key: Key, arm: str) -> tuple[float, float] | None:
@@ -501,19 +516,22 @@ class Typewriter:
         allows, given how much higher a row may stand than the one in front of it and than the one
         behind it (_rises), the narrowest of those. (A silent press on a tilted keyboard's front row,
         not pressed yet, stops at a key bottom 3.9 mm under the home row's at 10 degrees: a key, not
-        "no key there".)"""
-        return self._span(self._felt_rows(key, arm))
+        "no key there".) Lower than the most a press that ran its stroke out over it left it (_under)."""
+        return self._span(self._felt_rows(key, arm), self._under[arm].get(key.index))
 
-    def _span(self, rows: dict[int, float]) -> tuple[float, float] | None:
-        """_top_span from a key's felt rows (_felt_rows)."""
+    def _span(self, rows: dict[int, float], under: float | None = None) -> tuple[float, float] | None:
+        """_top_span from a key's felt rows (_felt_rows) and the most its top may stand (`under`)."""
         if 0 in rows:
             return rows[0], rows[0]
         if not rows:
             return None
         back, front, _ = self._rises()
         # (r > 0: the felt row is behind the key's.)
-        return (max(z - (back if r > 0 else front) * abs(r) for r, z in rows.items()),
-                min(z + (front if r > 0 else back) * abs(r) for r, z in rows.items()))
+        low = max(z - (back if r > 0 else front) * abs(r) for r, z in rows.items())
+        high = min(z + (front if r > 0 else back) * abs(r) for r, z in rows.items())
+        if under is not None:
+            high = min(high, under)
+        return min(low, high), high
 
     def _rises(self) -> tuple[float, float, bool]:
         """How much higher a row may stand than the one in front of it, and than the one behind it: at
@@ -634,6 +652,8 @@ class Typewriter:
         if pose is not None:
             self.frame.reset_to(pose)
             self.nudge.clear()
+            for under in self._under.values():     # (a press that ran out where the key was not)
+                under.clear()
             self.note(f"looked for the keyboard again: {np.linalg.norm(pose[:2] - before[:2]) * 1000:.1f} mm and "
                       f"{np.degrees(abs(pose[2] - before[2])):.1f} deg from the key frame before")
 
