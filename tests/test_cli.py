@@ -163,6 +163,8 @@ def test_bench_json_contract(capsys):
     assert row["camera_calibration"] is True and row["closed_loop"] is True
     assert row["camera_error_mm"] < 2.0 and row["success_after_retries"] >= row["success_rate"]
     assert "row 1/1" not in err         # --json to a pipe or file: stderr stays clean
+    from typist.scaleout import usable_cores
+    assert payload["jobs"] == min(usable_cores(), 2)    # by default a process per core, no more than the trials
 
 
 def test_bench_compares_policies_with_the_paper_and_draws_fig_8(capsys, tmp_path):

@@ -638,13 +638,16 @@ def _bench_row_line(row: dict, done: int, total: int, elapsed_s: float) -> str:
             f"{row['successes']}/{row['trials']} first press, {error}; {elapsed_s:.0f} s so far")
 
 
+DEFAULT_JOBS_MAX = 8       # bench's default worker processes at most (each holds its own simulator and networks)
+
+
 @app.command("bench")
 def bench_cmd(keyboard: Annotated[Optional[list[str]], typer.Option("--keyboard", help="Built-in keyboard (repeatable; default all seven).")] = None,
               keyboard_file: Annotated[Optional[list[Path]], typer.Option("--keyboard-file", help="KLE file (repeatable).")] = None,
               policy: Annotated[Optional[list[str]], typer.Option("--policy", help="Policy (repeatable; default the paper's three agents and scripted).")] = None,
               trials: Annotated[int, typer.Option("--trials", help="Calibration trials per keyboard and policy.")] = 60,
               seed: SeedOpt = 0, yaw_range: YawOpt = 5.0, as_json: JsonOpt = False,
-              jobs: Annotated[int, typer.Option("--jobs", help="Processes running trials in parallel.")] = 1,
+              jobs: Annotated[Optional[int], typer.Option("--jobs", help=f"Processes running trials in parallel (default one per core, at most {DEFAULT_JOBS_MAX} and no more than --trials; 1: in this process).")] = None,
               detector: Annotated[Optional[list[str]], typer.Option("--detector", help="Keyboard detector (repeatable; default each policy's own: hybrid for the agents, opencv for scripted).")] = None,
               randomize: RandomizeOpt = False,
               camera_calibration: Annotated[Optional[list[str]], typer.Option("--camera-calibration", help="on (default) or off: self-calibrate the camera in every trial, or trust its drawing (repeatable: a row for each).")] = None,
@@ -657,8 +660,11 @@ def bench_cmd(keyboard: Annotated[Optional[list[str]], typer.Option("--keyboard"
     from .policies import LEARNED, SCRIPTED, get_policy
     if trials <= 0:
         raise InputError(f"--trials must be a positive number, not {trials}")
-    if jobs <= 0:
+    from .scaleout import ScaleOutError, trial_pool, usable_cores
+    if jobs is not None and jobs <= 0:
         raise InputError(f"--jobs must be a positive number, not {jobs}")
+    if jobs is None:    # a bench is hundreds of independent trials: a laptop's cores, not one of them
+        jobs = 1 if ray else min(usable_cores(), DEFAULT_JOBS_MAX, trials)
     _check_yaw(yaw_range)
     kbs = [(name, builtin_keyboard(name)) for name in (keyboard or ([] if keyboard_file else list(BUILTIN_NAMES)))]
     kbs += [(str(p), load_keyboard(p)) for p in (keyboard_file or [])]
@@ -679,7 +685,6 @@ def bench_cmd(keyboard: Annotated[Optional[list[str]], typer.Option("--keyboard"
     start = time.perf_counter()
     import itertools
 
-    from .scaleout import ScaleOutError, trial_pool
     try:
         pool_cm = trial_pool(jobs, ray)
     except ScaleOutError as e:

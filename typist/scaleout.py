@@ -56,11 +56,24 @@ class RayPool:
             self._ray.shutdown()
 
 
+def usable_cores() -> int:
+    """The cores this process may run on: its CPU affinity and its cgroup's CPU quota, where the system
+    says (a container's os.cpu_count() is the host's)."""
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+    try:
+        quota, period = open("/sys/fs/cgroup/cpu.max").read().split()[:2]
+        if quota != "max":
+            cores = min(cores, max(1, int(int(quota) / int(period))))
+    except (OSError, ValueError):
+        pass
+    return max(1, cores)
+
+
 def trial_pool(jobs: int, ray: bool = False):
     """A context manager giving the pool for `jobs` workers, or None (run in this process). On Ray,
     `jobs` 1 asks for no particular number: a local Ray gets every core."""
     if ray:
-        return RayPool(jobs if jobs > 1 else os.cpu_count() or 1)
+        return RayPool(jobs if jobs > 1 else usable_cores())
     if jobs > 1:
         # Spawned, not forked: a fork of a process whose torch thread pool is running can hang.
         return ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn"))
