@@ -23,6 +23,26 @@ def test_the_table_is_found_by_touch(sim, dz):
     assert abs(measure_table(driver) - truth.table_z) < 0.001
 
 
+def test_a_keyboard_case_under_one_arms_home_point_is_not_taken_for_the_table(sim, tmp_path):
+    """A layout 490 mm wide with its letters on the right (a numpad-on-the-left board), turned 13 deg:
+    its case reaches under the left arm's home point, where the table used to be touched. The finger
+    met the case 14 mm over the table, the keyboard seen from that height came out 10 mm off and its
+    keys beyond the presses' reach: calibration failed. Both arms touch, and the lower is the table."""
+    from layouts import write_layout
+
+    from typist.keyboard import load_keyboard
+    from typist.policies import get_policy
+    letters = [["Q", "W", "E", "R", "T", "Y", "U", "I", "O", "P", {"w": 2}, "Backspace"],
+               ["A", "S", "D", "F", "G", "H", "J", "K", "L"], ["X", "C", "V", "B", "N", "M"]]
+    kb = load_keyboard(write_layout(tmp_path, [{"name": "numpad-left"}, *[[{"x": 12.6}, *row] for row in letters],
+                                               [{"x": 14.6, "w": 6}, ""], [{"y": 1.6}, "Z"]]))
+    driver, truth = sim(kb, seed=4, yaw_range_deg=15.0)
+    assert abs(measure_table(driver) - truth.table_z) < 0.001
+    assert any("the table is the lower" in r["what"] for r in driver.incidents), driver.incidents
+    cal = calibrate(driver, kb, get_policy("scripted"), save_camera=False)
+    assert cal.success and frame_error(cal, truth, kb)["mm"] < 1.5
+
+
 @dataclass(frozen=True)
 class OneKeyRight:
     """Presses one key pitch to the right of its start points: a first press that hits 'S' and ';'."""

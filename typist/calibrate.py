@@ -36,6 +36,7 @@ from .robot_model import ARMS
 
 DETECTORS = ("opencv", "learned", "hybrid")
 TABLE_PROBE_HEIGHTS_M = (0.035, 0.015, -0.005)   # over the table as set up; each probe reaches a stroke lower
+TABLE_AGREE_M = 0.004       # the two arms' touches of a level table agree this well (each arm's encoders' own zero offsets: within 2 mm in 40 randomised scenes)
 MAX_RETRIES = 2             # keystroke-feedback presses per arm after its first reference press
 
 
@@ -100,21 +101,40 @@ def learned_detector():
     return Detector.load()
 
 
-def measure_table(driver: Driver, arm: str = "left") -> float:
-    """The table top's height by touch: the fingertip goes down beside the keyboard (where the arm rests
-    at home) from above the height the robot was set up for, a stroke at a time, until it meets the table."""
-    home = driver.ik.tip_positions(driver.ik.home().q)[arm]
+def measure_table(driver: Driver) -> float:
+    """The table top's height by touch: each fingertip goes down beside the keyboard (where its arm rests
+    at home) from above the height the robot was set up for, a stroke at a time, until it meets the table.
+    Both arms touch: a wide keyboard's case can reach under one arm's home point (a layout 490 mm wide,
+    its letters on the right, turned 13 deg: the left finger met the case 14 mm over the table, and the
+    keyboard seen from that height was 10 mm off and its keys out of the presses' reach). The left arm's
+    height stands unless the right one's is lower by more than TABLE_AGREE_M: nothing stands under the
+    table's top, and on a level table the two agree."""
+    homes = driver.ik.tip_positions(driver.ik.home().q)
+    found: dict[str, float] = {}
     try:
         for height in TABLE_PROBE_HEIGHTS_M:
-            move_tips_and_wait(driver, {arm: np.array([home[0], home[1], driver.model.table_z + height])})
-            tip = touch(driver, arm)
-            if tip is not None:
-                return float(tip[2])
+            todo = [arm for arm in ARMS if arm not in found]
+            if not todo:
+                break
+            # Both fingers go down together, then touch one after the other.
+            move_tips_and_wait(driver, {arm: np.array([*homes[arm][:2], driver.model.table_z + height]) for arm in todo})
+            for arm in todo:
+                tip = touch(driver, arm)
+                if tip is not None:
+                    found[arm] = float(tip[2])
     finally:
         go_home(driver)
-    lowest = driver.model.table_z + TABLE_PROBE_HEIGHTS_M[-1] - driver.model.press_stroke
-    raise DetectionError(f"the finger found no table beside the keyboard down to {lowest:.3f} m "
-                         "(its set-up height is far off)")
+    if not found:
+        lowest = driver.model.table_z + TABLE_PROBE_HEIGHTS_M[-1] - driver.model.press_stroke
+        raise DetectionError(f"the fingers found no table beside the keyboard down to {lowest:.3f} m "
+                             "(its set-up height is far off)")
+    left, lowest = found.get("left"), min(found.values())
+    if left is not None and left - lowest <= TABLE_AGREE_M:
+        return left
+    if left is not None:
+        driver.note(f"the left finger met something {(left - lowest) * 1000:.0f} mm over where the right one met "
+                    "the table (the keyboard's case?); the table is the lower")
+    return lowest
 
 
 def _aim_from(keyboard: Keyboard, detection: KeyboardDetection, target: Key, pressed: Key, tip: np.ndarray) -> np.ndarray:
