@@ -207,12 +207,12 @@ def summary(rows: list[dict]) -> str:
 
 def too_thin(keyboards: list[str], tilt: float) -> list[str]:
     """The built-in keyboards the simulator cannot tilt `tilt` degrees."""
-    from typist.drivers.sim import check_tilt
+    from typist.drivers.sim import check_buildable
     from typist.keyboard import builtin_keyboard
     thin = []
     for name in keyboards:
         try:
-            check_tilt(builtin_keyboard(name), tilt)
+            check_buildable(builtin_keyboard(name), tilt)
         except ValueError:
             thin.append(name)
     return thin

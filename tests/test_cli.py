@@ -34,7 +34,9 @@ def no_robot(monkeypatch):
     (["type", "hi", "--seed", "-1"], "Invalid value for '--seed'"),     # (was numpy's traceback)
     (["type", "hi", "--yaw-range", "40"], "--yaw-range must be between 0 and 15"),
     (["type", "hi", "--tilt", "20"], "--tilt must be between 0 and 15"),
-    (["calibrate", "--keyboard", "laptop-a", "--tilt", "6"], "too thin for the simulator to tilt it 6 deg"),
+    (["calibrate", "--keyboard", "laptop-a", "--tilt", "10"], "too thin for the simulator to tilt it 10 deg"),
+    (["type", "as", "--keyboard-file", "{too_low}"], "leave no room for 4 mm of travel (height_mm must be at least 8.5)"),
+    (["bench", "--keyboard-file", "{too_low}"], "too thin for its keys"),
     (["type", "hi", "--robot", "thormang3", "--tilt", "5"], "--tilt is the simulator's"),
     (["type", "hi", "--record", "out.avi"], ".mp4"),
     (["type", "hi", "--view", "side"], "--view must be one of overview, head"),     # (without --record too)
@@ -88,7 +90,8 @@ def test_bad_input_is_one_line_and_exit_2(capsys, tmp_path, no_robot, args, mess
              "negative": f'[[{{"w": -1}}, {home}]]', "two_a": f'[[{home}, "A"]]',
              "stacked": '[["A", {"x": -1}, "S", "D", "F", "G", "H", "J", "K", "L"]]',
              "wide": '[["A", "S", "D", "F", {"x": 60}, "G", "H", "J", "K", "L"]]',
-             "no_backspace": f'[["Y", "U", "I"], [{home}]]'}
+             "no_backspace": f'[["Y", "U", "I"], [{home}]]',
+             "too_low": f'[{{"height_mm": 8}}, ["Backspace"], [{home}]]'}
     paths = {}
     for name, text in files.items():
         paths[name] = tmp_path / f"{name}.json"

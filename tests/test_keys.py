@@ -62,7 +62,31 @@ def test_a_keyboard_up_on_its_feet_rises_towards_the_back_and_its_front_keys_sti
     driver.release("left")
     assert [(e.name, e.down) for e in events][:1] == [(left_ctrl.name, True)], events
     with pytest.raises(ValueError, match="too thin"):
-        sim(builtin_keyboard("laptop-a"), seed=2, tilt_deg=6)
+        sim(builtin_keyboard("laptop-a"), seed=2, tilt_deg=10)
+
+
+def test_a_low_keyboards_keycaps_are_thinner_and_its_keys_still_register(sim, tmp_path):
+    """Key tops 8 mm over the table with 1.5 mm of travel (a slim wireless board): 6 mm keycaps sat on
+    the thinnest case, no key moved and calibration's presses stalled 1.8 mm down with nothing typed.
+    The simulator builds thinner caps where the keyboard leaves no room; one with no room for its
+    travel at all is refused."""
+    from layouts import ansi_60_rows, write_layout
+
+    from typist.keyboard import load_keyboard
+    low = load_keyboard(write_layout(tmp_path, [{"name": "slim", "height_mm": 8, "travel_mm": 1.5,
+                                                 "actuation_mm": 0.8}, *ansi_60_rows()]))
+    driver, truth = sim(low, seed=2)
+    g = low.find("g")
+    assert truth.key_centre(g.index)[2] == pytest.approx(truth.table_z + 0.008)
+    move_tips_and_wait(driver, {"left": over(truth, g)})
+    driver.press("left")
+    events = run(driver, 0.3)
+    driver.release("left")
+    assert [(e.name, e.down) for e in events][:1] == [("g", True)], events
+    too_low = load_keyboard(write_layout(tmp_path, [{"name": "too-low", "height_mm": 5, "travel_mm": 1.5, "actuation_mm": 0.8},
+                                                    *ansi_60_rows()], "too-low.json"))
+    with pytest.raises(ValueError, match="no room for 1.5 mm of travel"):
+        sim(too_low, seed=2)
 
 
 def test_hovering_touching_or_pushing_below_the_spring_force_registers_nothing(sim):

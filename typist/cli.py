@@ -268,15 +268,16 @@ def _check_yaw(yaw: float) -> None:
 
 
 def _check_tilt(tilt: float, kb: Keyboard, robot: str) -> None:
-    if not tilt:
-        return
-    if not 0 <= tilt <= 15:
+    """--tilt, and whether the simulator can build the keyboard so (not one too thin for its keys' travel)."""
+    if tilt and not 0 <= tilt <= 15:
         raise InputError(f"--tilt must be between 0 and 15 degrees, not {tilt:g}")
-    if robot != "sim":
+    if tilt and robot != "sim":
         raise InputError("--tilt is the simulator's: the real keyboard stands as it stands")
-    from .drivers.sim import check_tilt
+    if robot != "sim":
+        return
+    from .drivers.sim import check_buildable
     try:
-        check_tilt(kb, tilt)
+        check_buildable(kb, tilt)
     except ValueError as e:
         raise InputError(str(e)) from None
 
@@ -671,6 +672,7 @@ def bench_cmd(keyboard: Annotated[Optional[list[str]], typer.Option("--keyboard"
     for _, kb in kbs:
         reference_keys(kb)
         check_reach(kb)
+        _check_tilt(0.0, kb, "sim")
         _faults(fault, kb, "sim")          # every spec valid for every keyboard, before any trial runs
     if chart is not None and chart.suffix.lower() != ".png":
         raise InputError(f"--chart must name a .png file, not {chart}")

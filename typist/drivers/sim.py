@@ -37,7 +37,7 @@ KEY_RETURN_M_S = 0.1           # a key comes back up at most this fast (its stem
                                # again and again (14 keystrokes from one held press; now 1)
 KEY_MASS_KG = 0.004
 KEY_GAP_M = 0.0015             # between neighbouring keycaps
-CAP_THICKNESS_M = 0.006
+CAP_THICKNESS_M = 0.006        # a keycap's; thinner where a low keyboard leaves no room (_cap_thickness)
 KEY_COLOR = (0.16, 0.16, 0.18, 1)
 PRESSED_COLOR = (0.1, 0.75, 0.3, 1)
 EVENT_TIPS_KEPT = 256          # true fingertips kept for the latest key-downs (scoring needs the last few)
@@ -141,14 +141,15 @@ class SimWorld:
         self.table = self._box([*self._table_xy, table_top - half[2]], half, TABLE_COLOR)
         kb = self.keyboard
         height = kb.height_mm / 1000
-        check_tilt(kb, self.unknowns.keyboard_tilt_deg)
-        case_h = max(_case_height(kb, self._key_rise), MIN_CASE_M)
+        check_buildable(kb, self.unknowns.keyboard_tilt_deg)
+        self._cap_m = _cap_thickness(kb, self._key_rise)
+        case_h = max(_room(kb, self._key_rise) - self._cap_m, MIN_CASE_M)
         case_xy = keyboard_to_base(truth.pose, np.zeros(2))[0]
         self.case = self._box([case_xy[0], case_xy[1], table_top + case_h / 2],
                               [kb.case_size[1] / 2000, kb.case_size[0] / 2000, case_h / 2], CASE_COLOR,
                               yaw=truth.pose.yaw)
         self._case_z = table_top + case_h / 2
-        self._key_z = table_top + height - CAP_THICKNESS_M / 2
+        self._key_z = table_top + height - self._cap_m / 2
         self.key_bodies = []
         centres = keyboard_to_base(truth.pose, np.array([k.center for k in kb.keys]))
         for key, xy, rise in zip(kb.keys, centres, self._key_rise):
@@ -243,7 +244,7 @@ class SimWorld:
         c, kb = self.client, self.keyboard
         # Keycap footprint in its own frame: key x (along the row) is the base frame's -y at yaw 0.
         half = [max(key.size[1] / 2000 - KEY_GAP_M / 2, 0.003), max(key.size[0] / 2000 - KEY_GAP_M / 2, 0.003),
-                CAP_THICKNESS_M / 2]
+                self._cap_m / 2]
         col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=c)
         vis = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=KEY_COLOR, physicsClientId=c)
         yaw = self._truth.pose.yaw + math.radians(key.angle_deg)
@@ -411,6 +412,7 @@ class SimWorld:
 
 
 MIN_CASE_M = 0.002      # the thinnest case the simulator builds under a keyboard's keys
+MIN_CAP_M = 0.0015      # the thinnest keycaps it builds
 
 
 def key_rise(keyboard: Keyboard, tilt_deg: float) -> np.ndarray:
@@ -422,17 +424,29 @@ def key_rise(keyboard: Keyboard, tilt_deg: float) -> np.ndarray:
     return math.tan(math.radians(tilt_deg)) * (np.array([k.center[1] for k in keyboard.keys]) - home) / 1000
 
 
-def _case_height(keyboard: Keyboard, rise: np.ndarray) -> float:
-    # The case top stays below the keycaps even at full travel (the lowest, on a tilted keyboard), so
-    # only the stop limits a key.
-    return keyboard.height_mm / 1000 + min(0.0, float(rise.min())) - CAP_THICKNESS_M - keyboard.travel_mm / 1000 - 0.001
+def _room(keyboard: Keyboard, rise: np.ndarray) -> float:
+    """Height for the keycaps and the case under the lowest key: its top less a key's travel and 1 mm,
+    so that the case top stays below the keycaps even at full travel and only the stop limits a key."""
+    return keyboard.height_mm / 1000 + min(0.0, float(rise.min())) - keyboard.travel_mm / 1000 - 0.001
 
 
-def check_tilt(keyboard: Keyboard, tilt_deg: float) -> None:
-    """Raises ValueError where the simulator cannot tilt `keyboard` this far: it is too thin."""
-    if tilt_deg and _case_height(keyboard, key_rise(keyboard, tilt_deg)) < MIN_CASE_M:
+def _cap_thickness(keyboard: Keyboard, rise: np.ndarray) -> float:
+    """The keycaps' thickness: CAP_THICKNESS_M, or what a low keyboard leaves over the thinnest case (one
+    8 mm high, 1.5 mm travel: 3.5 mm caps; with 6 mm caps they sat on the case and no key could move)."""
+    return min(CAP_THICKNESS_M, _room(keyboard, rise) - MIN_CASE_M)
+
+
+def check_buildable(keyboard: Keyboard, tilt_deg: float = 0.0) -> None:
+    """Raises ValueError where the simulator cannot build `keyboard` (tilted `tilt_deg`): too thin for its
+    keys' travel."""
+    if _cap_thickness(keyboard, key_rise(keyboard, tilt_deg)) >= MIN_CAP_M:
+        return
+    if tilt_deg and _cap_thickness(keyboard, key_rise(keyboard, 0.0)) >= MIN_CAP_M:
         raise ValueError(f"keyboard '{keyboard.name}' is too thin for the simulator to tilt it {tilt_deg:g} deg "
                          "(its front keys would sink into the case)")
+    raise ValueError(f"keyboard '{keyboard.name}' is too thin for its keys: key tops {keyboard.height_mm:g} mm over "
+                     f"the table leave no room for {keyboard.travel_mm:g} mm of travel (height_mm must be at least "
+                     f"{keyboard.travel_mm + (0.001 + MIN_CASE_M + MIN_CAP_M) * 1000:g})")
 
 
 class _Truth:
