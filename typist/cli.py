@@ -251,13 +251,13 @@ def _check_detector(detector: str) -> None:
 _ESCAPES = {"n": "\n", "t": "\t", "\\": "\\"}
 
 
-def _unescape(text: str, what: str = "TEXT") -> str:
+def _unescape(text: str) -> str:
     """TEXT with --escapes read; an escape it does not know is refused (a typo such as \\N or a lone \\ at the
     end would otherwise be typed as it stands)."""
     def one(m: re.Match) -> str:
         if m.group(1) not in _ESCAPES:
             shown = f"\\{m.group(1)} at character {m.start() + 1}" if m.group(1) else "a lone \\ at its end"
-            raise InputError(f"--escapes knows \\n, \\t and \\\\ only; {what} has {shown} (write \\\\ for a backslash)")
+            raise InputError(f"--escapes knows \\n, \\t and \\\\ only; TEXT has {shown} (write \\\\ for a backslash)")
         return _ESCAPES[m.group(1)]
     return re.sub(r"\\(.?)", one, text, flags=re.S)
 
@@ -508,7 +508,7 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
              record: RecordOpt = None, view: ViewOpt = "overview", robot: RobotOpt = "sim",
              ros_master: RosMasterOpt = None, key_device: KeyDevOpt = None,
              key_topic: KeyTopicOpt = None, speed_scale: SpeedOpt = 1.0, dry_run_mm: DryRunOpt = None,
-             escapes: Annotated[bool, typer.Option("--escapes", help="Read \\n, \\t and \\\\ in TEXT (and --continue) as newline, tab, backslash; any other escape is refused.")] = False,
+             escapes: Annotated[bool, typer.Option("--escapes", help="Read \\n, \\t and \\\\ in TEXT as newline, tab, backslash; any other escape is refused (--continue is taken as it stands: the computer's text).")] = False,
              detector: DetectorOpt = None, randomize: RandomizeOpt = False,
              camera_calibration: CameraCalOpt = True, closed_loop: ClosedLoopOpt = True,
              retries: RetriesOpt = 2, fault: FaultOpt = None, tilt: TiltOpt = 0.0,
@@ -523,7 +523,6 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
         text = sys.stdin.read().replace("\r\n", "\n").replace("\r", "\n")
     if escapes:
         text = _unescape(text)
-        continue_from = _unescape(continue_from, "--continue") if continue_from else continue_from
     if not text:
         raise InputError("nothing to type: TEXT is empty")
     if len(text) > MAX_TEXT_CHARS:
