@@ -554,6 +554,21 @@ def test_a_key_far_behind_the_home_row_is_pressed_from_lower_once_the_stroke_run
     assert any("ran its stroke out" in w for w in noticed) and not any("no key there" in w for w in noticed), noticed
 
 
+def test_a_key_out_of_reach_stops_the_run_before_its_text_with_calibrations_keys_erased(sim, monkeypatch):
+    """A key the text needs out of its arm's reach where the keyboard lies stops the run before any of
+    the text is typed; what calibration typed ('al') is erased first, so the computer shows what it
+    showed before (the stop said "nothing was typed" while 'al' stood)."""
+    from typist.typewriter import Typewriter, TypingAborted
+    kb, _, writer = ready_to_type(sim, "E", 0)
+    hover = Typewriter.hover
+    monkeypatch.setattr(Typewriter, "hover", lambda self, key, arm=None: np.array([1.2, 0.0, 0.3])
+                        if key.name == "z" else hover(self, key, arm))
+    assert writer.editor.text == "al"
+    with pytest.raises(TypingAborted, match="the 'z' key is out of the left arm's reach") as stop:
+        writer.type_text("zap")
+    assert stop.value.typed == "" and writer.editor.text == ""
+
+
 def test_the_idle_arm_makes_way_for_the_other_arms_next_keys_at_once(sim, monkeypatch):
     """laptop-a seed 3 randomised, "over the lazy": the right arm presses the space, then the left
     types 't', 'h', 'e'. The right hand, waiting for its next space, was in the way of 't' and then of

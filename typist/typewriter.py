@@ -1136,13 +1136,19 @@ class Typewriter:
         needed |= {(other(s.arm), s.shift.index) for s in strokes if s.shift is not None}
         if self.caps_lock is not None and any(s.caps for s in strokes):
             needed.add((self.caps_lock.arm, self.caps_lock.key.index))
-        for arm, index in sorted(needed):
+        backspace = (self.backspace.arm, self.backspace.key.index)
+        for arm, index in sorted(needed, key=lambda n: n != backspace):     # Backspace first: see below
             key = self.keyboard.keys[index]
             try:
                 self.driver.ik.solve_or_raise({arm: self.hover(key, arm)}, q)
             except IKError as e:
+                # What calibration typed is erased first where Backspace is in reach, so that the computer
+                # shows what it showed before the run ("nothing was typed" said so while 'al' stood).
+                if (arm, index) != backspace:
+                    self._erase_back_to(self.keep)
+                    self._finish()
                 raise TypingAborted(f"the '{key.name}' key is out of the {arm} arm's reach where the keyboard "
-                                    f"lies ({e}); nothing was typed", self.editor.text) from None
+                                    f"lies ({e}); nothing of the text was typed", self.editor.text) from None
 
     def _right_now(self, text: str) -> int:
         """How much of the typed text is right: the longest prefix it shares with `text`. Kept as it
