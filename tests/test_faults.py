@@ -123,6 +123,14 @@ def test_faults_are_for_the_simulator_only(capsys):
     assert code == 2 and "simulator" in capsys.readouterr().err
 
 
+def test_calibrate_says_what_it_noticed(capsys):
+    """`typist calibrate` lists what the robot noticed and dealt with, as `typist type` does (it printed
+    only its table, the camera and the key frame)."""
+    code = cli.main(["calibrate", "--keyboard", "E", "--policy", "scripted", "--fault", "camera:black@0"])
+    out = capsys.readouterr().out
+    assert code == 0 and "noticed at" in out and "black image" in out, out
+
+
 def test_bench_takes_calibration_faults(capsys):
     code = cli.main(["bench", "--keyboard", "E", "--trials", "1", "--policy", "scripted", "--json",
                      "--fault", "camera:black@0", "--fault", "chatter:a"])

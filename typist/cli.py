@@ -497,8 +497,17 @@ def calibrate_cmd(keyboard: KeyboardOpt = None, keyboard_file: KeyboardFileOpt =
             if cal.retries else ""
         out.print(f"key frame error: {fe['mm']} mm, {fe['deg']} deg; "
                   f"{'[green]success[/]' if cal.success else '[red]failed[/] (' + cal.reason + ')'}{after}")
+        _print_noticed(payload["recovered"])
     if not cal.success_after_retries:       # exit 0: a key frame from 'A' and 'L' (the paper's stricter
         raise JobFailed("")                 # success, first presses only and nothing else, is in the report)
+
+
+def _print_noticed(recovered: list[dict]) -> None:
+    """What the robot noticed and dealt with, a line each (the JSON's "recovered")."""
+    for r in recovered:
+        times = f" ({r['times']} times)" if r["times"] > 1 else ""
+        out.print(f"  noticed at {r['sim_time_s']:.2f} s: {r['what']}{times}", markup=False, highlight=False,
+                  soft_wrap=True)
 
 
 @app.command("type")
@@ -611,10 +620,7 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
     _emit(as_json, payload)
     if not as_json:
         out.print(f"typed: {payload['typed']!r}", markup=False, highlight=False, soft_wrap=True)
-        for r in payload["recovered"]:
-            times = f" ({r['times']} times)" if r["times"] > 1 else ""
-            out.print(f"  noticed at {r['sim_time_s']:.2f} s: {r['what']}{times}", markup=False, highlight=False,
-                      soft_wrap=True)
+        _print_noticed(payload["recovered"])
         if report is not None:
             out.print(f"{'[green]exact[/]' if report.exact else '[red]not exact[/]'}: {report.keystrokes} keystrokes, "
                       f"{report.wrong_keystrokes} wrong, {report.corrections} corrected; "
