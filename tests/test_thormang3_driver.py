@@ -207,6 +207,29 @@ def test_keyboard_reports_name_the_key_that_went_down(robot):
     assert pad_5.center[0] > 100 and left_shift.center[0] < right_shift.center[0]
 
 
+def test_the_keyboards_caps_lock_light_tells_the_computers_caps_lock(robot):
+    """Keystrokes cannot tell whether the computer's Caps Lock was on before typing began (the editor
+    took it as off: 'hello' would have come out 'HELLO' and been judged exact); the keyboard's LED can."""
+    from types import SimpleNamespace
+
+    from typist.drivers.thormang3 import EvdevKeyInput
+    fake, driver = robot
+    assert driver.caps_lock_on() is None            # a key input that cannot tell
+    fake.caps_lock = lambda: True
+    assert driver.caps_lock_on() is True
+    keys = EvdevKeyInput.__new__(EvdevKeyInput)
+    keys._evdev = SimpleNamespace(ecodes=SimpleNamespace(LED_CAPSL=1))
+    keys.device = SimpleNamespace(leds=lambda: [0, 1])          # Num Lock and Caps Lock lit
+    assert keys.caps_lock() is True
+    keys.device = SimpleNamespace(leds=lambda: [0])
+    assert keys.caps_lock() is False
+
+    def unplugged():
+        raise OSError(19, "No such device")
+    keys.device = SimpleNamespace(leds=unplugged)
+    assert keys.caps_lock() is None
+
+
 def test_out_of_limit_targets_publish_nothing(robot):
     fake, driver = robot
     fake.published.clear()

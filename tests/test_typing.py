@@ -569,6 +569,21 @@ def test_a_key_out_of_reach_stops_the_run_before_its_text_with_calibrations_keys
     assert stop.value.typed == "" and writer.editor.text == ""
 
 
+def test_caps_lock_found_on_is_pressed_off_before_the_first_small_letter(sim, capsys, monkeypatch):
+    """Where the keyboard's light says Caps Lock is on before typing begins (Driver.caps_lock_on: the
+    real robot's keyboard), typing presses it off before the first small letter and says so; the
+    simulated computer starts with it off unless told."""
+    import json
+
+    from typist import cli
+    from typist.drivers.sim import SimDriver
+    monkeypatch.setattr(SimDriver, "caps_lock_on", lambda self: True, raising=False)
+    code = cli.main(["type", "hi There", "--keyboard", "E", "--json"])
+    run = json.loads(capsys.readouterr().out)
+    assert code == 0 and run["typed"] == "hi There" and run["exact"], run
+    assert any("Caps Lock was on at the start" in r["what"] for r in run["recovered"]), run["recovered"]
+
+
 def test_the_idle_arm_makes_way_for_the_other_arms_next_keys_at_once(sim, monkeypatch):
     """laptop-a seed 3 randomised, "over the lazy": the right arm presses the space, then the left
     types 't', 'h', 'e'. The right hand, waiting for its next space, was in the way of 't' and then of

@@ -560,6 +560,8 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
             _signals_stop_the_job(driver):
         injected = truth.faults if truth is not None else None
         robot = robot_view(driver)      # all that calibration and typing get: the Driver interface
+        caps_at_start = bool(robot.caps_lock_on())      # the real keyboard's light, where it tells
+        editor.caps_lock = editor.caps_lock_at_start = caps_at_start
         typing_from = len(driver.key_log)
         try:
             if injected is not None:
@@ -596,7 +598,7 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
                 driver.final_keystrokes()
             except (DriverError, KeyboardInterrupt):
                 pass
-            editor = Editor(kb, already)
+            editor = Editor(kb, already, caps_at_start)
             editor.feed((cal.events if cal is not None else []) + driver.key_log[typing_from:])
         if interrupted is not None:
             arms = _lift_and_go_home(robot)

@@ -13,13 +13,15 @@ from .keyboard import Keyboard
 
 
 class Editor:
-    def __init__(self, keyboard: Keyboard, text: str = ""):
-        """`text`: what the editor already shows (a text being continued)."""
+    def __init__(self, keyboard: Keyboard, text: str = "", caps_lock: bool = False):
+        """`text`: what the editor already shows (a text being continued); `caps_lock`: the computer's
+        Caps Lock at the start (Driver.caps_lock_on, where the keyboard's light tells)."""
         self.keyboard = keyboard
         self.chars: list[str] = list(text)
         self.low_water = len(self.chars)     # the shortest the text has been since a reader last reset this
         self.shift_down: set[int] = set()
-        self.caps_lock = False         # the computer's Caps Lock, taken to be off at the start
+        self.caps_lock = caps_lock     # the computer's Caps Lock (off at the start unless told)
+        self.caps_lock_at_start = caps_lock
         self.keystrokes = 0            # key-down events seen
 
     @property

@@ -50,6 +50,8 @@ BORDER_MARGIN_MM = 4.0     # a second key down in one press counts if the tip wa
 MAX_TRIES_PER_CHAR = 4
 # The note where typing presses off a Caps Lock the text did not put on.
 STRAY_CAPS_LOCK = "Caps Lock was on (a press not meant for it); it was pressed off"
+# ... and where the keyboard's light said it was on before typing began (Driver.caps_lock_on).
+CAPS_LOCK_FOUND_ON = "Caps Lock was on at the start (the keyboard's light); it was pressed off"
 DEAD_AFTER = 2             # presses on a key that register nothing at all before it counts as dead
 KEY_BOTTOM_TOL_M = 0.002   # a finger that stopped this close to a pressed key's bottom pressed a key
 MAX_LOOKS = 3              # times one text may look for a moved keyboard with the camera
@@ -271,6 +273,7 @@ class Typewriter:
         self.corrections = 0
         self._caps_tries = 0                      # presses to leave Caps Lock off at the end (_caps_to_turn_off)
         self._caps_ours = False                   # whether Caps Lock is on because the text's capitals asked for it
+        self._caps_found_on = self.editor.caps_lock_at_start and self.editor.caps_lock   # on before the run, not pressed since
         self.events: list[KeyEvent] = []
         self.act = keyboard.actuation_mm / 1000
         # How far a pressing finger may go on before its keystroke is read: a key's top may stand this much
@@ -1225,9 +1228,10 @@ class Typewriter:
             if not cleaning and right == n:
                 if self._caps_wrong_for(strokes[n]):
                     if not strokes[n].caps and not self._caps_ours:
-                        self.note(STRAY_CAPS_LOCK)
+                        self.note(CAPS_LOCK_FOUND_ON if self._caps_found_on else STRAY_CAPS_LOCK)
                     self._caps_ours = strokes[n].caps
                     self._stroke(self.caps_lock, strokes, n)
+                    self._caps_found_on = False
                 else:
                     self._stroke(strokes[n], strokes, n)
             else:
@@ -1249,7 +1253,8 @@ class Typewriter:
         if self.caps_lock is None or not self.editor.caps_lock or self._caps_tries >= MAX_TRIES_PER_CHAR:
             return False
         if not self._caps_ours and not self._caps_tries:
-            self.note(STRAY_CAPS_LOCK)
+            self.note(CAPS_LOCK_FOUND_ON if self._caps_found_on else STRAY_CAPS_LOCK)
+            self._caps_found_on = False
         self._caps_tries += 1
         self._stroke(self.caps_lock, [], 0)
         return True

@@ -595,6 +595,11 @@ class Driver(abc.ABC):
         """After a stop: the events still on their way (a real keyboard's report lags a little)."""
         return self.keystrokes()
 
+    def caps_lock_on(self) -> bool | None:
+        """Whether the computer's Caps Lock is on now, as the keyboard's LED says; None where nothing tells
+        (the simulated computer starts with it off, and keystrokes alone cannot tell)."""
+        return None
+
     @abc.abstractmethod
     def _hw_keystrokes(self) -> list[KeyEvent]:
         """Keystroke events since the last call, from the keyboard."""

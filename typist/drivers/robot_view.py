@@ -12,7 +12,7 @@ from __future__ import annotations
 # What robot-facing code may use: drivers/base.py's public interface.
 READABLE = frozenset({
     "model", "ik", "control_dt", "keystroke_overrun_m", "senses_contact", "time", "joint_positions", "camera_frame", "camera_region",
-    "keystrokes", "final_keystrokes", "press_extension", "tip_positions", "camera_pose", "nominal_camera_pose",
+    "keystrokes", "final_keystrokes", "caps_lock_on", "press_extension", "tip_positions", "camera_pose", "nominal_camera_pose",
     "marker_positions", "check_tip", "check_joint_target", "move_joints", "move_path", "moving", "motion_left", "press",
     "lower", "hold_press", "release", "advance", "wait_motion", "note", "add_tick_hook", "remove_tick_hook",
     "camera_correction", "table_z", "setup_id", "speed_scale", "floor_z", "key_log", "incidents", "safety",

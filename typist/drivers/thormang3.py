@@ -75,6 +75,8 @@ class KeyInput(Protocol):
     def poll(self) -> list[tuple[str, bool, float]]:
         """(the key as `key_reports` reads it, down?, time on this driver's clock) since the last poll."""
 
+    # Optional: `caps_lock() -> bool | None`, the keyboard's Caps Lock LED (None: cannot tell).
+
 
 # Linux input key codes (linux/input-event-codes.h) of the keys typist types with: what each is on a
 # QWERTY layout, a key's name or the character it types. evdev reports where a key sits, not what its
@@ -147,6 +149,13 @@ class EvdevKeyInput:
         except BlockingIOError:
             pass
         return out
+
+    def caps_lock(self) -> bool | None:
+        """The keyboard's Caps Lock LED: the computer's Caps Lock, which keystrokes alone cannot tell."""
+        try:
+            return self._evdev.ecodes.LED_CAPSL in self.device.leds()
+        except OSError:
+            return None
 
 
 def decode_image(msg: dict) -> np.ndarray:
@@ -372,6 +381,10 @@ class Thormang3Driver(Driver):
         # goes on only a little past where the key registered, to keep it well past its actuation point.
         pr = self._press[arm]
         pr.target = min(pr.target, pr.depth + HOLD_PAST_M)
+
+    def caps_lock_on(self) -> bool | None:
+        read = getattr(self.key_input, "caps_lock", None)
+        return read() if read is not None else None
 
     def _hw_keystrokes(self) -> list[KeyEvent]:
         events = []
