@@ -177,6 +177,31 @@ def test_an_ortholinear_boards_blank_2u_key_is_its_space_bar(tmp_path):
     assert kb.unsupported_chars("hello world; it's done.\n") == []
 
 
+def test_a_shallow_keys_actuation_and_hysteresis_follow_its_travel_unless_given(tmp_path):
+    """`travel_mm` 1.5 alone was refused ("actuation_mm (2.0) must be less than travel_mm (1.5)": a
+    default the file never set), and `actuation_mm` 0.4 alone for the default 0.5 mm hysteresis."""
+    home = ["A", "S", "D", "F", "G", "H", "J", "K", "L"]
+    shallow = load_keyboard(write_layout(tmp_path, [{"travel_mm": 1.5}, home], "shallow.json"))
+    assert (shallow.actuation_mm, shallow.hysteresis_mm) == (0.75, 0.375)
+    light = load_keyboard(write_layout(tmp_path, [{"travel_mm": 1.0, "actuation_mm": 0.4}, home], "light.json"))
+    assert light.hysteresis_mm == pytest.approx(0.2)
+    default = load_keyboard(write_layout(tmp_path, [home], "default.json"))
+    assert (default.travel_mm, default.actuation_mm, default.hysteresis_mm) == (4.0, 2.0, 0.5)
+
+
+def test_an_unlabelled_space_bar_in_a_turned_row_is_its_space_bar(tmp_path):
+    """A bottom row turned 8 deg (an Alice-like board's): the blank 6.25u key's right neighbour sat 0.2 mm
+    lower than its front edge in the keyboard's frame and read as a key below it, so the board had no
+    Space. "Below" is judged in the key's own frame."""
+    from layouts import ansi_60_rows
+    rows = ansi_60_rows()
+    rows[-1] = [{"r": 7.8, "rx": 0, "ry": 4.4, "x": 0.26}, *rows[-1]]
+    kb = load_keyboard(write_layout(tmp_path, [{"name": "turned-bottom-row"}, *rows]))
+    space = kb.find("space")
+    assert space.size[0] == pytest.approx(6.25 * kb.pitch[0]) and space.angle_deg == pytest.approx(-7.8)
+    assert kb.unsupported_chars("hello world") == []
+
+
 def test_legends_are_read_by_their_place_on_the_keycap(tmp_path):
     # As in the public Kinesis Advantage preset: a keypad digit on the front face is not what the key
     # types; names sit in the centre (line 7, or line 1 with a = 5), with HTML line breaks and entities.

@@ -17,14 +17,15 @@ Metadata keys read by typist (all optional; unknown keys such as KLE's ``author`
 ``pitch_mm``         key pitch, a number or ``[x, y]``                             19.05
 ``case_mm``          outer case ``[width, depth]``                                 key field + 12 mm a side
 ``travel_mm``        total key travel                                              4.0
-``actuation_mm``     travel at which a key registers                               2.0
+``actuation_mm``     travel at which a key registers                               2.0 (half a
+                                                                                   shallower travel)
 ``keycap_mm``        top side of a 1u keycap                                       0.66 x pitch x
 ``field_offset_mm``  typist extension: ``[x, y]`` of the key field's bounding-box  [0, 0]
                      centre from the case centre, keyboard frame (palm rest ->
                      positive y)
 ``height_mm``        typist extension: height of the key tops above the table      25.0
-``hysteresis_mm``    typist extension: a pressed key releases this far above the   0.5
-                     actuation point (must be below ``actuation_mm``)
+``hysteresis_mm``    typist extension: a pressed key releases this far above the   0.5 (half a
+                     actuation point (must be below ``actuation_mm``)              lower actuation)
 ===================  ============================================================  ==========================
 
 Keyboard frame: millimetres, origin at the case centre, x to the right along the rows as the typist sees
@@ -300,8 +301,10 @@ def _build(data: Any, source: str, default_name: str) -> Keyboard:
         raise KeyboardError(f"{source}: metadata 'name' must be a string, not {name!r}")
     pitch = m.pair("pitch_mm", (_DEFAULT_PITCH_MM,) * 2, positive=True, scalar=True)
     travel = m.number("travel_mm", 4.0)
-    actuation = m.number("actuation_mm", 2.0)
-    hysteresis = m.number("hysteresis_mm", 0.5)
+    # Unset, actuation and hysteresis follow a shallow key's travel (travel_mm 1.5 alone was refused
+    # for the default actuation, 2 mm; actuation_mm 0.4 for the default hysteresis).
+    actuation = m.number("actuation_mm", min(2.0, travel / 2))
+    hysteresis = m.number("hysteresis_mm", min(0.5, actuation / 2))
     keycap = m.number("keycap_mm", 0.66 * pitch[0])
     height = m.number("height_mm", 25.0)
     offset = m.pair("field_offset_mm", (0.0, 0.0), positive=False)
@@ -547,6 +550,10 @@ def _printable_char(text: str) -> bool:
 
 
 def _below(other: Key, key: Key) -> bool:
-    """Whether ``other`` sits lower on the keyboard than ``key`` and overlaps it from side to side."""
-    return (other.center[1] < key.center[1] - key.size[1] / 2
-            and abs(other.center[0] - key.center[0]) < (other.size[0] + key.size[0]) / 2)
+    """Whether ``other`` sits lower on the keyboard than ``key`` and overlaps it from side to side, in
+    ``key``'s own frame: a turned row's neighbours are beside its keys, not below them (an unlabelled
+    space bar in a row turned 8 deg read as no Space, its neighbour's centre 0.2 mm under its edge)."""
+    a = math.radians(key.angle_deg)
+    dx, dy = other.center[0] - key.center[0], other.center[1] - key.center[1]
+    along, across = dx * math.cos(a) + dy * math.sin(a), -dx * math.sin(a) + dy * math.cos(a)
+    return across < -key.size[1] / 2 and abs(along) < (other.size[0] + key.size[0]) / 2
