@@ -37,6 +37,7 @@ def no_robot(monkeypatch):
     (["calibrate", "--keyboard", "laptop-a", "--tilt", "10"], "too thin for the simulator to tilt it 10 deg"),
     (["type", "as", "--keyboard-file", "{too_low}"], "leave no room for 4 mm of travel (height_mm must be at least 8.5)"),
     (["bench", "--keyboard-file", "{too_low}"], "too thin for its keys"),
+    (["camera", "--keyboard-file", "{too_low}"], "too thin for its keys"),
     (["type", "hi", "--robot", "thormang3", "--tilt", "5"], "--tilt is the simulator's"),
     (["type", "hi", "--record", "out.avi"], ".mp4"),
     (["type", "hi", "--view", "side"], "--view must be one of overview, head"),     # (without --record too)

@@ -917,6 +917,7 @@ def camera_cmd(keyboard: KeyboardOpt = None, keyboard_file: KeyboardFileOpt = No
     from .camera_calibration import CameraCalibrationError, apply, self_calibrate, setup_path
     kb = _keyboard(keyboard, keyboard_file)
     _check_yaw(yaw_range)
+    _check_tilt(0.0, kb, robot)
     with _session(robot, kb, seed, yaw_range, gui,
                   RobotLink(ros_master, key_device, key_topic, speed_scale, dry_run_mm), record, view,
                   randomize=randomize) as (driver, truth):
