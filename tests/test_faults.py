@@ -123,6 +123,34 @@ def test_faults_are_for_the_simulator_only(capsys):
     assert code == 2 and "simulator" in capsys.readouterr().err
 
 
+def test_a_key_the_finger_holding_shift_puts_down_beside_it_moves_shifts_aim(capsys, tmp_path):
+    """A fuzzed layout (benchmarks/layout_fuzz.py, seed 1053) whose Caps Lock sits right over Shift's edge,
+    bumped 10 mm and 3 deg at character 20: the left finger holding Shift for 'J' sank on after Shift's
+    keystroke and put Caps Lock down too, after its own press had returned. Nobody took that key-down
+    for the holding finger's (the other arm's press on 'J' was nudged away from Caps Lock instead): 'j'
+    for 'J' four times over, and typing gave up at character 32. Now Shift aims away from it next time."""
+    from layouts import write_layout
+    layout = [{'height_mm': 10.4, 'name': 'caps-over-shift', 'pitch_mm': 20.49, 'travel_mm': 1.9},
+              [{'r': 0, 'rx': 0, 'ry': 0.0, 'x': 0}, '~\n`', '!\n1', '@\n2', '#\n3', '$\n4', {'x': 0.28}, '%\n5', '^\n6',
+               '&\n7', {'x': 1.01}, '*\n8', '(\n9', ')\n0', {'x': 1.29}, '_\n-', '+\n=', {'w': 2}, 'Backspace'],
+              [{'r': 0, 'rx': 0, 'ry': 1.0, 'x': 0}, {'w': 1.76}, 'Tab', 'Q', 'W', {'x': 0.58}, 'E', {'x': 0.29}, 'R', 'T',
+               'Y', 'U', 'I', 'O', 'P', '{\n[', '}\n]', {'w': 1.12}, '|\n\\'],
+              [{'r': 0, 'rx': 0, 'ry': 2.0, 'x': 0.72}, {'w': 1.66}, 'Caps Lock', 'A', 'S', 'D', {'x': 0.63}, 'F', 'G', 'H',
+               {'x': 0.75}, 'J', 'K', 'L', ':\n;', '"\n\'', {'w': 2.25}, 'Enter'],
+              [{'r': 0, 'rx': 0, 'ry': 3.0, 'x': 0}, {'w': 2.87}, 'Shift', 'Z', 'X', 'C', 'V', 'B', 'N', {'x': 1.42}, 'M',
+               {'x': 0.11}, '<\n,', '>\n.', {'x': 1.15}, '?\n/', {'w': 2.75}, 'Shift'],
+              [{'r': 0, 'rx': 0, 'ry': 4.0, 'x': 0}, {'w': 1.25}, 'Ctrl', {'w': 1.25}, {'x': 1.3}, 'Win', {'w': 1.48},
+               {'x': 1.23}, 'Alt', {'w': 6.25}, '', {'w': 1.0}, 'Alt', {'w': 1.25}, 'Win', {'w': 1.25}, 'Menu', {'w': 1.25},
+               'Ctrl']]
+    path = write_layout(tmp_path, layout)
+    text = "Quick wafting zephyrs vex bold Jim; 42 + 17 = 59?"
+    code = cli.main(["type", text, "--keyboard-file", str(path), "--seed", "1353", "--randomize",
+                     "--yaw-range", "15", "--fault", "bump@20:10,3", "--json"])
+    run = json.loads(capsys.readouterr().out)
+    assert code == 0 and run["typed"] == text and run["exact"], run
+    assert run["corrections"] <= 2 and run["safety"]["violations"] == 0, run
+
+
 def test_calibrate_says_what_it_noticed(capsys):
     """`typist calibrate` lists what the robot noticed and dealt with, as `typist type` does (it printed
     only its table, the camera and the key frame)."""

@@ -286,3 +286,26 @@ def test_missing_and_unreadable_files(tmp_path):
     bad = tmp_path / "latin1.json"
     bad.write_bytes(b'[["\xa3"]]')
     assert_one_line_error(lambda: load_keyboard(bad), "cannot read")
+
+
+def test_fuzzed_layouts_load_or_are_refused_in_one_line(tmp_path):
+    """benchmarks/layout_fuzz.py's generators, 40 seeds each: every layout loads or is refused with a
+    KeyboardError (one line at the CLI), never another exception; the same seed gives the same layout."""
+    import json
+    import sys
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    from layout_fuzz import BASES
+
+    from typist.keyboard import KeyboardError, check_reach
+    loaded = 0
+    for base, make in BASES.items():
+        assert make(7) == make(7)
+        for seed in range(40):
+            path = write_layout(tmp_path, make(seed), f"{base}-{seed}.json")
+            try:
+                check_reach(load_keyboard(path))
+                loaded += 1
+            except KeyboardError as e:
+                assert "\n" not in str(e)
+    assert loaded >= 5         # (most are refused: keys on top of each other)
+    assert json.loads(write_layout(tmp_path, BASES["60"](1053), "x.json").read_text())[0]["travel_mm"] == 1.9

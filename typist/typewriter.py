@@ -275,6 +275,7 @@ class Typewriter:
         self._caps_ours = False                   # whether Caps Lock is on because the text's capitals asked for it
         self._caps_found_on = self.editor.caps_lock_at_start and self.editor.caps_lock   # on before the run, not pressed since
         self.events: list[KeyEvent] = []
+        self._held_past: set[KeyEvent] = set()   # key-downs a finger holding Shift put down beside it (_take)
         self.act = keyboard.actuation_mm / 1000
         # How far a pressing finger may go on before its keystroke is read: a key's top may stand this much
         # higher than a press of it says (the simulator's tick, 1 mm; the robot's tick and USB polling, 0.8 mm).
@@ -387,7 +388,7 @@ class Typewriter:
         held = {k.index for k in self.holding.values() if k is not None} | self._foreign(result.arm)
         downs = [result.event] if result.event else []
         return downs + [e for e in result.other_events if e.down and e.key_index not in held
-                        and all(e.key_index != d.key_index for d in downs)]
+                        and e not in self._held_past and all(e.key_index != d.key_index for d in downs)]
 
     def _foreign(self, arm: str) -> set[int]:
         """The key the other finger is rising from, or waits low over: its events are not `arm`'s press's."""
@@ -434,6 +435,24 @@ class Typewriter:
                 self._down_since.pop(ev.key_index, None)
             if ev.down:
                 self._caught_early(ev)
+                self._pushed_by_holder(ev)
+
+    def _pushed_by_holder(self, ev: KeyEvent) -> None:
+        """A finger holding Shift sinks on after its keystroke (the simulated one rests on the key with its
+        force, a real one is held a little deeper): where it landed on Shift's edge it can put the key
+        beside it down too, after its own press has returned. That key-down is the holding finger's:
+        Shift aims away from it next time, and no other press is blamed (keyboard with Caps Lock right
+        over Shift's edge, after a bump: Shift and Caps Lock together, 'j' for 'J', four times over, and
+        typing gave up; the other arm's press on 'J' was nudged away from Caps Lock instead)."""
+        key = self.keyboard.keys[ev.key_index]
+        tips = self.driver.tip_positions(pressing=True)
+        mm = {arm: np.linalg.norm(self.frame.to_base(key.center)[0] - tips[arm][:2]) * 1000 for arm in ARMS}
+        arm = min(mm, key=mm.get)           # the finger nearest the key, if it holds Shift beside it
+        held = self.holding[arm]
+        if held is not None and held.index != key.index and mm[arm] <= max(key.size) / 2 + PLAUSIBLE_MARGIN_MM:
+            self._held_past.add(ev)
+            self._aim_away(held, [ev])
+            self.wrong += 1
 
     def _caught_early(self, ev: KeyEvent) -> None:
         """A finger waiting low over its key (_lower_waiting) put that key down before its turn: its
