@@ -267,7 +267,7 @@ def _check_yaw(yaw: float) -> None:
         raise InputError(f"--yaw-range must be between 0 and 15 degrees, not {yaw:g}")
 
 
-def _check_tilt(tilt: float, kb: Keyboard, robot: str) -> None:
+def _check_buildable(kb: Keyboard, robot: str, tilt: float = 0.0) -> None:
     """--tilt, and whether the simulator can build the keyboard so (not one too thin for its keys' travel)."""
     if tilt and not 0 <= tilt <= 15:
         raise InputError(f"--tilt must be between 0 and 15 degrees, not {tilt:g}")
@@ -440,7 +440,7 @@ def calibrate_cmd(keyboard: KeyboardOpt = None, keyboard_file: KeyboardFileOpt =
     detector = detector or pol.detector
     _check_detector(detector)
     faults = _faults(fault, kb, robot)
-    _check_tilt(tilt, kb, robot)
+    _check_buildable(kb, robot, tilt)
     interrupted, arms = None, None
     with _session(robot, kb, seed, yaw_range, gui,
                   RobotLink(ros_master, key_device, key_topic, speed_scale, dry_run_mm), record, view,
@@ -549,7 +549,7 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
     detector = detector or pol.detector
     _check_detector(detector)
     faults = _faults(fault, kb, robot, len(text))
-    _check_tilt(tilt, kb, robot)
+    _check_buildable(kb, robot, tilt)
     editor = Editor(kb, already)
     writer, report, cal, arms = None, None, None, None
     stopped, interrupted = None, None
@@ -679,7 +679,7 @@ def bench_cmd(keyboard: Annotated[Optional[list[str]], typer.Option("--keyboard"
     for _, kb in kbs:
         reference_keys(kb)
         check_reach(kb)
-        _check_tilt(0.0, kb, "sim")
+        _check_buildable(kb, "sim")
         _faults(fault, kb, "sim")          # every spec valid for every keyboard, before any trial runs
     if chart is not None and chart.suffix.lower() != ".png":
         raise InputError(f"--chart must name a .png file, not {chart}")
@@ -917,7 +917,7 @@ def camera_cmd(keyboard: KeyboardOpt = None, keyboard_file: KeyboardFileOpt = No
     from .camera_calibration import CameraCalibrationError, apply, self_calibrate, setup_path
     kb = _keyboard(keyboard, keyboard_file)
     _check_yaw(yaw_range)
-    _check_tilt(0.0, kb, robot)
+    _check_buildable(kb, robot)
     with _session(robot, kb, seed, yaw_range, gui,
                   RobotLink(ros_master, key_device, key_topic, speed_scale, dry_run_mm), record, view,
                   randomize=randomize) as (driver, truth):

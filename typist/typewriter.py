@@ -444,6 +444,8 @@ class Typewriter:
         Shift aims away from it next time, and no other press is blamed (keyboard with Caps Lock right
         over Shift's edge, after a bump: Shift and Caps Lock together, 'j' for 'J', four times over, and
         typing gave up; the other arm's press on 'J' was nudged away from Caps Lock instead)."""
+        if not any(self.holding.values()):
+            return          # (the common case: no forward kinematics for every keystroke)
         key = self.keyboard.keys[ev.key_index]
         tips = self.driver.tip_positions(pressing=True)
         mm = {arm: np.linalg.norm(self.frame.to_base(key.center)[0] - tips[arm][:2]) * 1000 for arm in ARMS}
@@ -1247,7 +1249,7 @@ class Typewriter:
             if not cleaning and right == n:
                 if self._caps_wrong_for(strokes[n]):
                     if not strokes[n].caps and not self._caps_ours:
-                        self.note(CAPS_LOCK_FOUND_ON if self._caps_found_on else STRAY_CAPS_LOCK)
+                        self._note_caps_pressed_off()
                     self._caps_ours = strokes[n].caps
                     self._stroke(self.caps_lock, strokes, n)
                     self._caps_found_on = False
@@ -1267,13 +1269,17 @@ class Typewriter:
         a stray press, which would turn every later letter into a capital)."""
         return self.caps_lock is not None and stroke.key.is_letter and self.editor.caps_lock != stroke.caps
 
+    def _note_caps_pressed_off(self) -> None:
+        """Say why typing presses off a Caps Lock the text did not put on: on at the start, or a stray press."""
+        self.note(CAPS_LOCK_FOUND_ON if self._caps_found_on else STRAY_CAPS_LOCK)
+        self._caps_found_on = False
+
     def _caps_to_turn_off(self) -> bool:
         """At the end, Caps Lock is left off, as the computer was found: one more press, a few tries."""
         if self.caps_lock is None or not self.editor.caps_lock or self._caps_tries >= MAX_TRIES_PER_CHAR:
             return False
         if not self._caps_ours and not self._caps_tries:
-            self.note(CAPS_LOCK_FOUND_ON if self._caps_found_on else STRAY_CAPS_LOCK)
-            self._caps_found_on = False
+            self._note_caps_pressed_off()
         self._caps_tries += 1
         self._stroke(self.caps_lock, [], 0)
         return True
