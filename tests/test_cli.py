@@ -338,3 +338,47 @@ def test_a_chart_that_cannot_be_drawn_after_training_costs_a_warning_not_the_run
     payload = json.loads(out)
     assert payload["episodes"] == 1 and payload["plots"] == [] and payload["best"]["success_rate"] == 0.5
     assert "warning: training curves not drawn" in err and "Traceback" not in err
+
+
+def test_a_dry_run_rehearses_calibration_and_presses_nothing(capsys, monkeypatch):
+    """--dry-run-mm (the first run on hardware): calibration's motions with targets under the floor lifted
+    onto it (they used to stop the rehearsal: 'target is 1 mm below the dry-run floor'). It runs through,
+    exits 0, and the simulator's true fingertips never came within the floor of the true key tops; `type`
+    ends after the rehearsal with nothing typed and says so."""
+    opened = sim_module.open_sim
+    lowest = []
+
+    def watched(keyboard, *args, **kwargs):
+        driver, truth = opened(keyboard, *args, **kwargs)
+        tops = truth.table_z + keyboard.height_mm / 1000
+        driver.add_tick_hook(lambda d: lowest.append(min(t[2] for t in truth.tips().values()) - tops))
+        return driver, truth
+    monkeypatch.setattr(sim_module, "open_sim", watched)
+    code, out, err = run(capsys, "calibrate", "--keyboard", "E", "--seed", "2", "--policy", "scripted",
+                         "--dry-run-mm", "25", "--json")
+    assert code == 0, err
+    payload = json.loads(out)
+    assert payload["dry_run"]["registered"] == [] and payload["pressed"] == {"left": None, "right": None}
+    assert payload["dry_run"]["lowest_mm"] >= 25 - 0.05 and payload["safety"]["violations"] == 0
+    assert lowest and min(lowest) * 1000 > 24.0        # the truth: no fingertip near a key
+    lowest.clear()
+    code, out, err = run(capsys, "type", "hi", "--keyboard", "E", "--seed", "2", "--dry-run-mm", "25")
+    assert code == 0, err
+    assert "typed: ''" in out and "dry run: the fingertips stayed at least 25 mm over the key tops" in out
+    assert "nothing was typed" in out and min(lowest) * 1000 > 24.0
+
+
+def test_a_dry_run_that_registers_a_key_fails(capsys, monkeypatch):
+    """A dry run whose floor did not keep the fingers off the keys (here the robot believes the table
+    20 mm lower than it is) says which key registered and exits 1."""
+    opened = sim_module.open_sim
+
+    def low_belief(*args, **kwargs):
+        driver, truth = opened(*args, **kwargs)
+        driver.table_z -= 0.020
+        return driver, truth
+    monkeypatch.setattr(sim_module, "open_sim", low_belief)
+    code, out, err = run(capsys, "calibrate", "--keyboard", "E", "--seed", "2", "--policy", "scripted",
+                         "--dry-run-mm", "5", "--no-camera-calibration")
+    assert code == 1
+    assert "registered although the fingertips stayed 5 mm over the key tops" in out

@@ -10,7 +10,7 @@ from typist.drivers.base import SafetyError
 from typist.drivers.thormang3 import Thormang3Driver, decode_image
 from typist.keyboard import builtin_keyboard
 from typist.kinematics import DualArmIK
-from typist.motion import press_once
+from typist.motion import move_tips_and_wait, press_once
 from typist.robot_model import load_robot
 
 MODEL = load_robot()
@@ -187,6 +187,20 @@ def test_a_press_descends_until_the_keystroke_and_returns(robot):
     driver.advance(0.2)
     assert driver.press_extension("left") == pytest.approx(0.0)
     assert np.allclose(driver.tip_positions(pressing=True)["left"], rest, atol=2e-4)
+
+
+def test_a_dry_run_floor_holds_on_the_real_driver(robot):
+    """The real robot's dry run: a move to a target under the floor ends on it (a rehearsal goes on),
+    a press stops at it, and the key 10 mm under the fingertip never registers."""
+    fake, driver = robot
+    rest = driver.tip_positions()["left"]
+    fake.key_top_z = rest[2] - 0.010
+    driver.floor_z = fake.key_top_z + 0.005
+    move_tips_and_wait(driver, {"left": rest - np.array([0.0, 0.0, 0.020])})
+    assert driver.tip_positions()["left"][2] == pytest.approx(driver.floor_z, abs=3e-4)
+    result = press_once(driver, "left", actuation_m=0.002)
+    assert result.event is None and not fake.key_down
+    assert driver.tip_positions(pressing=True)["left"][2] >= driver.floor_z - 1e-4
 
 
 def test_keyboard_reports_name_the_key_that_went_down(robot):

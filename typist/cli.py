@@ -204,7 +204,8 @@ def _open_driver(robot: str, kb: Keyboard, seed: int, yaw: float, gui: bool, lin
         driver, truth = _open_thormang3(kb, link), None
     driver.speed_scale = link.speed_scale
     if link.dry_run_mm is not None:
-        driver.floor_z = driver.table_z + (kb.height_mm + link.dry_run_mm) / 1000
+        from .dry_run import floor_z
+        driver.floor_z = floor_z(driver, kb, link.dry_run_mm)
     return driver, truth
 
 
@@ -229,9 +230,13 @@ def _open_thormang3(kb: Keyboard, link: RobotLink):
 def _keyboard(name: str | None, path: Path | None) -> Keyboard:
     if name and path:
         raise InputError("give --keyboard or --keyboard-file, not both")
-    kb = load_keyboard(path) if path else builtin_keyboard(name or "A")
-    reference_keys(kb)          # a layout without 'A' or 'L' cannot be calibrated
-    check_reach(kb)             # nor one with keys the arms cannot reach
+    return _usable(load_keyboard(path) if path else builtin_keyboard(name or "A"))
+
+
+def _usable(kb: Keyboard) -> Keyboard:
+    """`kb`, refused unless it has 'A' and 'L' (calibration presses them) and the arms reach every key."""
+    reference_keys(kb)
+    check_reach(kb)
     return kb
 
 
@@ -359,6 +364,14 @@ def _session(robot, kb, seed, yaw_range, gui, link, record, view, caption=None, 
             rec.close()
 
 
+def _dry_run_watch(driver, kb, dry_run_mm):
+    """With --dry-run-mm, what the rehearsal did (how low the fingertips went, any key that registered)."""
+    if dry_run_mm is None:
+        return None
+    from .dry_run import DryRunWatch
+    return DryRunWatch(driver, kb, dry_run_mm)
+
+
 def _try_calibrate(driver, kb, policy, detector, camera=True, closed_loop=True, retries=2):
     """(calibration, None) or (None, why it failed). A keyboard that is not the layout it was said to
     be is a configuration error (exit 2), not a failed calibration."""
@@ -448,6 +461,7 @@ def calibrate_cmd(keyboard: KeyboardOpt = None, keyboard_file: KeyboardFileOpt =
             _signals_stop_the_job(driver):
         injected = truth.faults if truth is not None else None
         robot = robot_view(driver)      # all that calibration gets: the Driver interface
+        dry = _dry_run_watch(driver, kb, dry_run_mm)
         try:
             if injected is not None:
                 injected.reached(0)
@@ -458,6 +472,8 @@ def calibrate_cmd(keyboard: KeyboardOpt = None, keyboard_file: KeyboardFileOpt =
         camera = _camera_payload(cal.camera, driver, truth) if cal is not None else None
         link = _link_stats(driver)
         extra = _run_figures(driver, injected)
+        if dry is not None:
+            extra["dry_run"] = dry.payload()
     if cal is None:
         _emit(as_json, {"success": False, "success_after_retries": False, "pressed": {"left": None, "right": None},
                         "error_mm": {"left": None, "right": None}, "frame_error": {"mm": None, "deg": None},
@@ -495,9 +511,16 @@ def calibrate_cmd(keyboard: KeyboardOpt = None, keyboard_file: KeyboardFileOpt =
                 out.print(f"camera error: {camera['error_mm']} mm / {camera['error_deg']} deg (against the simulator's truth)")
         after = f" ({len(cal.retries)} retries: {'success' if cal.success_after_retries else 'still wrong'})" \
             if cal.retries else ""
-        out.print(f"key frame error: {fe['mm']} mm, {fe['deg']} deg; "
-                  f"{'[green]success[/]' if cal.success else '[red]failed[/] (' + cal.reason + ')'}{after}")
+        if dry is not None:
+            out.print(dry.line(), markup=False, highlight=False, soft_wrap=True)
+        else:
+            out.print(f"key frame error: {fe['mm']} mm, {fe['deg']} deg; "
+                      f"{'[green]success[/]' if cal.success else '[red]failed[/] (' + cal.reason + ')'}{after}")
         _print_noticed(payload["recovered"])
+    if dry is not None:                     # a rehearsal succeeds when nothing was pressed
+        if not dry.held:
+            raise JobFailed("")
+        return
     if not cal.success_after_retries:       # exit 0: a key frame from 'A' and 'L' (the paper's stricter
         raise JobFailed("")                 # success, first presses only and nothing else, is in the report)
 
@@ -560,6 +583,7 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
             _signals_stop_the_job(driver):
         injected = truth.faults if truth is not None else None
         robot = robot_view(driver)      # all that calibration and typing get: the Driver interface
+        dry = _dry_run_watch(driver, kb, dry_run_mm)
         caps_at_start = bool(robot.caps_lock_on())      # the real keyboard's light, where it tells
         editor.caps_lock = editor.caps_lock_at_start = caps_at_start
         typing_from = len(driver.key_log)
@@ -569,7 +593,9 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
             cal, stopped = _try_calibrate(robot, kb, pol, detector, camera_calibration, closed_loop, retries)
             if cal is not None:
                 editor.feed(cal.events)
-                if cal.frame is None:
+                if dry is not None:     # nothing pressed, so no key frame: the rehearsal ends here
+                    stopped = dry.line() + "; typing needs the reference presses, so nothing was typed"
+                elif cal.frame is None:
                     stopped = f"calibration failed: {cal.reason}"
             typing_from = len(driver.key_log)
             if stopped is None:
@@ -604,6 +630,8 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
             arms = _lift_and_go_home(robot)
         link = _link_stats(driver)
         extra = _run_figures(driver, injected)
+        if dry is not None:
+            extra["dry_run"] = dry.payload()
     # Calibration as it went: the paper's first-press success, and the presses keystroke feedback added.
     reference = {"policy": pol.name, "reference_success": bool(cal is not None and cal.success),
                  "retries": len(cal.retries) if cal is not None else 0}
@@ -629,10 +657,16 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
                       f"{report.sim_seconds:.2f} s simulated = {report.wpm:.1f} WPM "
                       f"(wall {time.perf_counter() - start_wall:.1f} s){'; video: ' + str(record) if record else ''}",
                       soft_wrap=True)        # one line however narrow the terminal: a log keeps it whole
+        elif dry is not None and interrupted is None and cal is not None:
+            out.print(stopped, markup=False, highlight=False, soft_wrap=True)
         else:
             out.print(f"[red]stopped early[/]: {stopped}" + (f"; arms {arms}" if arms else ""), soft_wrap=True)
     if interrupted is not None:
         raise ExitWith(128 + interrupted.signum)
+    if dry is not None and cal is not None:     # a rehearsal succeeds when nothing was pressed
+        if not dry.held:
+            raise JobFailed("")
+        return
     if report is None or not report.exact:
         raise JobFailed("")
 
@@ -674,11 +708,10 @@ def bench_cmd(keyboard: Annotated[Optional[list[str]], typer.Option("--keyboard"
     if jobs is None:    # a bench is hundreds of independent trials: a laptop's cores, not one of them
         jobs = 1 if ray else min(usable_cores(), DEFAULT_JOBS_MAX, trials)
     _check_yaw(yaw_range)
-    kbs = [(name, builtin_keyboard(name)) for name in (keyboard or ([] if keyboard_file else list(BUILTIN_NAMES)))]
-    kbs += [(str(p), load_keyboard(p)) for p in (keyboard_file or [])]
+    kbs = [(name, _usable(builtin_keyboard(name)))
+           for name in (keyboard or ([] if keyboard_file else list(BUILTIN_NAMES)))]
+    kbs += [(str(p), _usable(load_keyboard(p))) for p in (keyboard_file or [])]
     for _, kb in kbs:
-        reference_keys(kb)
-        check_reach(kb)
         _check_buildable(kb, "sim")
         _faults(fault, kb, "sim")          # every spec valid for every keyboard, before any trial runs
     if chart is not None and chart.suffix.lower() != ".png":

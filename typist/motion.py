@@ -59,12 +59,16 @@ def plan_tips(driver: Driver, targets: dict[str, np.ndarray], lock_torso: bool =
     """Joint waypoints moving the fingertips in straight lines (Cartesian, both arms in step) from
     where they are to `targets`. IK at every few millimetres from the previous solution keeps the
     motion on one solution branch, so the tips never sweep through the keys between two poses.
-    Arms without a target hold their tips (at `start_tips`, if given, else where they are)."""
+    Arms without a target hold their tips (at `start_tips`, if given, else where they are).
+    In a dry run (`driver.floor_z` set) a target below the floor is lifted onto it: the same motions,
+    never lower (the driver refuses a target below the floor; a rehearsal should not stop on one)."""
     q = driver.joint_positions()
     q_prev = {n: q[n] for n in driver.model.arm_joints}
     here = driver.ik.tip_positions(q_prev)
     here = {arm: (start_tips or {}).get(arm, here[arm]) for arm in ARMS}
     goal = {arm: np.asarray(targets.get(arm, here[arm]), float) for arm in ARMS}
+    if driver.floor_z is not None:
+        goal = {arm: np.array([*g[:2], max(g[2], driver.floor_z)]) for arm, g in goal.items()}
     dist = max(float(np.linalg.norm(goal[a] - here[a])) for a in ARMS)
     n = max(1, int(np.ceil(dist / spacing)))
     movers = set(driver.model.arm_joints) if not lock_torso else {
