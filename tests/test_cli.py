@@ -1,6 +1,7 @@
 """The CLI's contract: --json prints one object with the documented keys; bad input exits 2 with one
 line and no traceback, before anything moves."""
 import json
+from pathlib import Path
 
 import pytest
 
@@ -53,6 +54,7 @@ def no_robot(monkeypatch):
     (["train", "--algo", "hddpg", "--episodes", "0"], "--episodes must be a positive number"),
     (["train", "--algo", "dql", "--config", "/no/such.yaml"], "cannot read config"),
     (["train", "--algo", "ddpg", "--resume", "--out", "/no/such/ddpg.pt"], "no checkpoint"),
+    (["train", "--algo", "hddpg", "--episodes", "1"], "models/hddpg.pt exists (a shipped model"),    # (was replaced)
     (["bench", "--chart", "fig.svg"], "--chart must name a .png file"),
     (["bench", "--closed-loop", "maybe"], "--closed-loop takes on or off"),
     (["type", "hi", "--retries", "9"], "--retries must be between 0 and 5"),
@@ -338,6 +340,37 @@ def test_a_chart_that_cannot_be_drawn_after_training_costs_a_warning_not_the_run
     payload = json.loads(out)
     assert payload["episodes"] == 1 and payload["plots"] == [] and payload["best"]["success_rate"] == 0.5
     assert "warning: training curves not drawn" in err and "Traceback" not in err
+
+
+def test_train_replaces_a_model_in_models_only_with_force(capsys, monkeypatch, tmp_path):
+    """`typist train --algo hddpg` wrote over the shipped hddpg.pt (which `calibrate` loads) and the logs
+    its card cites: a file already in models/ is refused (exit 2, the file untouched), replaced with
+    --force; elsewhere --out writes freely."""
+    import typist.learning.plots as plots
+    import typist.learning.train as train
+    import typist.model_files as model_files
+
+    def trained(algo, episodes, seed, out, *args, **kwargs):
+        Path(out).write_text("new")
+        return train.TrainResult(algo, episodes, 1.0, {"episode": 1, "success_rate": 0.5}, None, [], {})
+    monkeypatch.setattr(train, "train", trained)
+    monkeypatch.setattr(plots, "plot_training", lambda folder: [])
+    models = tmp_path / "models"
+    models.mkdir()
+    monkeypatch.setattr(model_files, "MODELS_DIR", models)
+    shipped = models / "hddpg.pt"
+    shipped.write_text("shipped")
+    code, out, err = run(capsys, "train", "--algo", "hddpg", "--episodes", "1")
+    assert code == 2 and "hddpg.pt exists (a shipped model" in err and "--force" in err
+    assert shipped.read_text() == "shipped"
+    code, out, err = run(capsys, "train", "--algo", "hddpg", "--episodes", "1", "--force", "--json")
+    assert code == 0, err
+    assert shipped.read_text() == "new"
+    elsewhere = tmp_path / "mine.pt"
+    elsewhere.write_text("mine")
+    code, out, err = run(capsys, "train", "--algo", "hddpg", "--episodes", "1", "--out", str(elsewhere), "--json")
+    assert code == 0, err
+    assert elsewhere.read_text() == "new"
 
 
 def test_a_dry_run_rehearses_calibration_and_presses_nothing(capsys, monkeypatch):

@@ -811,6 +811,7 @@ def train_cmd(algo: Annotated[str, typer.Option("--algo", help="What to train: d
               resume: Annotated[bool, typer.Option("--resume", help="Agents: go on from the last checkpoint beside --out.")] = False,
               config: Annotated[Optional[Path], typer.Option("--config", help="Agents: a yaml overriding settings of learning/configs/ALGO.yaml.")] = None,
               out_file: Annotated[Optional[Path], typer.Option("--out", help="Model file (default models/ALGO.pt).")] = None,
+              force: Annotated[bool, typer.Option("--force", help="Replace a model already in models/ (a shipped model, with the logs its card cites).")] = False,
               seed: SeedOpt = 0, as_json: JsonOpt = False,
               jobs: Annotated[int, typer.Option("--jobs", help="Agents: processes running the held-out evaluations' episodes in parallel.")] = 1,
               ray: Annotated[bool, typer.Option("--ray", help="Agents: run the held-out evaluations' episodes on Ray: the cluster at RAY_ADDRESS if set, else a local Ray with --jobs workers (all cores if --jobs is 1). Needs the 'ray' extra.")] = False) -> None:
@@ -818,7 +819,7 @@ def train_cmd(algo: Annotated[str, typer.Option("--algo", help="What to train: d
     if jobs <= 0:
         raise InputError(f"--jobs must be a positive number, not {jobs}")
     if algo not in PERCEPTION_MODELS:
-        return _train_agent(algo, episodes, resume, config, out_file, seed, as_json, jobs, ray)
+        return _train_agent(algo, episodes, resume, config, out_file, seed, as_json, jobs, ray, force)
     if data is None or val is None:
         raise InputError(f"--algo {algo} needs --data and --val (frames from `typist dataset`)")
     if epochs <= 0:
@@ -826,15 +827,16 @@ def train_cmd(algo: Annotated[str, typer.Option("--algo", help="What to train: d
     for path in (data, val):
         if not path.is_file():
             raise InputError(f"frames file {path} not found (write one with `typist dataset`)")
+    from .model_files import model_path
+    out_file = out_file or model_path(f"{algo}.pt")
+    _check_replaceable(out_file, force)
     import torch
 
-    from .model_files import model_path
     from .perception.dataset import FrameSet
     try:
         train_set, val_set = FrameSet.load(data), FrameSet.load(val)
     except (OSError, ValueError, KeyError) as e:
         raise InputError(f"cannot read the frames: {e}") from None
-    out_file = out_file or model_path(f"{algo}.pt")
     command = "typist " + " ".join(sys.argv[1:])
     start = time.perf_counter()
     log = (lambda row: None) if as_json else (lambda row: err.print(
@@ -875,7 +877,16 @@ def train_cmd(algo: Annotated[str, typer.Option("--algo", help="What to train: d
                       f"PSNR {figures['val']['psnr_db']:.2f} dB")
 
 
-def _train_agent(algo, episodes, resume, config, out_file, seed, as_json, jobs=1, ray=False) -> None:
+def _check_replaceable(out_file: Path, force: bool, resume: bool = False) -> None:
+    """A model already in models/ (shipped: `typist calibrate` and `type` load it, its card cites the
+    logs beside it) is replaced only when asked to (--force), or continued (--resume)."""
+    from .model_files import MODELS_DIR
+    if out_file.exists() and not (force or resume) and out_file.resolve().is_relative_to(MODELS_DIR.resolve()):
+        raise InputError(f"{out_file} exists (a shipped model, the logs its card cites beside it): "
+                         "--out FILE trains into another file, --force replaces it")
+
+
+def _train_agent(algo, episodes, resume, config, out_file, seed, as_json, jobs=1, ray=False, force=False) -> None:
     """`typist train --algo AGENT` (any config in learning/configs/): episodes in the environment, a progress
     bar, the log, the model."""
     if algo not in _agent_names():
@@ -890,6 +901,7 @@ def _train_agent(algo, episodes, resume, config, out_file, seed, as_json, jobs=1
         raise InputError(f"--episodes must be a positive number, not {episodes}")
     from .model_files import model_path
     out_file = out_file or model_path(f"{algo}.pt")
+    _check_replaceable(out_file, force, resume)
     ckpt = out_file.with_suffix(".ckpt") / "state.pt"
     if resume and not ckpt.is_file():
         raise InputError(f"--resume: no checkpoint at {ckpt} (train without --resume first)")
