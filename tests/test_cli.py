@@ -260,11 +260,19 @@ def test_calibrate_with_the_shipped_hddpg(capsys):
         assert payload["frame_error"]["mm"] < 5 and payload["frame_error"]["deg"] < 1, payload
 
 
-def test_record_writes_a_video(capsys, tmp_path):
+def test_record_writes_a_video_that_ends_on_all_that_was_typed(capsys, tmp_path, monkeypatch):
+    """The video's last second shows the whole text: the last keystroke arrives after the last frame the
+    control ticks drew (the video ended on 'Hi ther')."""
+    from typist.recording import VideoRecorder
+    captions = []
+    drawn = VideoRecorder._captioned
+    monkeypatch.setattr(VideoRecorder, "_captioned", staticmethod(lambda frame, text: captions.append(text) or
+                                                                   drawn(frame, text)))
     video = tmp_path / "run.mp4"
     code, out, err = run(capsys, "type", "ok", "--keyboard", "E", "--record", str(video), "--json")
     assert code == 0, err
     assert video.stat().st_size > 10_000
+    assert captions[-30:] == ["ok"] * 30
 
 
 def test_escapes_read_newline_tab_and_backslash_once():

@@ -17,7 +17,7 @@ from typist.typewriter import Typewriter
 
 PACKAGE = Path(__file__).resolve().parents[1] / "typist"
 TYPING_PATH = ["calibrate.py", "typewriter.py", "motion.py", "keyframe.py", "editor.py", "policies.py",
-               "drivers/robot_view.py",
+               "drivers/robot_view.py", "dry_run.py",
                "camera_calibration.py", "closed_loop.py", "perception/markers.py", "perception/self_model.py",
                "perception/keyboard_detector.py", "drivers/base.py", "learning/observation.py",
                "learning/networks.py", "learning/wrappers.py", "perception/frames.py", "perception/start_points.py",

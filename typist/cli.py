@@ -359,9 +359,13 @@ def _session(robot, kb, seed, yaw_range, gui, link, record, view, caption=None, 
         _attach(rec, driver, view, caption)
         yield driver, truth
     finally:
-        driver.close()
-        if rec:
-            rec.close()
+        try:
+            if rec:
+                rec.hold_end()
+        finally:
+            driver.close()
+            if rec:
+                rec.close()
 
 
 def _dry_run_watch(driver, kb, dry_run_mm):

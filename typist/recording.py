@@ -62,6 +62,14 @@ class VideoRecorder:
         cv2.putText(band, shown + "_", (6, 19), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (235, 235, 235), 1, cv2.LINE_AA)
         return np.vstack([frame, band])
 
+    def hold_end(self, seconds: float = 1.0) -> None:
+        """The scene as the run left it, held for `seconds`: the video's last frames show everything
+        typed (the keystroke of the last press arrives after the last frame the ticks drew)."""
+        if self.render is not None:
+            frame = self.render()
+            for _ in range(max(1, round(seconds * self.fps))):
+                self.add(frame)
+
     def close(self) -> None:
         if self.writer is not None:
             self.writer.release()
