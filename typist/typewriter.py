@@ -155,6 +155,11 @@ def arm_for(keyboard: Keyboard, key: Key) -> str:
     return "left" if key.center[0] <= split_x(keyboard) + 1e-3 else "right"
 
 
+def outwards(arm: str) -> float:
+    """The direction along the rows (keyboard x) towards `arm`'s own end of the keyboard."""
+    return -1.0 if arm == "left" else 1.0
+
+
 def plan_strokes(keyboard: Keyboard, text: str, avoid: frozenset[int] = frozenset()) -> list[Stroke]:
     """Key, arm and Shift for every character; raises TypingError before anything moves. Keys in
     `avoid` (found dead while typing) are replaced by another way to type the character where the
@@ -292,9 +297,8 @@ class Typewriter:
         pitch in from it, so that the hands keep apart where the text alternates over the middle;
         plus any nudge away from a neighbour it was seen to put down."""
         extra = max(0.0, (key.size[0] - 1.5 * self.keyboard.pitch[0]) / 2)
-        side = -1.0 if (arm or arm_for(self.keyboard, key)) == "left" else 1.0
         a = np.radians(key.angle_deg)
-        along = side * extra * np.array([np.cos(a), np.sin(a)])
+        along = outwards(arm or arm_for(self.keyboard, key)) * extra * np.array([np.cos(a), np.sin(a)])
         return np.asarray(key.center, float) + along + self.nudge.get(key.index, np.zeros(2))
 
     def hover(self, key: Key, arm: str | None = None) -> np.ndarray:
@@ -364,7 +368,7 @@ class Typewriter:
         point it takes without `exact`: a motion the clearance is not checked for)."""
         kx_t = self.frame.to_keyboard(target)[0]
         kx_p = self.frame.to_keyboard(pressing)[0]
-        sign = -1.0 if arm == "left" else 1.0
+        sign = outwards(arm)
         gap = sign * (kx_t[0] - kx_p[0])
         if gap >= MIN_HAND_GAP_MM:
             return target
@@ -803,7 +807,7 @@ class Typewriter:
 
     def _outermost(self, arm: str, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """Of two waiting points for `arm`, the one further out along the rows (its own side)."""
-        sign = -1.0 if arm == "left" else 1.0
+        sign = outwards(arm)
         return a if sign * self.frame.to_keyboard(a)[0][0] >= sign * self.frame.to_keyboard(b)[0][0] else b
 
     def _stroke(self, stroke: Stroke, strokes: list[Stroke], position: int) -> None:
