@@ -120,6 +120,18 @@ def test_calibrate_then_type_the_pangram_exactly(master, emulator):
     assert link["command_latency_ms"] is not None and link["command_latency_ms"] < 200
 
 
+def test_a_dry_run_over_ros_presses_nothing(master, emulator):
+    """The bring-up's dry run (docs/real-robot.md, step 5) over ROS: calibration's motions run through
+    with the fingertips kept 20 mm over the key tops, and the keyboard reports no key."""
+    uri, env = master
+    emulator()
+    code, cal, errors = finish(typist_cli(uri, env, "calibrate", "--keyboard", "E", "--policy", "scripted",
+                                          "--dry-run-mm", "20"))
+    assert code == 0, (cal, errors)
+    assert cal["dry_run"]["registered"] == [] and cal["pressed"] == {"left": None, "right": None}
+    assert cal["dry_run"]["lowest_mm"] >= 20 - 0.5 and cal["safety"]["violations"] == 0
+
+
 def test_direct_control_mode_does_not_move_and_the_driver_never_asks_for_it(master, emulator):
     """In DirectControlMode the framework stores and echoes goals but writes none: the arm stays."""
     from typist.drivers.ros.bus import RospyBus

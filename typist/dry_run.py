@@ -20,12 +20,14 @@ def floor_z(driver: Driver, keyboard: Keyboard, mm: float) -> float:
 @dataclass
 class DryRunWatch:
     """Attached to a driver for the whole job: the lowest pressing point of either finger above the
-    believed key tops, every control tick."""
+    believed key tops, every control tick from the first at which both were over the floor (the real
+    robot starts with its arms hanging along its body, beside the table and below its top)."""
     driver: Driver
     keyboard: Keyboard
     floor_mm: float
     lowest_mm: float = float("inf")
     _from: int = field(default=0, init=False)
+    _armed: bool = field(default=False, init=False)
 
     def __post_init__(self) -> None:
         self._from = len(self.driver.key_log)
@@ -34,7 +36,10 @@ class DryRunWatch:
     def _tick(self, driver: Driver) -> None:
         tips = driver.tip_positions(pressing=True)
         tops = driver.table_z + self.keyboard.height_mm / 1000
-        self.lowest_mm = min(self.lowest_mm, *((tips[arm][2] - tops) * 1000 for arm in ARMS))
+        over = min((tips[arm][2] - tops) * 1000 for arm in ARMS)
+        self._armed = self._armed or over >= self.floor_mm - 0.1
+        if self._armed:
+            self.lowest_mm = min(self.lowest_mm, over)
 
     def registered(self) -> list[str]:
         """The keys that went down during the dry run (none, if the floor held)."""
