@@ -3,29 +3,34 @@ it over real ROS 1 against the framework emulator): the framework's start-up, wh
 reads the robot back and watches it, and a press that stops at the keystroke."""
 import base64
 
+import math
+
 import numpy as np
 import pytest
 
 from typist.drivers.base import SafetyError
 from typist.drivers.thormang3 import Thormang3Driver, decode_image
+from typist.emulator.framework import INI_POSE_DEG
 from typist.keyboard import builtin_keyboard
 from typist.kinematics import DualArmIK
 from typist.motion import move_tips_and_wait, press_once
 from typist.robot_model import load_robot
 
 MODEL = load_robot()
+# The framework's ini_pose for the arms (thormang3_base_module/data/ini_pose.yaml): hanging along the body.
+HANGING = {n: math.radians(d) for n, d in INI_POSE_DEG.items() if n in MODEL.arm_joints}
 
 
 class FakeRobot:
     """A bus whose robot follows every joint command exactly, one tick later, on a virtual clock;
     and a keyboard whose 'g' key registers once the left fingertip is 2 mm below its top."""
 
-    def __init__(self, key_top_z):
+    def __init__(self, key_top_z, arms=None):
         self.t = 0.0
         self.subs = {}
         self.published = []
         self.ik = DualArmIK(MODEL)
-        self.q = dict(self.ik.home().q) | {"head_y": 0.0, "head_p": 1.12}
+        self.q = dict(self.ik.home().q) | dict(arms or {}) | {"head_y": 0.0, "head_p": 1.12}
         self.key_top_z, self.key_down, self.pending = key_top_z, False, []
         self.modules = {n: "none" for n in self.q}
         self.calls = []
@@ -41,6 +46,7 @@ class FakeRobot:
             self._send_state()
         elif topic == "/robotis/base/ini_pose":
             self.modules = {n: "base_module" for n in self.q}
+            self.q.update(HANGING)
             self.subs["/robotis/movement_done"]({"data": "base_init"})
         elif topic == "/robotis/head_control/set_joint_states":
             self.q.update(zip(msg["name"], msg["position"]))
@@ -93,8 +99,10 @@ def robot():
     return fake, driver
 
 
-def test_connect_runs_the_frameworks_start_up_and_never_asks_for_direct_control(robot):
-    fake, driver = robot
+def test_connect_runs_the_frameworks_start_up_and_never_asks_for_direct_control():
+    fake = FakeRobot(key_top_z=-1.0, arms=HANGING)      # as the robot's own start-up leaves it
+    driver = Thormang3Driver(fake, builtin_keyboard("A"), fake, MODEL, sleep=fake.sleep, clock=fake.clock)
+    assert driver.ran_ini_pose
     topics = [t for t, _ in fake.published]
     assert ("/robotis/set_control_mode", {"data": "MotionModuleMode"}) in fake.published
     assert not any(m.get("data") == "DirectControlMode" for _, m in fake.published)
@@ -106,6 +114,18 @@ def test_connect_runs_the_frameworks_start_up_and_never_asks_for_direct_control(
     assert all(q[n] == pytest.approx(fake.q[n]) for n in MODEL.arm_joints)
     driver.close()
     assert all(fake.modules[n] == "base_module" for n in MODEL.arm_joints)     # handed back
+
+
+def test_connect_leaves_ini_pose_out_when_a_hand_is_over_the_table(robot):
+    """ini_pose lowers the arms along the body, through the table and the keyboard on it: with the
+    hands over the table (where the last run left them) connecting leaves it out, and the arms stay."""
+    fake, driver = robot                 # the fake robot starts at home, 14 cm over the table
+    assert not driver.ran_ini_pose
+    assert not any(topic == "/robotis/base/ini_pose" for topic, _ in fake.published)
+    assert ("/robotis/set_control_mode", {"data": "MotionModuleMode"}) in fake.published
+    assert all(fake.modules[n] == "none" for n in MODEL.arm_joints)
+    home = driver.ik.home().q
+    assert all(fake.q[n] == pytest.approx(home[n]) for n in MODEL.arm_joints)
 
 
 def test_a_joint_that_does_not_follow_stops_the_motion(robot):

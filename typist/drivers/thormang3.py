@@ -5,7 +5,10 @@ on `/robotis/set_joint_states` reach the motors only in MotionModuleMode, and on
 module is "none" (in DirectControlMode the control loop never writes them: nothing would move). So:
 1. connect and wait for `/robotis/present_joint_states` (the encoders, every 8 ms);
 2. MotionModuleMode; `/robotis/base/ini_pose` and wait for `/robotis/movement_done` "base_init" (the
-   framework's start-up: the base module takes every joint to its standing pose);
+   framework's start-up: the base module takes every joint to its standing pose, the arms hanging
+   along the body, below the table's top) where the arms hang below the table already; with a hand
+   over the table (the pose the last run left) ini_pose would lower it through the table and keyboard,
+   and it is left out (`ran_ini_pose`);
 3. the head to typist's look-down pose through the head-control module ("head_control" done);
 4. torso_y and the 14 arm joints to module "none" (service `/robotis/set_present_joint_ctrl_modules`,
    checked with `/robotis/get_present_joint_ctrl_modules`);
@@ -276,8 +279,12 @@ class Thormang3Driver(Driver):
     def _start_up(self, timeout: float) -> None:
         bus = self.bus
         bus.publish("/robotis/set_control_mode", "std_msgs/String", {"data": "MotionModuleMode"}, wait=True)
-        bus.publish("/robotis/base/ini_pose", "std_msgs/String", {"data": "ini_pose"}, wait=True)
-        self._wait_done("base_init", "base_init_failed", timeout, "its initial pose (/robotis/base/ini_pose)")
+        # The encoders' fingertips against the table's height as set up: hanging below it, ini_pose moves
+        # them nowhere new; over it, ini_pose would sweep them down through whatever stands on the table.
+        self.ran_ini_pose = all(tip[2] < self.table_z for tip in self.tip_positions().values())
+        if self.ran_ini_pose:
+            bus.publish("/robotis/base/ini_pose", "std_msgs/String", {"data": "ini_pose"}, wait=True)
+            self._wait_done("base_init", "base_init_failed", timeout, "its initial pose (/robotis/base/ini_pose)")
         head = list(self.model.head_joints)
         self._set_modules(head, "head_control_module")
         bus.publish("/robotis/head_control/set_joint_states", "sensor_msgs/JointState",
