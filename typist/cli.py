@@ -362,6 +362,8 @@ def _session(robot, kb, seed, yaw_range, gui, link, record, view, caption=None, 
         try:
             if rec:
                 rec.hold_end()
+        except Exception:       # noqa: BLE001 - best effort: a robot that failed may not render; its error stands
+            pass
         finally:
             driver.close()
             if rec:
