@@ -423,3 +423,25 @@ def test_a_dry_run_that_registers_a_key_fails(capsys, monkeypatch):
                          "--dry-run-mm", "5", "--no-camera-calibration")
     assert code == 1
     assert "registered although the fingertips stayed 5 mm over the key tops" in out
+
+
+def test_a_keyboard_device_that_cannot_be_read_is_one_line_before_the_robot_is_reached(capsys, monkeypatch):
+    """--key-device names the keyboard's input device: one that is not there is said as such (it was
+    'cannot reach the robot: ...'), before any ROS connection."""
+    import sys
+    import types
+    fake = types.ModuleType("evdev")
+
+    def missing(path):
+        raise FileNotFoundError(2, "No such file or directory", path)
+    fake.InputDevice = missing
+    monkeypatch.setitem(sys.modules, "evdev", fake)
+    import typist.drivers.ros.bus as bus
+
+    def no_ros(*args, **kwargs):
+        raise AssertionError("the robot was reached")
+    monkeypatch.setattr(bus, "RospyBus", no_ros)
+    code, out, err = run(capsys, "type", "hi", "--robot", "thormang3", "--key-device", "/dev/input/event99")
+    assert code == 2
+    assert err.strip() == ("error: cannot read the keyboard at /dev/input/event99 (No such file or directory); its "
+                           "input device is listed by `ls -l /dev/input/by-id/`, and reading it needs the 'input' group")

@@ -215,11 +215,16 @@ def _open_thormang3(kb: Keyboard, link: RobotLink):
     from .drivers.base import DriverError
     from .drivers.ros.messages import RosUnavailable
     from .drivers.thormang3 import EvdevKeyInput, Thormang3Driver
+    keys = None
+    if not link.key_topic:      # the keyboard first: a wrong device is said before the robot is reached
+        try:
+            keys = EvdevKeyInput(link.key_device, clock=time.monotonic)
+        except DriverError as e:
+            raise InputError(str(e)) from None
     try:
         from .drivers.ros.bus import RospyBus, TopicKeyInput
         bus = RospyBus(link.ros_master)
-        keys = (TopicKeyInput(bus, link.key_topic, clock=time.monotonic) if link.key_topic
-                else EvdevKeyInput(link.key_device, clock=time.monotonic))
+        keys = keys or TopicKeyInput(bus, link.key_topic, clock=time.monotonic)
         driver = Thormang3Driver(bus, kb, keys)
         keys.clock = driver.time            # keystroke times on the driver's clock
         return driver

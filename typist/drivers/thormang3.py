@@ -136,7 +136,12 @@ class EvdevKeyInput:
         except ImportError as e:
             raise DriverError("reading the keyboard needs evdev: pip install -e '.[robot]'") from e
         self._evdev = evdev
-        self.device = evdev.InputDevice(device_path)
+        try:
+            self.device = evdev.InputDevice(device_path)
+        except OSError as e:
+            raise DriverError(f"cannot read the keyboard at {device_path} ({e.strerror or e}); its input "
+                              "device is listed by `ls -l /dev/input/by-id/`, and reading it needs the "
+                              "'input' group") from None
         self.clock = clock
 
     def poll(self):
