@@ -425,23 +425,38 @@ def test_a_dry_run_that_registers_a_key_fails(capsys, monkeypatch):
     assert "registered although the fingertips stayed 5 mm over the key tops" in out
 
 
-def test_a_keyboard_device_that_cannot_be_read_is_one_line_before_the_robot_is_reached(capsys, monkeypatch):
-    """--key-device names the keyboard's input device: one that is not there is said as such (it was
-    'cannot reach the robot: ...'), before any ROS connection."""
+@pytest.mark.parametrize("device, message", [
+    ("/dev/input/event99", "cannot read the keyboard at /dev/input/event99 (No such file or directory); its "
+                           "input device is listed by `ls -l /dev/input/by-id/`, and reading it needs the 'input' group"),
+    ("/dev/input/event1", "/dev/input/event1 (Power Button) is not a keyboard: it has no A and L keys; its input "
+                          "device is listed by `ls -l /dev/input/by-id/`"),
+])
+def test_a_keyboard_device_that_cannot_be_read_is_one_line_before_the_robot_is_reached(capsys, monkeypatch,
+                                                                                        device, message):
+    """--key-device names the keyboard's input device: one that is not there, or is no keyboard (it would
+    report none of the presses), is said as such (it was 'cannot reach the robot: ...'), before any ROS
+    connection."""
     import sys
     import types
     fake = types.ModuleType("evdev")
+    fake.ecodes = types.SimpleNamespace(EV_KEY=1, KEY_A=30, KEY_L=38, KEY_POWER=116)
 
-    def missing(path):
-        raise FileNotFoundError(2, "No such file or directory", path)
-    fake.InputDevice = missing
+    class PowerButton:
+        name = "Power Button"
+
+        def __init__(self, path):
+            if path.endswith("99"):
+                raise FileNotFoundError(2, "No such file or directory", path)
+
+        def capabilities(self):
+            return {1: [116]}
+    fake.InputDevice = PowerButton
     monkeypatch.setitem(sys.modules, "evdev", fake)
     import typist.drivers.ros.bus as bus
 
     def no_ros(*args, **kwargs):
         raise AssertionError("the robot was reached")
     monkeypatch.setattr(bus, "RospyBus", no_ros)
-    code, out, err = run(capsys, "type", "hi", "--robot", "thormang3", "--key-device", "/dev/input/event99")
+    code, out, err = run(capsys, "type", "hi", "--robot", "thormang3", "--key-device", device)
     assert code == 2
-    assert err.strip() == ("error: cannot read the keyboard at /dev/input/event99 (No such file or directory); its "
-                           "input device is listed by `ls -l /dev/input/by-id/`, and reading it needs the 'input' group")
+    assert err.strip() == f"error: {message}"
