@@ -281,5 +281,11 @@ def test_camera_images_decode():
     assert np.array_equal(decode_image(msg), rgb)
     bgr = dict(msg, encoding="bgr8")
     assert np.array_equal(decode_image(bgr), rgb[:, :, ::-1])
+    alpha = np.full((4, 5, 1), 255, np.uint8)
+    for enc, pixels in (("rgba8", rgb), ("bgra8", rgb[:, :, ::-1])):      # (cameras that send an alpha byte)
+        four = np.concatenate([pixels, alpha], axis=2)
+        padded = np.concatenate([four.reshape(4, 20), np.zeros((4, 4), np.uint8)], axis=1)   # a row step of 24
+        msg4 = {"height": 4, "width": 5, "encoding": enc, "step": 24, "data": padded.tobytes()}
+        assert np.array_equal(decode_image(msg4), rgb), enc
     with pytest.raises(Exception, match="not supported"):
         decode_image(dict(msg, encoding="yuv422"))

@@ -178,15 +178,17 @@ def decode_image(msg: dict) -> np.ndarray:
     data = msg["data"]
     raw = np.frombuffer(base64.b64decode(data) if isinstance(data, str) else bytes(data), np.uint8)
     step = int(msg.get("step") or 0)
-    channels = {"rgb8": 3, "bgr8": 3, "mono8": 1}.get(enc)
+    channels = {"rgb8": 3, "bgr8": 3, "rgba8": 4, "bgra8": 4, "mono8": 1}.get(enc)
     if channels is None:
-        raise DriverError(f"camera encoding '{enc}' is not supported (rgb8, bgr8, mono8)")
+        raise DriverError(f"camera encoding '{enc}' is not supported (rgb8, bgr8, rgba8, bgra8, mono8)")
     row = step or w * channels
     img = raw[: h * row].reshape(h, row)[:, : w * channels].reshape(h, w, channels)
-    if enc == "bgr8":
-        img = img[:, :, ::-1]
+    if enc.startswith("bgr"):
+        img = img[:, :, 2::-1]
     elif enc == "mono8":
         img = np.repeat(img, 3, axis=2)
+    else:
+        img = img[:, :, :3]
     return np.ascontiguousarray(img)
 
 
