@@ -95,7 +95,7 @@ class CameraCalibration:
 
     def save(self, path: Path) -> None:
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(".tmp")
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")     # runs side by side (a bench's) each write their own
         tmp.write_text(json.dumps(asdict(self), indent=1) + "\n")
         os.replace(tmp, path)
 
