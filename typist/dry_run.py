@@ -12,9 +12,14 @@ from .keyboard import Keyboard
 from .robot_model import ARMS
 
 
+def key_tops_z(driver: Driver, keyboard: Keyboard) -> float:
+    """Where the robot believes the key tops are (base frame, m): the table it measured, the layout's height."""
+    return driver.table_z + keyboard.height_mm / 1000
+
+
 def floor_z(driver: Driver, keyboard: Keyboard, mm: float) -> float:
-    """The dry-run floor (base frame, m): `mm` over the key tops where the robot believes them."""
-    return driver.table_z + (keyboard.height_mm + mm) / 1000
+    """The dry-run floor (base frame, m): `mm` over the key tops."""
+    return key_tops_z(driver, keyboard) + mm / 1000
 
 
 @dataclass
@@ -25,9 +30,8 @@ class DryRunWatch:
     driver: Driver
     keyboard: Keyboard
     floor_mm: float
-    lowest_mm: float = float("inf")
+    lowest_mm: float | None = None      # none yet: no tick with both fingertips over the floor
     _from: int = field(default=0, init=False)
-    _armed: bool = field(default=False, init=False)
 
     def __post_init__(self) -> None:
         self._from = len(self.driver.key_log)
@@ -35,11 +39,12 @@ class DryRunWatch:
 
     def _tick(self, driver: Driver) -> None:
         tips = driver.tip_positions(pressing=True)
-        tops = driver.table_z + self.keyboard.height_mm / 1000
+        tops = key_tops_z(driver, self.keyboard)
         over = min((tips[arm][2] - tops) * 1000 for arm in ARMS)
-        self._armed = self._armed or over >= self.floor_mm - 0.1
-        if self._armed:
+        if self.lowest_mm is not None:
             self.lowest_mm = min(self.lowest_mm, over)
+        elif over >= self.floor_mm - 0.1:
+            self.lowest_mm = over
 
     def registered(self) -> list[str]:
         """The keys that went down during the dry run (none, if the floor held)."""
@@ -50,11 +55,11 @@ class DryRunWatch:
         return not self.registered()
 
     def payload(self) -> dict:
-        return {"floor_mm": self.floor_mm, "lowest_mm": round(self.lowest_mm, 1) if self.lowest_mm < float("inf") else None,
+        return {"floor_mm": self.floor_mm, "lowest_mm": None if self.lowest_mm is None else round(self.lowest_mm, 1),
                 "registered": self.registered()}
 
     def line(self) -> str:
-        lowest = "" if self.lowest_mm == float("inf") else f" (lowest {self.lowest_mm:.1f} mm)"
+        lowest = "" if self.lowest_mm is None else f" (lowest {self.lowest_mm:.1f} mm)"
         if self.held:
             return (f"dry run: the fingertips stayed at least {self.floor_mm:g} mm over the key tops{lowest} "
                     "and no key registered; nothing was pressed, so no key frame was made")

@@ -127,6 +127,9 @@ def key_reports(keyboard: Keyboard) -> Callable[[str], Key | None]:
     return resolve
 
 
+LIST_DEVICES = "its input device is listed by `ls -l /dev/input/by-id/`"
+
+
 class EvdevKeyInput:
     """Key events from a Linux input device (the keyboard the robot types on)."""
 
@@ -139,15 +142,14 @@ class EvdevKeyInput:
         try:
             self.device = evdev.InputDevice(device_path)
         except OSError as e:
-            raise DriverError(f"cannot read the keyboard at {device_path} ({e.strerror or e}); its input "
-                              "device is listed by `ls -l /dev/input/by-id/`, and reading it needs the "
-                              "'input' group") from None
+            raise DriverError(f"cannot read the keyboard at {device_path} ({e.strerror or e}); {LIST_DEVICES}, "
+                              "and reading it needs the 'input' group") from None
         # A wrong device (a mouse, the power button) would report nothing: presses typed on the real
         # keyboard would all look like misses.
         keys = set(self.device.capabilities().get(evdev.ecodes.EV_KEY, []))
         if not {evdev.ecodes.KEY_A, evdev.ecodes.KEY_L} <= keys:
             raise DriverError(f"{device_path} ({self.device.name}) is not a keyboard: it has no A and L keys; "
-                              "its input device is listed by `ls -l /dev/input/by-id/`")
+                              f"{LIST_DEVICES}")
         self.clock = clock
 
     def poll(self):
