@@ -10,8 +10,6 @@ import os
 import re
 import sys
 import time
-from contextlib import contextmanager
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Optional
 
@@ -29,8 +27,11 @@ ClickException, UsageError = _click_errors.ClickException, _click_errors.UsageEr
 NoArgsIsHelpError = getattr(_click_errors, "NoArgsIsHelpError", ())
 
 from .drivers.robot_view import robot_view
+from .errors import InputError
 from .keyboard import (BUILTIN_NAMES, Keyboard, KeyboardError, builtin_keyboard, check_reach, load_keyboard,
                        reference_keys)
+from .session import (Interrupted, RobotLink, dry_run_watch, lift_and_go_home, link_stats, robot_session, run_figures,
+                      signals_stop_the_job)
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   rich_markup_mode=None,          # click's plain help: readable at 80 columns (rich's boxes cut it)
@@ -48,21 +49,8 @@ def _quiet(as_json: bool) -> bool:
 MAX_TEXT_CHARS = 100_000        # one run's text (100,000 characters are about 7 hours of typing)
 
 
-class InputError(ValueError):
-    """Bad input or configuration: exit 2."""
-
-
 class JobFailed(RuntimeError):
     """The job ran but failed its goal: exit 1 (its JSON, if any, was already printed)."""
-
-
-class Interrupted(KeyboardInterrupt):
-    """SIGINT or SIGTERM arrived: the job stops, lifts the arms, goes home and reports (exit 128 + N)."""
-
-    def __init__(self, signum: int):
-        import signal
-        super().__init__(signal.Signals(signum).name)
-        self.signum, self.name = signum, signal.Signals(signum).name
 
 
 class ExitWith(Exception):
@@ -71,67 +59,6 @@ class ExitWith(Exception):
     def __init__(self, code: int):
         super().__init__(code)
         self.code = code
-
-
-@contextmanager
-def _signals_stop_the_job(driver):
-    """SIGINT and SIGTERM become `Interrupted` while a job runs, raised at the end of the driver's next
-    control tick (never inside one: a half-streamed tick would leave the arm's commands inconsistent).
-    A second signal interrupts the homing that follows the first."""
-    import signal
-    pending: list[int] = []
-
-    def handler(signum, frame):
-        pending.append(signum)
-
-    def at_tick_end(_driver):
-        if pending:
-            raise Interrupted(pending.pop())
-    saved = {}
-    try:
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            saved[sig] = signal.signal(sig, handler)
-    except ValueError:          # not the main thread (a test calling main()): leave signals alone
-        pass
-    driver.add_tick_hook(at_tick_end)
-    try:
-        yield
-    finally:
-        driver.remove_tick_hook(at_tick_end)
-        for sig, old in saved.items():
-            signal.signal(sig, old)
-
-
-def _lift_and_go_home(driver) -> str:
-    """After an interruption: fingers up, hands raised clear of the keys, then the home pose.
-    Returns "home", or "stopped" where the arms could not get there (the reason is in the report)."""
-    import numpy as np
-
-    from .drivers.base import DriverError
-    from .kinematics import IKError
-    from .motion import go_home, move_tips_and_wait, wait_retracted
-    from .robot_model import ARMS
-    try:
-        for arm in ARMS:
-            driver.release(arm)
-        for arm in ARMS:
-            wait_retracted(driver, arm)
-        try:
-            tips = driver.tip_positions()
-            move_tips_and_wait(driver, {a: tips[a] + np.array([0.0, 0.0, 0.04]) for a in ARMS}, lock_torso=True)
-        except (IKError, DriverError):
-            pass                # already high, or out of reach: go home from here
-        go_home(driver)
-        return "home"
-    except (IKError, DriverError, KeyboardInterrupt):
-        return "stopped"
-
-
-def _run_figures(driver, injected) -> dict:
-    """What every type / calibrate report adds: the faults injected, what the robot noticed and did,
-    and its safety figures over every control tick."""
-    return {"faults": injected.report() if injected is not None else [], "recovered": list(driver.incidents),
-            "safety": driver.safety.summary()}
 
 
 def _faults(specs: list[str] | None, kb, robot: str, text_length: int | None = None) -> list:
@@ -171,65 +98,6 @@ CameraCalOpt = Annotated[bool, typer.Option("--camera-calibration/--no-camera-ca
 ClosedLoopOpt = Annotated[bool, typer.Option("--closed-loop/--no-closed-loop", help="Aim the reference presses by the fingertip the camera sees (default).")]
 FaultOpt = Annotated[Optional[list[str]], typer.Option("--fault", help="Simulator: inject a fault (repeatable): bump@N:MM,DEG, dead:KEY, sticky:KEY, chatter:KEY, lose@N, late@N, camera:black@N, camera:frozen@N, camera:none@N, stall:ARM@N, lag:ARM (docs/faults.md).")]
 RetriesOpt = Annotated[int, typer.Option("--retries", help="Keystroke-feedback presses per arm after a wrong or empty reference press (0: the paper's single attempt).")]
-
-
-@dataclass(frozen=True)
-class RobotLink:
-    """How to reach the robot (`--robot thormang3`) and how carefully to move it (any robot)."""
-    ros_master: str | None = None
-    key_device: str | None = None
-    key_topic: str | None = None
-    speed_scale: float = 1.0
-    dry_run_mm: float | None = None
-
-    def check(self, robot: str) -> None:
-        if robot not in ("sim", "thormang3"):
-            raise InputError(f"--robot must be sim or thormang3, not '{robot}'")
-        if not 0 < self.speed_scale <= 1:
-            raise InputError(f"--speed-scale must be in (0, 1], not {self.speed_scale:g}")
-        if self.dry_run_mm is not None and not 0 <= self.dry_run_mm <= 100:
-            raise InputError(f"--dry-run-mm must be between 0 and 100, not {self.dry_run_mm:g}")
-        if robot == "thormang3" and not (self.key_device or self.key_topic):
-            raise InputError("--robot thormang3 needs --key-device (the keyboard's /dev/input/eventN) or --key-topic")
-
-
-def _open_driver(robot: str, kb: Keyboard, seed: int, yaw: float, gui: bool, link: RobotLink, randomize: bool = False,
-                 faults=(), count: str = "characters", tilt: float = 0.0):
-    """(driver, ground truth or None). The real robot has no ground truth: its errors are null."""
-    link.check(robot)
-    if robot == "sim":
-        from .drivers.sim import open_sim
-        driver, truth = open_sim(kb, seed, yaw, gui, randomize, faults, count, tilt_deg=tilt)
-    else:
-        driver, truth = _open_thormang3(kb, link), None
-    driver.speed_scale = link.speed_scale
-    if link.dry_run_mm is not None:
-        from .dry_run import floor_z
-        driver.floor_z = floor_z(driver, kb, link.dry_run_mm)
-    return driver, truth
-
-
-def _open_thormang3(kb: Keyboard, link: RobotLink):
-    """The real robot's driver (the framework's start-up runs as it connects). A robot that cannot be
-    reached is a configuration error, reported before anything moves."""
-    from .drivers.base import DriverError
-    from .drivers.ros.messages import RosUnavailable
-    from .drivers.thormang3 import EvdevKeyInput, Thormang3Driver
-    keys = None
-    if not link.key_topic:      # the keyboard first: a wrong device is said before the robot is reached
-        try:
-            keys = EvdevKeyInput(link.key_device, clock=time.monotonic)
-        except DriverError as e:
-            raise InputError(str(e)) from None
-    try:
-        from .drivers.ros.bus import RospyBus, TopicKeyInput
-        bus = RospyBus(link.ros_master)
-        keys = keys or TopicKeyInput(bus, link.key_topic, clock=time.monotonic)
-        driver = Thormang3Driver(bus, kb, keys)
-        keys.clock = driver.time            # keystroke times on the driver's clock
-        return driver
-    except (DriverError, RosUnavailable, OSError, ValueError) as e:
-        raise InputError(f"cannot reach the robot: {e}") from None
 
 
 def _keyboard(name: str | None, path: Path | None) -> Keyboard:
@@ -330,59 +198,6 @@ class _StdoutForJsonOnly:
             os.close(self.saved)
 
 
-def _recorder(record: Path | None, view: str):
-    from .recording import VIEWS, VideoRecorder
-    if view not in VIEWS:       # (bad input even with nothing to record)
-        raise InputError(f"--view must be one of {', '.join(VIEWS)}, not {view!r}")
-    if record is None:
-        return None
-    try:
-        return VideoRecorder(record, render=None)
-    except ValueError as e:
-        raise InputError(str(e)) from None
-
-
-def _attach(recorder, driver, view: str, caption=None) -> None:
-    if recorder is None:
-        return
-    recorder.caption = caption
-    if view == "overview" and not hasattr(driver, "render_overview"):
-        raise InputError("--view overview exists only in the simulator; use --view head")
-    recorder.render = driver.render_overview if view == "overview" else (
-        lambda: driver.camera_frame()[::2, ::2].copy())
-    driver.add_tick_hook(recorder.tick)
-
-
-@contextmanager
-def _session(robot, kb, seed, yaw_range, gui, link, record, view, caption=None, randomize=False, faults=(),
-             count="characters", tilt=0.0):
-    """An opened driver (and ground truth, None on the real robot) with the video recorder attached;
-    both are closed however the job ends."""
-    rec = _recorder(record, view)
-    driver, truth = _open_driver(robot, kb, seed, yaw_range, gui, link, randomize, faults, count, tilt)
-    try:
-        _attach(rec, driver, view, caption)
-        yield driver, truth
-    finally:
-        try:
-            if rec:
-                rec.hold_end()
-        except Exception:       # noqa: BLE001 - best effort: a robot that failed may not render; its error stands
-            pass
-        finally:
-            driver.close()
-            if rec:
-                rec.close()
-
-
-def _dry_run_watch(driver, kb, dry_run_mm):
-    """With --dry-run-mm, what the rehearsal did (how low the fingertips went, any key that registered)."""
-    if dry_run_mm is None:
-        return None
-    from .dry_run import DryRunWatch
-    return DryRunWatch(driver, kb, dry_run_mm)
-
-
 def _try_calibrate(driver, kb, policy, detector, camera=True, closed_loop=True, retries=2):
     """(calibration, None) or (None, why it failed). A keyboard that is not the layout it was said to
     be is a configuration error (exit 2), not a failed calibration."""
@@ -409,12 +224,6 @@ def _switches(option: str, values: list[str] | None) -> list[bool]:
             raise InputError(f"{option} takes on or off, not '{value}'")
         out.append(value == "on")
     return list(dict.fromkeys(out))
-
-
-def _link_stats(driver) -> dict:
-    """The real robot's link figures (joint-state rate, camera rate, latency, lag), for its JSON."""
-    stats = getattr(driver, "stats", None)
-    return {"link": stats.summary()} if stats is not None else {}
 
 
 def _check_retries(retries: int) -> None:
@@ -466,23 +275,23 @@ def calibrate_cmd(keyboard: KeyboardOpt = None, keyboard_file: KeyboardFileOpt =
     faults = _faults(fault, kb, robot)
     _check_buildable(kb, robot, tilt)
     interrupted, arms = None, None
-    with _session(robot, kb, seed, yaw_range, gui,
+    with robot_session(robot, kb, seed, yaw_range, gui,
                   RobotLink(ros_master, key_device, key_topic, speed_scale, dry_run_mm), record, view,
                   randomize=randomize, faults=faults, count="keystrokes", tilt=tilt) as (driver, truth), \
-            _signals_stop_the_job(driver):
+            signals_stop_the_job(driver):
         injected = truth.faults if truth is not None else None
         robot = robot_view(driver)      # all that calibration gets: the Driver interface
-        dry = _dry_run_watch(driver, kb, dry_run_mm)
+        dry = dry_run_watch(driver, kb, dry_run_mm)
         try:
             if injected is not None:
                 injected.reached(0)
             cal, stopped = _try_calibrate(robot, kb, pol, detector, camera_calibration, closed_loop, retries)
         except Interrupted as e:
             interrupted, cal, stopped = e, None, f"interrupted by {e.name}"
-            arms = _lift_and_go_home(robot)
+            arms = lift_and_go_home(robot)
         camera = _camera_payload(cal.camera, driver, truth) if cal is not None else None
-        link = _link_stats(driver)
-        extra = _run_figures(driver, injected)
+        link = link_stats(driver)
+        extra = run_figures(driver, injected)
         if dry is not None:
             extra["dry_run"] = dry.payload()
     if cal is None:
@@ -588,13 +397,13 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
     writer, report, cal, arms = None, None, None, None
     stopped, interrupted = None, None
     start_wall = time.perf_counter()
-    with _session(robot, kb, seed, yaw_range, gui,
+    with robot_session(robot, kb, seed, yaw_range, gui,
                   RobotLink(ros_master, key_device, key_topic, speed_scale, dry_run_mm), record, view,
                   caption=lambda: editor.text, randomize=randomize, faults=faults, tilt=tilt) as (driver, truth), \
-            _signals_stop_the_job(driver):
+            signals_stop_the_job(driver):
         injected = truth.faults if truth is not None else None
         robot = robot_view(driver)      # all that calibration and typing get: the Driver interface
-        dry = _dry_run_watch(driver, kb, dry_run_mm)
+        dry = dry_run_watch(driver, kb, dry_run_mm)
         caps_at_start = bool(robot.caps_lock_on())      # the real keyboard's light, where it tells
         editor.caps_lock = editor.caps_lock_at_start = caps_at_start
         typing_from = len(driver.key_log)
@@ -638,9 +447,9 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
             editor = Editor(kb, already, caps_at_start)
             editor.feed((cal.events if cal is not None else []) + driver.key_log[typing_from:])
         if interrupted is not None:
-            arms = _lift_and_go_home(robot)
-        link = _link_stats(driver)
-        extra = _run_figures(driver, injected)
+            arms = lift_and_go_home(robot)
+        link = link_stats(driver)
+        extra = run_figures(driver, injected)
         if dry is not None:
             extra["dry_run"] = dry.payload()
     # Calibration as it went: the paper's first-press success, and the presses keystroke feedback added.
@@ -974,7 +783,7 @@ def camera_cmd(keyboard: KeyboardOpt = None, keyboard_file: KeyboardFileOpt = No
     kb = _keyboard(keyboard, keyboard_file)
     _check_yaw(yaw_range)
     _check_buildable(kb, robot)
-    with _session(robot, kb, seed, yaw_range, gui,
+    with robot_session(robot, kb, seed, yaw_range, gui,
                   RobotLink(ros_master, key_device, key_topic, speed_scale, dry_run_mm), record, view,
                   randomize=randomize) as (driver, truth):
         try:
