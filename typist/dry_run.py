@@ -14,7 +14,7 @@ from .robot_model import ARMS
 
 def key_tops_z(driver: Driver, keyboard: Keyboard) -> float:
     """Where the robot believes the key tops are (base frame, m): the table it measured, the layout's height."""
-    return driver.table_z + keyboard.height_mm / 1000
+    return keyboard.key_tops_z(driver.table_z)
 
 
 def floor_z(driver: Driver, keyboard: Keyboard, mm: float) -> float:

@@ -137,6 +137,11 @@ class Keyboard:
     case_color: tuple[float, float, float, float] | None = None
     """The case's colour (RGBA, 0-1) from the metadata's ``backcolor``; None where the file gives none."""
 
+    def key_tops_z(self, table_z: float) -> float:
+        """Height (m) of the key tops of a flat keyboard standing on a table at `table_z` (m), in the same
+        frame: the layout's ``height_mm`` over the table."""
+        return table_z + self.height_mm / 1000
+
     @property
     def field_bounds(self) -> tuple[float, float, float, float]:
         """(xmin, ymin, xmax, ymax) in mm over every key rectangle, rotation included."""

@@ -49,7 +49,7 @@ def start_tips(keyboard: Keyboard, detection: KeyboardDetection) -> dict[str, np
     """Base-frame points HOVER_M above where the detection puts 'A' (left) and 'L' (right)."""
     key_a, key_l = reference_keys(keyboard)
     pts = detection.to_base(np.array([key_a.center, key_l.center]), keyboard.height_mm)
-    top = detection.z + keyboard.height_mm / 1000
+    top = keyboard.key_tops_z(detection.z)
     return {arm: np.array([*pts[i, :2], top + HOVER_M]) for i, arm in enumerate(ARMS)}
 
 

@@ -456,7 +456,7 @@ class _Truth:
         self.pose = pose
         self.table_z = table_z
         self.key_centres = keyboard_to_base(pose, np.array([k.center for k in keyboard.keys]))
-        self.key_top_z = table_z + keyboard.height_mm / 1000      # the home row's
+        self.key_top_z = keyboard.key_tops_z(table_z)      # the home row's
         self.key_tops = self.key_top_z + rise                     # each key's
 
 

@@ -29,7 +29,7 @@ def _case_box(xy: np.ndarray, keyboard: Keyboard, camera_pose: np.ndarray, k: np
     squarely facing the robot: the case on the table up to the key tops."""
     hx, hy = keyboard.case_size[0] / 2, keyboard.case_size[1] / 2
     corners = keyboard_to_base_xy([(kx, ky) for kx in (-hx, hx) for ky in (-hy, hy)], xy[0], xy[1], 0.0)
-    top = table_z + keyboard.height_mm / 1000
+    top = keyboard.key_tops_z(table_z)
     pts = np.array([[*c, z] for c in corners for z in (table_z, top)])
     uv = project(pts, camera_pose, k)
     return np.array([uv[:, 0].min(), uv[:, 1].min(), uv[:, 0].max(), uv[:, 1].max()])
@@ -62,11 +62,11 @@ def start_points(box_px: np.ndarray, keyboard: Keyboard, camera_pose: np.ndarray
     if rule == "fit":
         xy = fit_case_position(box_px, keyboard, camera_pose, k, table_z)
         keys = keyboard_to_base_xy([key.center for key in reference_keys(keyboard)], xy[0], xy[1], 0.0)
-        top = table_z + keyboard.height_mm / 1000
+        top = keyboard.key_tops_z(table_z)
         return {arm: np.array([*c, top]) for arm, c in zip(("left", "right"), keys)}
     if rule != "eq7":
         raise ValueError(f"unknown start rule '{rule}'; choose from {', '.join(RULES)}")
-    pts = pixel_to_plane(eq7_pixels(box_px), camera_pose, k, table_z + keyboard.height_mm / 1000)
+    pts = pixel_to_plane(eq7_pixels(box_px), camera_pose, k, keyboard.key_tops_z(table_z))
     return {"left": pts[0], "right": pts[1]}
 
 
