@@ -231,6 +231,43 @@ def test_turned_keys_on_top_of_each_other_are_refused_and_turned_neighbours_are_
     assert_one_line_error(lambda: load_keyboard(write_layout(tmp_path, beside(1.5))), "'Q' and 'W' lie on top")
 
 
+def test_keys_reaching_slightly_into_each_other_meet_halfway(tmp_path):
+    # As in the public Apple Wireless sample: half-height arrows, 0.611 u each in a 1.111 u row, reach
+    # 2.1 mm into each other (KLE draws its keys inset); they were refused as lying on top of each other.
+    rows = [[{"h": 1.111}, "Q", {"h": 0.611}, "\u2191"], [{"y": -0.5, "x": 1, "h": 0.611}, "\u2193"]]
+    kb = load_keyboard(write_layout(tmp_path, rows))
+    up, down = kb.find("\u2191"), kb.find("\u2193")
+    assert up.size[1] == pytest.approx(down.size[1]) == pytest.approx(1.111 / 2 * U, abs=1e-3)
+    assert up.center[1] - down.center[1] == pytest.approx(up.size[1], abs=1e-3)      # edge to edge
+    assert up.center[0] == down.center[0] and up.size[0] == pytest.approx(U)
+    assert kb.find("q").size == pytest.approx((U, 1.111 * U))                        # untouched
+    # Deeper than a quarter of the smaller key is still a layout error, not a trim.
+    deep = [[{"h": 1.111}, "Q", {"h": 0.9}, "\u2191"], [{"y": -0.5, "x": 1, "h": 0.611}, "\u2193"]]
+    assert_one_line_error(lambda: load_keyboard(write_layout(tmp_path, deep)), "lie on top of each other")
+
+
+def test_right_aligned_front_printed_and_spelled_legends_are_the_keys_own(tmp_path):
+    # Apple's keys print their names right-aligned ("delete", "enter" over "return"); stealth keycaps
+    # print everything on the front face; Commodore spells "S H I F T" down the keycap; a Symbolics
+    # letter sits under a symbol typist does not type. Each read as no key, or as a capital.
+    rows = [["\n\n\ndelete", "\n\nenter\nreturn", {"a": 7}, "\n\n\n\nA", {"a": 3}, "\n\n\n\n&nbsp;!\n1&nbsp;",
+             {"a": 7}, "S H I F T", {"a": 5}, "&#8743;\nQ", {"a": 4}, "\nL"]]
+    kb = load_keyboard(write_layout(tmp_path, rows))
+    assert [(k.name, k.unshifted, k.shifted) for k in kb.keys] == [
+        ("backspace", None, None), ("enter", "\n", None), ("a", "a", "A"), ("1", "1", "!"),
+        ("shift", None, None), ("q", "q", "Q"), ("l", "l", "L")]
+    assert kb.unsupported_chars("Qa!1\n") == []
+
+
+def test_delete_is_the_backspace_only_where_a_layout_has_none(tmp_path):
+    pc = load_keyboard(write_layout(tmp_path, [["Backspace", "Delete", "A", "L"]]))
+    assert [k.name for k in pc.keys][:2] == ["backspace", "delete"]
+    # A Symbolics board has both: Rub Out erases to the left there.
+    lisp = load_keyboard(write_layout(tmp_path, [["Delete", "Rub Out", "A", "L"]]))
+    assert [k.name for k in lisp.keys][:2] == ["delete", "backspace"]
+    assert [k.name for k in load_keyboard(write_layout(tmp_path, [["\u232b", "A"]])).keys] == ["backspace", "a"]
+
+
 def test_a_keypad_key_types_its_digit_as_with_num_lock_on():
     # '7' over 'Home': Num Lock on (as a computer starts), the keypad's 7 types '7' without Shift (with
     # it, a computer gives Home): a stand-in for a dead main-row '7' must not hold Shift.

@@ -33,13 +33,17 @@ them, y toward the back (the function row has larger y than the space bar), z up
 seen from above. KLE's y grows downward, so it is flipped, and KLE's clockwise ``r`` becomes ``-r``.
 
 Characters, from the legends in the keycap's left and centre columns (the right column's, AltGr's, and
-the front face's, a keypad or Fn layer's, are not typed; KLE's HTML is read as text): a
+the front face's, a keypad or Fn layer's, are not typed, unless they are all the key has: Apple's
+right-aligned names, a stealth keycap's front legends; KLE's HTML is read as text): a
 single-letter legend types the lower-case letter, and the upper-case one with Shift; a legend on the top
 row and one on the bottom ("!\\n1") type the bottom one, and the top one with Shift, each only when it is a
 single printable ASCII character (so "£\\n3" still types '3'; a keypad's "7\\nHome" types '7', as with Num
 Lock on); any other single printable character legend ("5", "/") types itself. ``Space`` or an unlabelled
 key at least 2u wide with no key below it types ' ', ``Enter``/``Return`` '\\n', ``Tab`` '\\t'; other
-legends name keys that type nothing.
+legends name keys that type nothing. A letter under a legend typist does not type ('∧' over 'Q') is a
+letter key. Where no key is named Backspace, the one named Rub Out, Inst Del, Delete or Del (Apple's and
+Commodore's name for it) is. Keys square to each other that reach slightly into each other (less than a
+quarter of the smaller one; KLE draws keys inset) meet halfway; deeper overlaps are refused.
 """
 
 from __future__ import annotations
@@ -67,8 +71,11 @@ _ROW_PROPS = ("x", "y", "w", "h", "x2", "y2", "w2", "h2", "r", "rx", "ry")
 _SIZE_PROPS = ("w", "h", "w2", "h2")
 _KEY_RESET = (1.0, 1.0, 0.0, 0.0, None, None)  # w, h, x2, y2, w2, h2 after each key (w2/h2 None: as w/h)
 _ALIASES = {"return": "enter", "escape": "esc", "control": "ctrl", "bksp": "backspace",
-            "back space": "backspace", "spacebar": "space", "capslock": "caps lock"}
+            "back space": "backspace", "⌫": "backspace", "spacebar": "space", "capslock": "caps lock"}
 _NAMED_CHARS = {"space": " ", "enter": "\n", "tab": "\t"}
+# A key with two legends that are names (Apple's "enter" over "return") is the one typist knows.
+_KNOWN_NAMES = ("space", "enter", "tab", "backspace", "shift", "caps lock")
+_BACKSPACE_ELSEWHERE = ("rub out", "inst del", "delete", "del")     # its name where a layout has no Backspace
 # KLE's legend places, in the order its format numbers them: rows top, centre, bottom (each left, centre,
 # right), then the front face. A legend's n-th line goes to place _LABEL_PLACES[a][n] for the alignment `a`
 # (KLE's property, default 4, kept from key to key), or nowhere (-1). A format fact of KLE's serialisation.
@@ -146,6 +153,10 @@ class Keyboard:
     def field_bounds(self) -> tuple[float, float, float, float]:
         """(xmin, ymin, xmax, ymax) in mm over every key rectangle, rotation included."""
         return _bounds(self.keys)
+
+    def key_corners(self) -> list[Point]:
+        """Every corner of every key's rectangles, rotation included (mm, keyboard frame)."""
+        return [p for k in self.keys for c, s in k.rects() for p in _corners(c, s, k.angle_deg)]
 
     @property
     def middle_x(self) -> float:
@@ -327,6 +338,7 @@ def _build(data: Any, source: str, default_name: str) -> Keyboard:
     keys = _layout(rows, pitch, source)
     if len(keys) > MAX_KEYS:
         raise KeyboardError(f"{source}: {len(keys)} keys; a keyboard has at most {MAX_KEYS}")
+    keys = _trim_slight_overlaps(keys)
     _check_overlaps(keys, source)
     xmin, ymin, xmax, ymax = _bounds(keys)
     field = (xmax - xmin, ymax - ymin)
@@ -339,6 +351,54 @@ def _build(data: Any, source: str, default_name: str) -> Keyboard:
     shift = (offset[0] - (xmin + xmax) / 2, offset[1] - (ymin + ymax) / 2)
     return Keyboard(name, tuple(_finish(keys, shift, pitch[0])), pitch, case, travel, actuation, hysteresis,
                     keycap, height, source, case_color)
+
+
+SLIGHT_OVERLAP = 0.25      # of the smaller key's extent: two keys reaching no further into each other meet
+
+
+def _trim_slight_overlaps(keys: list[Key]) -> list[Key]:
+    """Keys that reach slightly into each other, square to one another, meet halfway instead: each gives
+    up half the overlap on its facing side. KLE draws keys inset, so its files overlap keys that stand
+    apart on the keyboard (Apple's half-height arrows, 0.611 u each in a 1.111 u row, 2.1 mm into each
+    other). Deeper or turned overlaps are left for `_check_overlaps` to refuse."""
+    n = len(keys)
+    if n < 2:
+        return keys
+    c = np.array([k.center for k in keys])
+    h = np.array([k.size for k in keys]) / 2
+    a = np.radians([k.angle_deg for k in keys])
+    simple = np.array([k.secondary is None for k in keys])
+    trims = np.zeros((n, 2, 2))          # per key: along its x and y, on its - and + side (mm)
+    for i in range(n - 1):
+        j = np.arange(i + 1, n)
+        j = j[simple[i] & simple[j] & (np.abs(a[j] - a[i]) < 1e-9)]
+        if not len(j):
+            continue
+        u, v = np.array([math.cos(a[i]), math.sin(a[i])]), np.array([-math.sin(a[i]), math.cos(a[i])])
+        d = c[j] - c[i]
+        local = np.stack([d @ u, d @ v], 1)                       # j's centre in i's frame
+        depth = h[i] + h[j] - np.abs(local)                       # overlap along x and y
+        for k, (dx, dy), (ox, oy) in zip(j, local, depth):
+            if ox <= 1.0 or oy <= 1.0:                           # apart, or within _check_overlaps' 1 mm
+                continue
+            axis = 0 if ox < oy else 1
+            o = (ox, oy)[axis]
+            if o > SLIGHT_OVERLAP * 2 * min(h[i][axis], h[k][axis]):
+                continue
+            side = int((dx, dy)[axis] > 0)                        # which side of i faces k
+            trims[i, axis, side] = max(trims[i, axis, side], o / 2)
+            trims[k, axis, 1 - side] = max(trims[k, axis, 1 - side], o / 2)
+    out = []
+    for key, trim, angle in zip(keys, trims, a):
+        if not trim.any():
+            out.append(key)
+            continue
+        size = (key.size[0] - trim[0].sum(), key.size[1] - trim[1].sum())
+        sx, sy = (trim[0, 0] - trim[0, 1]) / 2, (trim[1, 0] - trim[1, 1]) / 2     # the centre moves off the cut
+        centre = (key.center[0] + sx * math.cos(angle) - sy * math.sin(angle),
+                  key.center[1] + sx * math.sin(angle) + sy * math.cos(angle))
+        out.append(replace(key, center=(float(centre[0]), float(centre[1])), size=(float(size[0]), float(size[1]))))
+    return out
 
 
 def _check_overlaps(keys: list[Key], source: str) -> None:
@@ -519,7 +579,12 @@ def _finish(keys: list[Key], shift: Point, pitch_x: float) -> list[Key]:
                 # A keypad key ('7' over 'Home'): it types its character with Num Lock on, as a computer
                 # starts; its function (Shift's, there) types nothing.
                 shifted, unshifted = None, shifted
-            name = unshifted.lower() if unshifted else " ".join(lines).lower()
+            if shifted is None and unshifted and unshifted.isalpha():
+                # A letter under a legend it does not type ('∧' over 'Q' on a Symbolics board, a national
+                # alphabet's letter beside the Latin one): a letter key, as a single-letter legend is.
+                unshifted, shifted = unshifted.lower(), unshifted.upper()
+            named = [n for n in (_ALIASES.get(line.lower(), line.lower()) for line in lines) if n in _KNOWN_NAMES]
+            name = unshifted.lower() if unshifted else (named or [" ".join(lines).lower()])[0]
         elif not lines:
             # 2u: an ortholinear board's space bar (Planck's) is a blank 2u key; a full-size one's is 6.25u.
             wide = key.size[0] >= 2 * pitch_x - 1e-6
@@ -529,21 +594,38 @@ def _finish(keys: list[Key], shift: Point, pitch_x: float) -> list[Key]:
             shifted = lines[0].upper() if lines[0].isalpha() else None
             name = unshifted
         else:
-            name = _ALIASES.get(lines[0].lower(), lines[0].lower())
+            name = lines[0].lower()
+            if re.fullmatch(r"(?:\S )+\S", name):      # spelled down the keycap: "S H I F T" (Commodore's)
+                name = name.replace(" ", "")
+            name = _ALIASES.get(name, name)
         unshifted = unshifted or _NAMED_CHARS.get(name)
         secondary = (move(key.secondary[0]), key.secondary[1]) if key.secondary else None
         out.append(replace(key, name=name, unshifted=unshifted, shifted=shifted, center=move(key.center),
                            secondary=secondary))
+    if not any(k.name == "backspace" for k in out):
+        # Apple's and Commodore's keyboards call the key that erases to the left Delete (a PC's Delete,
+        # which erases to the right, stands beside a Backspace): with no Backspace, that key is it.
+        eraser = next((k for name in _BACKSPACE_ELSEWHERE for k in out if k.name == name), None)
+        if eraser is not None:
+            out[eraser.index] = replace(eraser, name="backspace")
     return out
 
 
 def _main_legends(labels: tuple[str, ...]) -> list[str]:
     """What the key types, by where its legends sit: [shifted, unshifted] for one on the top row and
     one on the bottom row (left or centre), else the one main legend, else none. Legends on the right
-    (AltGr's) and on the front face (a layer's: a keypad, Fn) are not what the key types by itself.
-    KLE's HTML line breaks and entities are read as text ("Caps<br>Lock", "&larr;")."""
+    (AltGr's) and on the front face (a layer's: a keypad, Fn) are not what the key types by itself,
+    unless they are all the key has: right-aligned legends (Apple's "delete", "return") are its own, and
+    so are a front-printed keycap's (KLE's "stealth" sets), two side by side read as a top and a bottom
+    one (the shifted one left: "! 1"). KLE's HTML line breaks and entities are read as text
+    ("Caps<br>Lock", "&larr;")."""
     clean = [" ".join(html.unescape(re.sub(r"<br\s*/?>", " ", t, flags=re.I)).split()) for t in labels]
     top, middle, bottom = (next((clean[i] for i in row if clean[i]), "") for row in ((0, 1), (3, 4), (6, 7)))
+    if not (top or middle or bottom):
+        top, middle, bottom = clean[2], clean[5], clean[8]
+    if not (top or middle or bottom):
+        left, centre, right = clean[9:12]
+        top, bottom = (left, right) if left and right else ("", left or centre or right)
     if top and bottom:
         return [top, bottom]
     main = top or middle or bottom
