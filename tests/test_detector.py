@@ -77,6 +77,17 @@ def test_keyboard_layout_editors_default_colours_on_the_default_table(sim, tmp_p
     _assert_reference_keys_found(driver.camera_frame(), kb, driver, truth)
 
 
+def test_a_case_the_tables_colour_is_found_by_its_keys(sim, tmp_path):
+    """A case the camera cannot tell from the table (the public Symbolics sample's grey on the plain
+    scene's beige) leaves only the key field in the blob: the case fit explained 77% of it and the
+    layout was refused as the wrong one. The key field's own outline places the keyboard."""
+    from typist.drivers.sim import TABLE_COLOR
+    table = "#" + "".join(f"{round(c * 255):02x}" for c in TABLE_COLOR[:3])
+    kb = _recoloured("A", case=table, keys="#474644", path=tmp_path / "table_coloured.json")
+    driver, truth = sim(kb, seed=3)
+    _assert_reference_keys_found(driver.camera_frame(), kb, driver, truth)
+
+
 def _recoloured(builtin: str, case: str, keys: str, path: Path):
     """A built-in keyboard's KLE file with its case (`backcolor`) and every keycap (`c`) recoloured."""
     import json

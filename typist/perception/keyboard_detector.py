@@ -10,7 +10,9 @@ matter. The keyboard's pose is then the one whose silhouette fits that blob best
 three unknowns (x, y, yaw) found by a pattern search that minimises the pixels where the silhouette
 and the blob disagree. Fitting the whole silhouette, rather than four corners, keeps working when
 an edge is blurred, noisy or partly hidden; what it cannot explain tells a wrong layout (its case
-has another shape) from a keyboard that is merely partly out of view.
+has another shape) from a keyboard that is merely partly out of view. A case nearly the table's own
+colour leaves only the keys in the blob; where the case cannot explain it, the key field's outline
+(the hull of the layout's keys, at their height) is fitted instead, and placed as well.
 
 The outline the camera sees is the case's top at the back and its bottom edge at the front (the front
 face is visible from the robot's side); the silhouette is modelled that way.
@@ -68,18 +70,26 @@ def eq7_start_points(box: tuple[int, int, int, int]) -> tuple[tuple[float, float
 
 
 class _CaseModel:
-    """The layout's case on the table as the camera sees it."""
+    """The layout's case on the table as the camera sees it (or, with `field=True`, its key field: the
+    keys standing over a case the camera cannot tell from the table)."""
 
-    def __init__(self, keyboard: Keyboard, k: np.ndarray, camera_pose: np.ndarray, table_z: float):
-        self.half = np.array(keyboard.case_size, float) / 2
+    def __init__(self, keyboard: Keyboard, k: np.ndarray, camera_pose: np.ndarray, table_z: float,
+                 field: bool = False):
+        hx, hy = np.array(keyboard.case_size, float) / 2
         self.k, self.pose, self.table_z = k, camera_pose, table_z
         self.top = table_z + (keyboard.height_mm - CASE_TOP_BELOW_KEYS_MM) / 1000
+        self.footprint = np.array([(-hx, hy), (hx, hy), (hx, -hy), (-hx, -hy)])     # keyboard frame, mm
+        self.low, self.high = table_z, self.top
+        if field:           # every key's corners, at the keys' height over the case top
+            pts = np.array(keyboard.key_corners(), np.float32)
+            self.footprint = cv2.convexHull(pts).reshape(-1, 2).astype(float)
+            self.low, self.high = self.top, keyboard.key_tops_z(table_z)
 
     def corners(self, p: np.ndarray) -> np.ndarray:
-        """8x3 base-frame corners (bottom then top) of the case at (x, y, yaw)."""
-        hx, hy = self.half
-        xy = keyboard_to_base_xy([(-hx, hy), (hx, hy), (hx, -hy), (-hx, -hy)], p[0], p[1], p[2])
-        return np.vstack([np.column_stack([xy, np.full(4, self.table_z)]), np.column_stack([xy, np.full(4, self.top)])])
+        """The footprint's base-frame corners at its bottom then at its top, at pose (x, y, yaw)."""
+        xy = keyboard_to_base_xy(self.footprint, p[0], p[1], p[2])
+        n = len(xy)
+        return np.vstack([np.column_stack([xy, np.full(n, self.low)]), np.column_stack([xy, np.full(n, self.high)])])
 
     def silhouette(self, p: np.ndarray) -> np.ndarray:
         """The image polygon (hull of the projected corners, px)."""
@@ -198,21 +208,15 @@ def detect_keyboard(frame: np.ndarray, keyboard: Keyboard, intrinsics: np.ndarra
     target[~(blob[y0:y1, x0:x1] | (window <= level))] = 0.0      # other things unlike the table: not the keyboard
     core = cv2.erode(blob[y0:y1, x0:x1].astype(np.uint8), np.ones((3, 3), np.uint8), iterations=2).astype(bool)
     target[core] = 1.0                  # keys and case alike, whatever their own contrast
-    model = _CaseModel(keyboard, intrinsics, camera_pose, table_z)
-
-    def cost(p):
-        return float(np.abs(_raster(model.silhouette(p), target.shape, origin) - target).sum())
-
-    centre = pixel_to_plane([[xs.mean(), ys.mean()]], camera_pose, intrinsics, model.top)[0]
-    start = min((np.array([centre[0], centre[1], math.radians(a)]) for a in range(-15, 16, 5)), key=cost)
-    p, best = _pattern_search(cost, start, np.array([0.01, 0.01, math.radians(2.0)]),
-                              np.array([2e-4, 2e-4, math.radians(0.02)]))
-    sil = model.silhouette(p)
-    sil_area = float(cv2.contourArea(sil.astype(np.float32)))
-    inside = float(cv2.contourArea(cv2.intersectConvexConvex(
-        sil.astype(np.float32), np.array([[0, 0], [w, 0], [w, h], [0, h]], np.float32))[1])) \
-        if sil_area > 0 else 0.0
-    mismatch = best / max(sil_area, 1.0)
+    case = _CaseModel(keyboard, intrinsics, camera_pose, table_z)
+    p, mismatch, sil_area, inside = _fit(case, target, origin, xs, ys, (w, h))
+    if mismatch > MAX_MISMATCH:
+        # A case nearly the table's colour leaves only its keys in the blob: fit the key field, and take
+        # it where it explains the blob as the case should (a wrong layout's field does not).
+        field = _CaseModel(keyboard, intrinsics, camera_pose, table_z, field=True)
+        fit = _fit(field, target, origin, xs, ys, (w, h))
+        if fit[1] <= MAX_MISMATCH:
+            p, mismatch, sil_area, inside = fit
     if inside < (1 - MAX_OUT_OF_VIEW) * sil_area:
         raise DetectionError("the keyboard is partly out of the camera's view")
     if mismatch > MAX_MISMATCH:
@@ -220,6 +224,27 @@ def detect_keyboard(frame: np.ndarray, keyboard: Keyboard, intrinsics: np.ndarra
         raise LayoutMismatch(f"the keyboard in view does not have the shape of '{keyboard.name}' "
                              f"({keyboard.case_size[0]:g} x {keyboard.case_size[1]:g} mm; {mismatch:.0%} of its "
                              f"outline unexplained): wrong keyboard layout?")
+    sil = case.silhouette(p)
     bx, by, bw, bh = cv2.boundingRect(np.round(sil).astype(np.int32))
-    return KeyboardDetection((bx, by, bw, bh), model.outline(p), float(p[0]), float(p[1]), float(table_z),
+    return KeyboardDetection((bx, by, bw, bh), case.outline(p), float(p[0]), float(p[1]), float(table_z),
                              float(p[2]), float(blob.sum() / max(sil_area, 1.0)), float(mismatch))
+
+
+def _fit(model: _CaseModel, target: np.ndarray, origin: np.ndarray, xs: np.ndarray, ys: np.ndarray,
+         frame_size: tuple[int, int]) -> tuple[np.ndarray, float, float, float]:
+    """The pose (x, y, yaw) whose silhouette of `model` best matches `target`; with the fraction of the
+    silhouette it leaves unexplained, the silhouette's area and how much of it lies in the frame (px)."""
+    def cost(p):
+        return float(np.abs(_raster(model.silhouette(p), target.shape, origin) - target).sum())
+
+    centre = pixel_to_plane([[xs.mean(), ys.mean()]], model.pose, model.k, model.top)[0]
+    start = min((np.array([centre[0], centre[1], math.radians(a)]) for a in range(-15, 16, 5)), key=cost)
+    p, best = _pattern_search(cost, start, np.array([0.01, 0.01, math.radians(2.0)]),
+                              np.array([2e-4, 2e-4, math.radians(0.02)]))
+    sil = model.silhouette(p)
+    sil_area = float(cv2.contourArea(sil.astype(np.float32)))
+    w, h = frame_size
+    inside = float(cv2.contourArea(cv2.intersectConvexConvex(
+        sil.astype(np.float32), np.array([[0, 0], [w, 0], [w, h], [0, h]], np.float32))[1])) \
+        if sil_area > 0 else 0.0
+    return p, best / max(sil_area, 1.0), sil_area, inside
