@@ -88,6 +88,31 @@ def test_a_case_the_tables_colour_is_found_by_its_keys(sim, tmp_path):
     _assert_reference_keys_found(driver.camera_frame(), kb, driver, truth)
 
 
+def test_a_black_keyboard_on_a_black_table_is_found_whole(sim, tmp_path):
+    """Black keys and case (the public Stealth Black sample's) on a nearly black table: the part of the
+    keyboard in less light fell under the threshold, the blob came out short and the layout was
+    refused as the wrong one. What touches the blob and is half as unlike the table is keyboard too."""
+    from dataclasses import replace
+
+    from typist.drivers.sim_appearance import PLAIN
+    from typist.calibrate import calibrate
+    from typist.drivers.robot_view import robot_view
+    from typist.policies import get_policy
+    from typist.scoring import frame_error
+    kb = _recoloured("A", case="#222222", keys="#282828", path=tmp_path / "black.json")
+    driver, truth = sim(kb, seed=1)
+    driver._world.apply_appearance(replace(PLAIN, table_rgba=(0.1, 0.1, 0.1, 1.0)))
+    det = detect_keyboard(driver.camera_frame(), kb, driver.model.camera.intrinsics(), driver.camera_pose(),
+                          driver.table_z)
+    # Its front face is lost in the table too, so the case's fit sits about 7 mm back: the reference
+    # presses still land on 'A' and 'L' (typing refits the frame from the keys it confirms).
+    a, l = reference_keys(kb)
+    pts = det.to_base(np.array([a.center, l.center]), kb.height_mm)
+    assert all(np.linalg.norm(pt[:2] - truth.key_centre(k.index)[:2]) < 0.01 for k, pt in zip((a, l), pts))
+    cal = calibrate(robot_view(driver), kb, get_policy("scripted"), save_camera=False)
+    assert cal.success and frame_error(cal, truth, kb)["mm"] < 9.0
+
+
 def _recoloured(builtin: str, case: str, keys: str, path: Path):
     """A built-in keyboard's KLE file with its case (`backcolor`) and every keycap (`c`) recoloured."""
     import json

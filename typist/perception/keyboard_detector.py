@@ -156,6 +156,13 @@ def _blob(frame: np.ndarray, area: np.ndarray, hint: np.ndarray | None = None) -
         best = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
     if stats[best, cv2.CC_STAT_AREA] < MIN_AREA_FRACTION * area.size:
         raise DetectionError("no keyboard in view (the largest thing on the table is too small)")
+    # Hysteresis, as an edge detector's: what is half as unlike the table and touches the blob is keyboard
+    # too (a black keyboard on a black table, its far end in less light, came out a third short).
+    weak = ((dist > level / 2) & area).astype(np.uint8)
+    weak = cv2.morphologyEx(weak, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
+    _, weak_labels = cv2.connectedComponents(weak | (labels == best).astype(np.uint8), connectivity=8)
+    grown = np.unique(weak_labels[labels == best])
+    labels = np.where(np.isin(weak_labels, grown[grown > 0]), best, labels)
     # A keyboard is solid: what its outline encloses is keyboard, even keys nearly the table's colour
     # (light keys on a light table leave only the case's rim above the threshold).
     contours, _ = cv2.findContours((labels == best).astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
