@@ -338,7 +338,7 @@ def test_a_chart_that_cannot_be_drawn_after_training_costs_a_warning_not_the_run
     def trained(algo, episodes, seed, out, *args, **kwargs):
         return train.TrainResult(algo, episodes, 1.0, {"episode": 1, "success_rate": 0.5}, None, [], {})
 
-    def broken(folder):
+    def broken(folder, **kwargs):
         raise StopIteration
     monkeypatch.setattr(train, "train", trained)
     monkeypatch.setattr(plots, "plot_training", broken)
@@ -362,12 +362,14 @@ def test_train_replaces_a_model_in_models_only_with_force(capsys, monkeypatch, t
         Path(out).write_text("new")
         return train.TrainResult(algo, episodes, 1.0, {"episode": 1, "success_rate": 0.5}, None, [], {})
     monkeypatch.setattr(train, "train", trained)
-    monkeypatch.setattr(plots, "plot_training", lambda folder: [])
+    drawn = []
+    monkeypatch.setattr(plots, "plot_training", lambda folder, prefix="": drawn.append((folder, prefix)) or [])
     models = tmp_path / "models"
     models.mkdir()
     monkeypatch.setattr(model_files, "MODELS_DIR", models)
     shipped = models / "hddpg.pt"
     shipped.write_text("shipped")
+    (models / "hddpg.md").write_text("the card")
     code, out, err = run(capsys, "train", "--algo", "hddpg", "--episodes", "1")
     assert code == 2 and "hddpg.pt exists (a shipped model" in err and "--force" in err
     assert shipped.read_text() == "shipped"
@@ -379,6 +381,12 @@ def test_train_replaces_a_model_in_models_only_with_force(capsys, monkeypatch, t
     code, out, err = run(capsys, "train", "--algo", "hddpg", "--episodes", "1", "--out", str(elsewhere), "--json")
     assert code == 0, err
     assert elsewhere.read_text() == "new"
+    # The figures the cards cite (models/training_*.png) are redrawn for a shipped model only: a new
+    # model in models/ drew over them; it draws its own, mine_training_*.png.
+    code, out, err = run(capsys, "train", "--algo", "hddpg", "--episodes", "1", "--out", str(models / "mine.pt"),
+                         "--json")
+    assert code == 0, err
+    assert [prefix for _, prefix in drawn] == ["", "", "mine_"]
 
 
 def test_a_dry_run_rehearses_calibration_and_presses_nothing(capsys, monkeypatch):

@@ -83,6 +83,8 @@ def test_training_curves_draw_runs_with_a_model_or_evaluations_and_skip_other_cs
     assert list(_logs(tmp_path)) == ["saved", "stopped"]      # the stray CSV is no training log
     assert [p.name for p in plot_training(tmp_path, window=2)] == [
         "training_reward.png", "training_error.png", "training_heldout.png"]
+    assert [p.name for p in plot_training(tmp_path, window=2, prefix="mine_")] == [
+        "mine_training_reward.png", "mine_training_error.png", "mine_training_heldout.png"]
 
 
 def test_every_policy_gets_a_colour_however_many_runs_a_folder_holds():

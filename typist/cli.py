@@ -706,6 +706,15 @@ def _check_replaceable(out_file: Path, force: bool, resume: bool = False) -> Non
                          "--out FILE trains into another file, --force replaces it")
 
 
+def _figure_prefix(out_file: Path) -> str:
+    """How a run's training curves are named: in models/, the figures the cards cite (training_*.png)
+    are redrawn only for a model with a card (a shipped one, replaced or resumed); a new model there
+    draws its own, NAME_training_*.png."""
+    from .model_files import MODELS_DIR
+    shipped = out_file.with_suffix(".md").exists()
+    return "" if shipped or not out_file.resolve().parent == MODELS_DIR.resolve() else f"{out_file.stem}_"
+
+
 def _train_agent(algo, episodes, resume, config, out_file, seed, as_json, jobs=1, ray=False, force=False) -> None:
     """`typist train --algo AGENT` (any config in learning/configs/): episodes in the environment, a progress
     bar, the log, the model."""
@@ -754,7 +763,7 @@ def _train_agent(algo, episodes, resume, config, out_file, seed, as_json, jobs=1
         with pool_cm as pool:
             result = train(algo, episodes, seed, out_file, resume, config, command, on_episode, eval_pool=pool)
     try:
-        plots = plot_training(out_file.parent)
+        plots = plot_training(out_file.parent, prefix=_figure_prefix(out_file))
     except Exception as e:      # the model and its logs are saved: a chart is no reason to lose the run's summary
         err.print(f"warning: training curves not drawn in {out_file.parent} ({type(e).__name__}: {e})",
                   highlight=False)

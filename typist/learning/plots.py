@@ -43,8 +43,9 @@ def _logs(folder: Path) -> dict[str, list[dict]]:
     return {a: found[a] for a in order}
 
 
-def plot_training(folder: Path, window: int = 100) -> list[Path]:
-    """Writes training_reward.png (Fig. 7a), training_error.png (Fig. 7b) and training_heldout.png into `folder`."""
+def plot_training(folder: Path, window: int = 100, prefix: str = "") -> list[Path]:
+    """Writes training_reward.png (Fig. 7a), training_error.png (Fig. 7b) and training_heldout.png into
+    `folder`, each name after `prefix`; every training log in the folder is drawn."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -55,8 +56,8 @@ def plot_training(folder: Path, window: int = 100) -> list[Path]:
     colours = colours_for(logs)
     written = []
     for column, ylabel, name, title in (
-            ("reward", "accumulated reward per episode (Eq. 8)", "training_reward.png", "Fig. 7a: reward"),
-            ("mean_error_mm", "average press error (mm)", "training_error.png", "Fig. 7b: press error")):
+            ("reward", "accumulated reward per episode (Eq. 8)", prefix + "training_reward.png", "Fig. 7a: reward"),
+            ("mean_error_mm", "average press error (mm)", prefix + "training_error.png", "Fig. 7b: press error")):
         fig, ax = plt.subplots(figsize=(8, 4.5), dpi=110)
         top = 25.0
         for algo, rows in logs.items():
@@ -95,7 +96,7 @@ def plot_training(folder: Path, window: int = 100) -> list[Path]:
     ax.grid(alpha=0.3)
     ax.legend()
     fig.tight_layout()
-    path = Path(folder) / "training_heldout.png"
+    path = Path(folder) / (prefix + "training_heldout.png")
     fig.savefig(path)
     plt.close(fig)
     written.append(path)
