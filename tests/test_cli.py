@@ -209,6 +209,35 @@ def test_keyboards_lists_each_once_within_80_columns(capsys):
     assert "full-size ANSI, low profile" in out and "Keyboard C (" not in out    # the kind, not the title again
 
 
+def test_keyboards_inspects_one_layout_before_any_robot_moves(capsys, tmp_path):
+    """`typist keyboards --keyboard-file F`: what typist reads in a layout (named keys, what it cannot
+    type and why), exit 0 where calibrate and type take it, 1 with each reason where they do not (the
+    public ErgoDox preset's thumb keys are unlabelled: no Space, Enter or Backspace), 2 for a file it
+    cannot read."""
+    from layouts import ansi_60_rows, write_layout
+    code, out, err = run(capsys, "keyboards", "--keyboard-file", str(write_layout(tmp_path, ansi_60_rows())), "--json")
+    report = json.loads(out)
+    assert code == 0 and report["usable"] and report["problems"] == [] and report["keys"] == 61
+    assert report["named_keys"] == {"space": 1, "enter": 1, "tab": 1, "backspace": 1, "shift": 2, "caps lock": 1}
+    assert report["cannot_type"] == ""
+    # Shift on the left only, no Caps Lock: the left hand's far keys' capitals and symbols cannot be typed
+    # (the right hand reaches across for those nearer the middle), and it says why.
+    rows = ansi_60_rows()
+    rows[2][1] = "Ctrl"
+    rows[3][-1] = "Menu"
+    code, out, err = run(capsys, "keyboards", "--keyboard-file", str(write_layout(tmp_path, rows)))
+    assert code == 0, err
+    assert "cannot type ! @ A Q S W Z ~: it needs a Shift key on the other arm's side of 'kb'" in out
+    thumbs = [["Q", "W", "E"], ["A", "S", "D", {"x": 5}, "L"], [{"h": 2}, "", {"h": 2}, ""]]
+    code, out, err = run(capsys, "keyboards", "--keyboard-file", str(write_layout(tmp_path, thumbs, "thumbs.json")),
+                         "--json")
+    report = json.loads(out)
+    assert code == 1 and not report["usable"] and " " in report["cannot_type"] and "\n" in report["cannot_type"]
+    assert any("no Backspace" in p for p in report["problems"])
+    code, out, err = run(capsys, "keyboards", "--keyboard-file", str(tmp_path / "missing.json"))
+    assert code == 2 and "keyboard file not found" in err
+
+
 def test_bench_tables_fit_80_columns_and_never_cut_a_name():
     from rich.console import Console
     from typist.bench import comparison_table, rows_table

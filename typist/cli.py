@@ -821,8 +821,12 @@ def camera_cmd(keyboard: KeyboardOpt = None, keyboard_file: KeyboardFileOpt = No
 
 
 @app.command("keyboards")
-def keyboards_cmd(as_json: JsonOpt = False, seed: SeedOpt = 0) -> None:
-    """List the built-in keyboards."""
+def keyboards_cmd(keyboard: KeyboardOpt = None, keyboard_file: KeyboardFileOpt = None, as_json: JsonOpt = False,
+                  seed: SeedOpt = 0) -> None:
+    """List the built-in keyboards; with --keyboard or --keyboard-file, what typist reads in that one."""
+    if keyboard or keyboard_file:
+        _inspect_keyboard(keyboard, keyboard_file, as_json, seed)
+        return
     rows = []
     for name in BUILTIN_NAMES:
         kb = builtin_keyboard(name)
@@ -840,6 +844,63 @@ def keyboards_cmd(as_json: JsonOpt = False, seed: SeedOpt = 0) -> None:
             t.add_row(r["name"], str(r["keys"]), "x".join(f"{v:g}" for v in r["case_mm"]),
                       f"{r['pitch_mm'][0]:g}", f"{r['travel_mm']:g}", kind)
         out.print(t)
+
+
+NAMED_KEYS = ("space", "enter", "tab", "backspace", "shift", "caps lock")
+
+
+def _inspect_keyboard(name: str | None, path: Path | None, as_json: bool, seed: int) -> None:
+    """One layout as typist reads it, before any robot moves: its geometry, the named keys it found,
+    the characters it cannot type and why, and whether `calibrate` and `type` take it (exit 0) or not
+    (exit 1, each reason a line). A file typist cannot read at all is bad input (exit 2)."""
+    from .drivers.sim import check_buildable
+    from .keyboard import TEXT_CHARS
+    from .typewriter import TypingError, plan_strokes
+    if name and path:
+        raise InputError("give --keyboard or --keyboard-file, not both")
+    kb = load_keyboard(path) if path else builtin_keyboard(name)
+    problems = []
+    for check in (lambda: reference_keys(kb), lambda: check_reach(kb), lambda: check_buildable(kb, 0.0)):
+        try:
+            check()
+        except (KeyboardError, ValueError) as e:
+            problems.append(str(e))
+    if not kb.named("backspace"):
+        problems.append(f"the keyboard '{kb.name}' has no Backspace key, which typing needs to correct a wrong "
+                        "keystroke (label one in the layout)")
+    cannot = {ch: "no key types it" for ch in kb.unsupported_chars(TEXT_CHARS)}     # character -> why
+    for ch in TEXT_CHARS:
+        if ch in cannot or not kb.named("backspace"):
+            continue
+        try:
+            plan_strokes(kb, ch)
+        except TypingError as e:        # a key, but no way to press it (a Shift on the wrong side)
+            cannot[ch] = str(e).replace(repr(ch), "it")
+    named = {n: len(kb.named(n)) for n in NAMED_KEYS}
+    payload = {"keyboard": kb.name, "source": str(path) if path else name, "keys": len(kb.keys),
+               "case_mm": [round(v, 2) for v in kb.case_size], "pitch_mm": list(kb.pitch),
+               "travel_mm": kb.travel_mm, "named_keys": named, "usable": not problems, "problems": problems,
+               "cannot_type": "".join(cannot), "seed": seed}
+    _emit(as_json, payload)
+    if not as_json:
+        out.print(f"{kb.name}: {len(kb.keys)} keys, case {kb.case_size[0]:.1f} x {kb.case_size[1]:.1f} mm, "
+                  f"pitch {kb.pitch[0]:g} mm, travel {kb.travel_mm:g} mm", markup=False, highlight=False)
+        out.print("named keys: " + ", ".join(f"{n} {c}" for n, c in named.items()), markup=False, highlight=False)
+        shown = {"\n": "newline", "\t": "tab", " ": "space"}
+        if cannot:
+            reasons = {}
+            for ch, why in cannot.items():
+                reasons.setdefault(why, []).append(shown.get(ch, ch))
+            for why, chars in reasons.items():
+                out.print(f"cannot type {' '.join(chars)}: {why}", markup=False, highlight=False, soft_wrap=True)
+        else:
+            out.print("types every printable ASCII character, newline and tab", markup=False, highlight=False)
+        for problem in problems:
+            out.print(f"[red]not usable[/]: {problem}", soft_wrap=True)
+        if not problems:
+            out.print("[green]usable[/]: typist calibrate and typist type take it")
+    if problems:
+        raise JobFailed("")
 
 
 def main(argv: list[str] | None = None) -> int:
