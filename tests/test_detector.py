@@ -113,6 +113,26 @@ def test_a_black_keyboard_on_a_black_table_is_found_whole(sim, tmp_path):
     assert cal.success and frame_error(cal, truth, kb)["mm"] < 9.0
 
 
+def test_dark_keys_under_a_light_row_on_a_dark_table_are_found(sim, tmp_path):
+    """A light number row over dark keys and a dark case on a dark green table (the public Televideo
+    sample's colours): the light row set the threshold, the dark keys fell under it, and the row alone
+    was smaller than the table's far edge, so calibration stopped with "no keyboard in view". The
+    region the light row seeds at half the contrast is the keyboard."""
+    from dataclasses import replace
+
+    from layouts import ansi_60_rows, write_layout
+
+    from typist.drivers.sim_appearance import PLAIN
+    from typist.keyboard import load_keyboard
+    rows = ansi_60_rows()
+    rows[0].insert(0, {"c": "#848779"})
+    rows[1].insert(0, {"c": "#2a3233"})
+    kb = load_keyboard(write_layout(tmp_path, [{"backcolor": "#151a21"}, *rows]))
+    driver, truth = sim(kb, seed=0)
+    driver._world.apply_appearance(replace(PLAIN, table_rgba=(0.093, 0.162, 0.148, 1.0)))
+    _assert_reference_keys_found(driver.camera_frame(), kb, driver, truth)
+
+
 def _recoloured(builtin: str, case: str, keys: str, path: Path):
     """A built-in keyboard's KLE file with its case (`backcolor`) and every keycap (`c`) recoloured."""
     import json

@@ -146,23 +146,24 @@ def _blob(frame: np.ndarray, area: np.ndarray, hint: np.ndarray | None = None) -
     mask = ((dist > level) & area).astype(np.uint8)
     mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8))
     mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
-    count, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
-    if count < 2:
+    if not mask.any():
         raise DetectionError("no keyboard in view (nothing on the table differs from it)")
-    hinted = labels[hint & (labels > 0)] if hint is not None else np.zeros(0, int)
+    # Hysteresis, as an edge detector's: what is half as unlike the table and touches the blob is keyboard
+    # too (a black keyboard on a black table, its far end in less light, came out a third short; dark
+    # keys under a light row that set the threshold left the row alone, smaller than the table's edge).
+    weak = ((dist > level / 2) & area).astype(np.uint8)
+    weak = cv2.morphologyEx(weak, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
+    count, labels, stats, _ = cv2.connectedComponentsWithStats(weak | mask, connectivity=8)
+    seeded = np.zeros(count, bool)          # the regions that hold pixels over the threshold
+    seeded[np.unique(labels[mask > 0])] = True
+    seeded[0] = False
+    hinted = labels[hint & seeded[labels]] if hint is not None else np.zeros(0, int)
     if len(hinted):
         best = int(np.argmax(np.bincount(hinted, minlength=count)))
     else:
-        best = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+        best = int(np.argmax(np.where(seeded, stats[:, cv2.CC_STAT_AREA], -1)))
     if stats[best, cv2.CC_STAT_AREA] < MIN_AREA_FRACTION * area.size:
         raise DetectionError("no keyboard in view (the largest thing on the table is too small)")
-    # Hysteresis, as an edge detector's: what is half as unlike the table and touches the blob is keyboard
-    # too (a black keyboard on a black table, its far end in less light, came out a third short).
-    weak = ((dist > level / 2) & area).astype(np.uint8)
-    weak = cv2.morphologyEx(weak, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
-    _, weak_labels = cv2.connectedComponents(weak | (labels == best).astype(np.uint8), connectivity=8)
-    grown = np.unique(weak_labels[labels == best])
-    labels = np.where(np.isin(weak_labels, grown[grown > 0]), best, labels)
     # A keyboard is solid: what its outline encloses is keyboard, even keys nearly the table's colour
     # (light keys on a light table leave only the case's rim above the threshold).
     contours, _ = cv2.findContours((labels == best).astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
