@@ -101,9 +101,14 @@ RetriesOpt = Annotated[int, typer.Option("--retries", help="Keystroke-feedback p
 
 
 def _keyboard(name: str | None, path: Path | None) -> Keyboard:
+    return _usable(_load_keyboard(name, path))
+
+
+def _load_keyboard(name: str | None, path: Path | None) -> Keyboard:
+    """The layout --keyboard NAME or --keyboard-file PATH gives (default built-in A), as read, unchecked."""
     if name and path:
         raise InputError("give --keyboard or --keyboard-file, not both")
-    return _usable(load_keyboard(path) if path else builtin_keyboard(name or "A"))
+    return load_keyboard(path) if path else builtin_keyboard(name or "A")
 
 
 def _usable(kb: Keyboard) -> Keyboard:
@@ -855,19 +860,14 @@ def _inspect_keyboard(name: str | None, path: Path | None, as_json: bool, seed: 
     (exit 1, each reason a line). A file typist cannot read at all is bad input (exit 2)."""
     from .drivers.sim import check_buildable
     from .keyboard import TEXT_CHARS
-    from .typewriter import TypingError, plan_strokes
-    if name and path:
-        raise InputError("give --keyboard or --keyboard-file, not both")
-    kb = load_keyboard(path) if path else builtin_keyboard(name)
+    from .typewriter import TypingError, plan_strokes, require_backspace
+    kb = _load_keyboard(name, path)
     problems = []
-    for check in (lambda: reference_keys(kb), lambda: check_reach(kb), lambda: check_buildable(kb, 0.0)):
+    for check in (lambda: _usable(kb), lambda: check_buildable(kb, 0.0), lambda: require_backspace(kb)):
         try:
             check()
-        except (KeyboardError, ValueError) as e:
+        except (KeyboardError, TypingError, ValueError) as e:
             problems.append(str(e))
-    if not kb.named("backspace"):
-        problems.append(f"the keyboard '{kb.name}' has no Backspace key, which typing needs to correct a wrong "
-                        "keystroke (label one in the layout)")
     cannot = {ch: "no key types it" for ch in kb.unsupported_chars(TEXT_CHARS)}     # character -> why
     for ch in TEXT_CHARS:
         if ch in cannot or not kb.named("backspace"):

@@ -156,7 +156,7 @@ class Keyboard:
 
     def key_corners(self) -> list[Point]:
         """Every corner of every key's rectangles, rotation included (mm, keyboard frame)."""
-        return [p for k in self.keys for c, s in k.rects() for p in _corners(c, s, k.angle_deg)]
+        return _key_corners(self.keys)
 
     @property
     def middle_x(self) -> float:
@@ -353,6 +353,7 @@ def _build(data: Any, source: str, default_name: str) -> Keyboard:
                     keycap, height, source, case_color)
 
 
+OVERLAP_ALLOWED_MM = 1.0   # keys may reach this far into each other as they stand
 SLIGHT_OVERLAP = 0.25      # of the smaller key's extent: two keys reaching no further into each other meet
 
 
@@ -379,7 +380,7 @@ def _trim_slight_overlaps(keys: list[Key]) -> list[Key]:
         local = np.stack([d @ u, d @ v], 1)                       # j's centre in i's frame
         depth = h[i] + h[j] - np.abs(local)                       # overlap along x and y
         for k, (dx, dy), (ox, oy) in zip(j, local, depth):
-            if ox <= 1.0 or oy <= 1.0:                           # apart, or within _check_overlaps' 1 mm
+            if ox <= OVERLAP_ALLOWED_MM or oy <= OVERLAP_ALLOWED_MM:     # apart, or allowed as they stand
                 continue
             axis = 0 if ox < oy else 1
             o = (ox, oy)[axis]
@@ -389,15 +390,15 @@ def _trim_slight_overlaps(keys: list[Key]) -> list[Key]:
             trims[i, axis, side] = max(trims[i, axis, side], o / 2)
             trims[k, axis, 1 - side] = max(trims[k, axis, 1 - side], o / 2)
     out = []
-    for key, trim, angle in zip(keys, trims, a):
+    for key, trim in zip(keys, trims):
         if not trim.any():
             out.append(key)
             continue
-        size = (key.size[0] - trim[0].sum(), key.size[1] - trim[1].sum())
-        sx, sy = (trim[0, 0] - trim[0, 1]) / 2, (trim[1, 0] - trim[1, 1]) / 2     # the centre moves off the cut
-        centre = (key.center[0] + sx * math.cos(angle) - sy * math.sin(angle),
-                  key.center[1] + sx * math.sin(angle) + sy * math.cos(angle))
-        out.append(replace(key, center=(float(centre[0]), float(centre[1])), size=(float(size[0]), float(size[1]))))
+        size = (float(key.size[0] - trim[0].sum()), float(key.size[1] - trim[1].sum()))
+        shift = ((trim[0, 0] - trim[0, 1]) / 2, (trim[1, 0] - trim[1, 1]) / 2)      # the centre moves off the cut
+        cx, cy = key.center
+        centre = _rotate((cx + shift[0], cy + shift[1]), key.center, key.angle_deg)
+        out.append(replace(key, center=(float(centre[0]), float(centre[1])), size=size))
     return out
 
 
@@ -422,7 +423,7 @@ def _check_overlaps(keys: list[Key], source: str) -> None:
         both = reach(u[:, None, :], v[:, None, :], h[:, None, :], axis) + \
             reach(u[None, :, :], v[None, :, :], h[None, :, :], axis)
         depth = np.minimum(depth, both - np.abs(np.sum(d * axis, -1)))
-    overlap = depth > 1.0                              # more than 1 mm into each other
+    overlap = depth > OVERLAP_ALLOWED_MM
     np.fill_diagonal(overlap, False)
     if overlap.any():
         i, j = map(int, np.argwhere(overlap)[0])
@@ -558,9 +559,12 @@ def _corners(center: Point, size: Point, deg: float) -> list[Point]:
             for sx in (-1, 1) for sy in (-1, 1)]
 
 
+def _key_corners(keys: Any) -> list[Point]:
+    return [p for k in keys for c, s in k.rects() for p in _corners(c, s, k.angle_deg)]
+
+
 def _bounds(keys: Any) -> tuple[float, float, float, float]:
-    pts = [p for k in keys for c, s in k.rects() for p in _corners(c, s, k.angle_deg)]
-    xs, ys = zip(*pts)
+    xs, ys = zip(*_key_corners(keys))
     return (min(xs), min(ys), max(xs), max(ys))
 
 

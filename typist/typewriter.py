@@ -160,6 +160,13 @@ def outwards(arm: str) -> float:
     return -1.0 if arm == "left" else 1.0
 
 
+def require_backspace(keyboard: Keyboard) -> None:
+    """Typing corrects a wrong keystroke with Backspace: a layout without one is refused (TypingError)."""
+    if not keyboard.named("backspace"):
+        raise TypingError(f"the keyboard '{keyboard.name}' has no Backspace key, which typing needs to correct "
+                          "a wrong keystroke (label one in the layout)")
+
+
 def plan_strokes(keyboard: Keyboard, text: str, avoid: frozenset[int] = frozenset()) -> list[Stroke]:
     """Key, arm and Shift for every character; raises TypingError before anything moves. Keys in
     `avoid` (found dead while typing) are replaced by another way to type the character where the
@@ -168,9 +175,7 @@ def plan_strokes(keyboard: Keyboard, text: str, avoid: frozenset[int] = frozense
     if missing:
         shown = ", ".join(repr(c) for c in missing)
         raise TypingError(f"the keyboard '{keyboard.name}' cannot type {shown}")
-    if not keyboard.named("backspace"):
-        raise TypingError(f"the keyboard '{keyboard.name}' has no Backspace key, which typing needs to correct "
-                          "a wrong keystroke (label one in the layout)")
+    require_backspace(keyboard)
     shifts = sorted((k for k in keyboard.named("shift") if k.index not in avoid), key=lambda k: k.center[0])
     caps_lock = any(k.index not in avoid for k in keyboard.named("caps lock"))
     cache: dict[str, Stroke] = {}
