@@ -1,11 +1,12 @@
 """Camera self-calibration: the hands' markers at known poses recover a camera mounted off its drawing."""
+import json
 from dataclasses import replace
 
 import numpy as np
 import pytest
 
-from typist.camera_calibration import (CameraCalibration, CameraCalibrationError, apply, ensure_calibrated,
-                                       self_calibrate, setup_path, valid_for)
+from typist.camera_calibration import (STALE_PX, CameraCalibration, CameraCalibrationError, apply,
+                                       ensure_calibrated, self_calibrate, setup_path, valid_for)
 from typist.drivers.sim_appearance import PLAIN
 from typist.keyboard import builtin_keyboard
 from typist.perception.frames import pixel_to_plane, project
@@ -51,13 +52,32 @@ def test_calibration_file_is_reused_while_valid_and_refused_for_another_setup(si
     kb = builtin_keyboard("C")
     driver, _ = sim(kb, seed=4, randomize=True)
     cal, fresh = ensure_calibrated(driver)
-    assert fresh and setup_path(driver.setup_id).is_file()
+    assert fresh and setup_path(driver.setup_id).is_file() and cal.stored == "none"
     again, fresh = ensure_calibrated(driver)
     assert not fresh and np.allclose(again.matrix, cal.matrix) and np.allclose(driver.camera_correction, cal.matrix)
+    assert again.stored == "reused" and again.checked_px < 1.0      # its check: the balls where it puts them
+    assert "stored" not in json.loads(setup_path(driver.setup_id).read_text())     # a job's, not the file's
     other, _ = sim(kb, seed=5, randomize=True)
     assert not valid_for(CameraCalibration.load(setup_path(driver.setup_id)), other)   # another scene's camera
     setup_path(driver.setup_id).write_text("{not json")
     assert CameraCalibration.load(setup_path(driver.setup_id)) is None               # unreadable: measured anew
+
+
+def test_a_stored_calibration_that_no_longer_fits_is_measured_again(sim, tmp_path, monkeypatch):
+    """The file says this setup, the head looks where it looked, the fit was good: but the camera has been
+    knocked since (here: another scene's camera under the same setup's name). Its check sees the balls far
+    from where it puts them, and the robot calibrates again instead of putting the keys centimetres off."""
+    monkeypatch.setenv("TYPIST_HOME", str(tmp_path))
+    kb = builtin_keyboard("B")
+    first, _ = sim(kb, seed=8, randomize=True)
+    ensure_calibrated(first)
+    moved, truth = sim(kb, seed=9, randomize=True)
+    moved.setup_id = first.setup_id
+    assert valid_for(CameraCalibration.load(setup_path(first.setup_id)), moved)     # nothing else tells
+    cal, fresh = ensure_calibrated(moved)
+    assert fresh and cal.stored == "stale" and cal.checked_px > STALE_PX
+    assert camera_error(moved, truth)["mm"] < 2.0
+    assert ensure_calibrated(moved)[0].stored == "reused"                 # the new one, kept, fits
 
 
 def test_without_markers_in_view_it_refuses(sim, monkeypatch):

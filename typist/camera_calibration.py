@@ -20,9 +20,15 @@ camera and both arms alike) and the head joints' zeros (the head holds one pose,
 the mounting).
 
 The result is the camera's optical frame in the nominal one (`correction`) and the arm joints'
-estimated zero offsets (`zero_offsets`, which nothing else uses yet), kept in a calibration file
+estimated zero offsets (`zero_offsets`, which only the check below uses), kept in a calibration file
 per robot setup (`setup_path`): the real robot's survives restarts; a simulated scene's is its own.
-A calibration is reused while it is valid (same setup, same head pose, good quality).
+A calibration is reused while it is valid (same setup, same head pose, good quality) and while it
+still fits: a camera knocked on its mount, or a robot whose joints were re-zeroed, keeps its file but
+not its geometry, and a stale calibration misplaces the camera (4 randomised scenes given another
+scene's file: 6-16 mm off, and 3 first presses of 4 missed). So before it is reused, the hands show their
+markers at the first CHECK_POSES calibration poses (1.8 s of the robot's time against the 8.7 of
+a calibration), and a ball seen more than STALE_PX from where the stored calibration puts it sends the
+robot through the whole calibration again (`check`).
 """
 from __future__ import annotations
 
@@ -52,6 +58,8 @@ HEAD_TOLERANCE_RAD = 1e-3    # the head must look where it looked during calibra
 SIGHTING_SIGMA_PX = 0.12     # a ball centre's noise per image axis: what the fit leaves when the joints are exact
 ZERO_OFFSET_SIGMA_DEG = 0.12  # the prior on an arm joint's zero offset: a uniform +-0.2 deg's standard deviation
 FK_STEP_RAD = 1e-5           # finite-difference step of the balls' FK Jacobians
+CHECK_POSES = 2              # calibration poses at which a stored calibration is checked before reuse
+STALE_PX = 3.0               # a ball seen further than this from where a stored calibration puts it: stale
 
 
 class CameraCalibrationError(RuntimeError):
@@ -72,6 +80,11 @@ class CameraCalibration:
     created: str = ""
     format: int = FORMAT
     zero_offsets: dict[str, float] = field(default_factory=dict)   # rad per arm joint: true angle = encoder + this
+    # This job's, never saved: what became of the setup's stored calibration ("reused" after its check,
+    # "stale": it failed the check and this one was measured; "none" valid to check), and the check's
+    # worst ball's distance from where the stored calibration puts it (px; None: no check, or no ball seen).
+    stored: str = "none"
+    checked_px: float | None = None
 
     @property
     def matrix(self) -> np.ndarray:
@@ -91,12 +104,14 @@ class CameraCalibration:
         return {"rms_px": round(self.rms_px, 3), "max_px": round(self.max_px, 3), "points": self.points,
                 "sightings": self.sightings, "poses": self.poses, "offset_mm": round(self.offset_mm, 2),
                 "rotation_deg": round(self.rotation_deg, 3), "sim_seconds": round(self.sim_seconds, 2),
-                "zero_offsets_max_deg": round(float(np.abs(zeros).max()), 3)}
+                "zero_offsets_max_deg": round(float(np.abs(zeros).max()), 3),
+                "stored": self.stored, "checked_px": None if self.checked_px is None else round(self.checked_px, 2)}
 
     def save(self, path: Path) -> None:
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_suffix(f".{os.getpid()}.tmp")     # runs side by side (a bench's) each write their own
-        tmp.write_text(json.dumps(asdict(self), indent=1) + "\n")
+        kept = {k: v for k, v in asdict(self).items() if k not in ("stored", "checked_px")}
+        tmp.write_text(json.dumps(kept, indent=1) + "\n")
         os.replace(tmp, path)
 
     @classmethod
@@ -283,16 +298,11 @@ def fit_mounting_and_zeros(driver: Driver, sightings: list[Sighting], correction
     return correction, {name: float(v) for name, v in zip(joints, zeros)}, error
 
 
-def self_calibrate(driver: Driver, progress=None, move=move_tips_and_wait) -> CameraCalibration:
-    """Show the markers at every calibration pose, fit the camera's mounting, go home. Raises
-    CameraCalibrationError when the result would not be trustworthy. `progress(done, total)`;
-    `move(driver, tips)` takes the fingertips to a pose (the learning environment jumps there)."""
-    start = driver.time()
-    k = driver.model.camera.intrinsics()
-    go_home(driver)
-    points, pixels, poses = [], [], 0          # marker centres in the nominal camera frame; sightings
-    seen: list[Sighting] = []
-    targets = calibration_tips(driver)
+def show_markers(driver: Driver, targets: list[dict[str, np.ndarray]], progress=None, move=move_tips_and_wait
+                 ) -> tuple[list[np.ndarray], list[np.ndarray], list[Sighting], int]:
+    """The fingertips to each of `targets` in turn, the hands' balls sighted at each: their centres in the
+    nominal camera frame, where the image shows them (px), the sightings, and how many poses were reached."""
+    points, pixels, seen, poses = [], [], [], 0
     for i, tips in enumerate(targets):
         try:
             move(driver, tips)
@@ -306,6 +316,17 @@ def self_calibrate(driver: Driver, progress=None, move=move_tips_and_wait) -> Ca
             seen.append(Sighting(arm, q, uv))
         if progress:
             progress(i + 1, len(targets))
+    return points, pixels, seen, poses
+
+
+def self_calibrate(driver: Driver, progress=None, move=move_tips_and_wait) -> CameraCalibration:
+    """Show the markers at every calibration pose, fit the camera's mounting, go home. Raises
+    CameraCalibrationError when the result would not be trustworthy. `progress(done, total)`;
+    `move(driver, tips)` takes the fingertips to a pose (the learning environment jumps there)."""
+    start = driver.time()
+    k = driver.model.camera.intrinsics()
+    go_home(driver)
+    points, pixels, seen, poses = show_markers(driver, calibration_tips(driver), progress, move)
     go_home(driver)
     if len(points) < MIN_POINTS:
         raise CameraCalibrationError(f"saw the hand markers only {len(points)} times in {poses} poses "
@@ -336,16 +357,43 @@ def apply(driver: Driver, cal: CameraCalibration) -> None:
     driver.camera_correction = cal.matrix
 
 
+def reprojection_px(driver: Driver, cal: CameraCalibration, sightings: list[Sighting]) -> np.ndarray:
+    """Each sighting's distance (px) from where `cal`, its mounting and its zero offsets, puts that ball."""
+    k = driver.model.camera.intrinsics()
+    joints = list(driver.model.arms["left"].joints) + list(driver.model.arms["right"].joints)
+    zeros = np.array([cal.zero_offsets.get(name, 0.0) for name in joints])
+    centres, _ = _balls_linearised(driver, sightings, joints, zeros)
+    inv = np.linalg.inv(cal.matrix)
+    pix = (centres @ inv[:3, :3].T + inv[:3, 3]) @ k.T
+    return np.linalg.norm(pix[:, :2] / pix[:, 2:3] - np.array([s.uv for s in sightings]), axis=1)
+
+
+def check(driver: Driver, cal: CameraCalibration, move=move_tips_and_wait) -> float | None:
+    """How far off a stored calibration is now (px): the hands show their balls at the first CHECK_POSES
+    calibration poses, and the worst sighting's distance from where `cal` puts it is returned; None
+    where fewer than two balls were seen (too little to trust it on). Ends at home."""
+    go_home(driver)
+    _, _, seen, _ = show_markers(driver, calibration_tips(driver)[:CHECK_POSES], move=move)
+    go_home(driver)
+    return float(reprojection_px(driver, cal, seen).max()) if len(seen) >= 2 else None
+
+
 def ensure_calibrated(driver: Driver, save: bool = True, progress=None, move=move_tips_and_wait
                       ) -> tuple[CameraCalibration, bool]:
-    """Reuse the setup's valid calibration, or run the self-calibration (and keep it, with `save`);
-    applies it to the driver. Returns (calibration, whether it was measured just now)."""
+    """Reuse the setup's valid calibration where its check says it still fits, or run the self-calibration
+    (and keep it, with `save`); applies it to the driver. Returns (calibration, whether it was measured
+    just now)."""
     path = setup_path(driver.setup_id)
-    cal = CameraCalibration.load(path) if save else None
-    fresh = not valid_for(cal, driver)
-    if fresh:
-        cal = self_calibrate(driver, progress, move)
-        if save:
-            cal.save(path)
+    stored = CameraCalibration.load(path) if save else None
+    checked = valid_for(stored, driver)
+    off = check(driver, stored, move) if checked else None
+    if off is not None and off <= STALE_PX:
+        stored.stored, stored.checked_px = "reused", off
+        apply(driver, stored)
+        return stored, False
+    cal = self_calibrate(driver, progress, move)
+    cal.stored, cal.checked_px = ("stale" if checked else "none"), off
+    if save:
+        cal.save(path)
     apply(driver, cal)
-    return cal, fresh
+    return cal, True

@@ -212,13 +212,19 @@ def _try_calibrate(driver, kb, policy, detector, camera=True, closed_loop=True, 
     from .kinematics import IKError
     from .perception.keyboard_detector import DetectionError, LayoutMismatch
     try:
-        return calibrate(driver, kb, policy, detector, camera=camera, closed_loop=closed_loop, retries=retries), None
+        cal = calibrate(driver, kb, policy, detector, camera=camera, closed_loop=closed_loop, retries=retries)
     except LayoutMismatch as e:
         raise InputError(str(e)) from None
     except CameraCalibrationError as e:
         return None, f"camera calibration failed: {e}"
     except (DetectionError, IKError, DriverError) as e:
         return None, f"calibration failed: {e}"
+    if cal.camera is not None and cal.camera.stored == "stale":     # a log line (stderr), with --json too
+        off = cal.camera.checked_px
+        err.print(f"camera: this setup's stored calibration no longer fits ("
+                  + ("its markers were not seen" if off is None else f"a marker {off:.1f} px from where it puts it")
+                  + "; the camera or the joints have moved since): measured again", highlight=False, soft_wrap=True)
+    return cal, None
 
 
 def _switches(option: str, values: list[str] | None) -> list[bool]:
@@ -457,9 +463,11 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
         extra = run_figures(driver, injected)
         if dry is not None:
             extra["dry_run"] = dry.payload()
+        camera = _camera_payload(cal.camera, driver, truth) if cal is not None else None
     # Calibration as it went: the paper's first-press success, and the presses keystroke feedback added.
     reference = {"policy": pol.name, "reference_success": bool(cal is not None and cal.success),
-                 "retries": len(cal.retries) if cal is not None else 0}
+                 "retries": len(cal.retries) if cal is not None else 0,
+                 "camera": camera}
     if report is None:      # stopped early: report what the computer received so far
         payload = {"text": text, "typed": editor.text, "exact": False, "keystrokes": editor.keystrokes,
                    "wrong_keystrokes": writer.wrong if writer else 0,
