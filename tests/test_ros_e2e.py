@@ -60,9 +60,10 @@ def master(tmp_path_factory):
 
 
 class Emulator:
-    def __init__(self, uri, env, keyboard="E", seed=3):
+    def __init__(self, uri, env, keyboard="E", seed=3, randomize=False):
         self.proc = subprocess.Popen([sys.executable, "-m", "typist.emulator", "--keyboard", keyboard, "--seed",
-                                      str(seed), "--ros-master", uri], env=env, stdout=subprocess.PIPE,
+                                      str(seed), "--ros-master", uri, *(["--randomize"] if randomize else [])],
+                                     env=env, stdout=subprocess.PIPE,
                                      stderr=subprocess.STDOUT, text=True, start_new_session=True)
         line = self.proc.stdout.readline()
         if "emulator running" not in line:
@@ -90,11 +91,12 @@ def emulator(master):
         emu.stop()
 
 
-def typist_cli(uri, env, *args, timeout=600):
-    """`typist ARGS --robot thormang3 ... --json` in its own process, as a user runs it."""
+def typist_cli(uri, env, *args, timeout=600, home=None):
+    """`typist ARGS --robot thormang3 ... --json` in its own process, as a user runs it (its calibrations
+    in `home`, by default the ROS home's)."""
     cmd = [sys.executable, "-m", "typist.cli", *args, "--robot", "thormang3", "--ros-master", uri,
            "--key-topic", KEY_TOPIC, "--json"]
-    return subprocess.Popen(cmd, env={**env, "TYPIST_HOME": env["ROS_HOME"]}, stdout=subprocess.PIPE,
+    return subprocess.Popen(cmd, env={**env, "TYPIST_HOME": str(home or env["ROS_HOME"])}, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
 
 
@@ -114,6 +116,7 @@ def test_calibrate_then_type_the_pangram_exactly(master, emulator):
     assert cal["camera"]["points"] >= 12 and cal["error_mm"] == {"left": None, "right": None}   # no truth there
     code, run, errors = finish(typist_cli(uri, env, "type", PANGRAM, "--keyboard", "E"))
     assert code == 0 and run["exact"], (json.dumps(run), errors)
+    assert run["camera"]["stored"] == "reused" and run["camera"]["checked_px"] < 1.0    # checked over ROS
     link = run["link"]
     print("link:", link, "wpm:", run["wpm"])
     assert link["joint_state_hz"] > 60 and link["camera_fps"] > 3
@@ -263,3 +266,22 @@ def test_faults_mid_text_are_one_line_with_the_transcript_kept(master, emulator,
         # lowers the finger) as a finger that cannot lift
         assert ("l_arm_el_y" in run["stopped"] and "motion stopped" in run["stopped"]) or "gave up" in run["stopped"] \
             or "did not retract" in run["stopped"]
+
+
+def test_another_scenes_calibration_is_found_stale_and_measured_again(master, emulator, tmp_path):
+    """The real robot's calibration file is one per robot ("thormang3"), so the emulator's scenes share
+    it: a scene whose camera is mounted otherwise (here: as drawn) checks the stored calibration, finds it off and
+    calibrates again (what a knocked camera on the real robot gets)."""
+    uri, env = master
+    emu = emulator(seed=5, randomize=True)          # its camera mounted off, as seed 5 draws it
+    code, first, errors = finish(typist_cli(uri, env, "camera", home=tmp_path))
+    assert code == 0, (first, errors)
+    emu.stop()
+    emulator(seed=3)
+    proc = typist_cli(uri, env, "calibrate", "--keyboard", "E", "--policy", "scripted", home=tmp_path)
+    out, err = proc.communicate(timeout=600)
+    cal = json.loads(out.strip().splitlines()[-1])
+    assert proc.returncode == 0 and cal["success_after_retries"], (cal, err)
+    assert cal["camera"]["stored"] == "stale" and cal["camera"]["checked_px"] > 3.0, cal["camera"]
+    assert "stored calibration no longer fits" in err
+
