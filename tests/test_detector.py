@@ -133,6 +133,38 @@ def test_dark_keys_under_a_light_row_on_a_dark_table_are_found(sim, tmp_path):
     _assert_reference_keys_found(driver.camera_frame(), kb, driver, truth)
 
 
+def test_a_case_rim_near_the_tables_colour_is_grown_from_the_tables_noise(sim, tmp_path):
+    """The public Symbolics 364000 sample's light case and grey keys on a randomised scene's beige table
+    (seed 80): at half the contrast the hysteresis left the case's front and left rim out, the case
+    explained 78% of the blob and the layout was refused. Grown again from three times the table's
+    noise, the blob is the whole keyboard. (The detector alone, on the true camera and table.)"""
+    kb = _recoloured("A", case="#B1B1A3", keys="#93928A", path=tmp_path / "symbolics_colours.json")
+    driver, truth = sim(kb, seed=80, randomize=True)
+    world = driver._world
+    det = detect_keyboard(driver.camera_frame(), kb, driver.model.camera.intrinsics(), world.true_camera_pose(),
+                          world.table_z)
+    a, l = reference_keys(kb)
+    for key, pt in zip((a, l), det.to_base(np.array([a.center, l.center]), kb.height_mm)):
+        assert np.linalg.norm(pt[:2] - truth.key_centre(key.index)[:2]) < 0.003
+
+
+def test_a_sliver_is_not_explained_by_a_keyboard_laid_off_it(sim):
+    """Whatever of a silhouette falls outside the blob's window is unexplained too: counting only the
+    window, a full-size case laid mostly off an 8-pixel sliver (on a black table in dim light, a sliver
+    of the robot's body, the black keyboard itself under the threshold) fitted it "7% unexplained" and
+    was taken for the keyboard, 115 mm from it."""
+    from typist.perception.keyboard_detector import _CaseModel, _fit
+    kb = builtin_keyboard("A")
+    driver, _ = sim(kb, seed=0)
+    target = np.zeros((56, 348), np.float32)        # the sliver's box and the window's margin
+    target[24:32, 24:324] = 1.0
+    origin = np.array([150.0, 380.0])
+    ys, xs = np.nonzero(target)
+    model = _CaseModel(kb, driver.model.camera.intrinsics(), driver.camera_pose(), driver.table_z)
+    _, mismatch, _, _ = _fit(model, target, origin, xs + origin[0], ys + origin[1], (640, 480))
+    assert mismatch > 0.5
+
+
 def _recoloured(builtin: str, case: str, keys: str, path: Path):
     """A built-in keyboard's KLE file with its case (`backcolor`) and every keycap (`c`) recoloured."""
     import json

@@ -32,8 +32,10 @@ CASE_TOP_BELOW_KEYS_MM = 10.0   # the case top sits about a keycap and a key tra
 KEYBOARD_AREA_M = ((0.06, 0.65), (-0.45, 0.45))   # base-frame x and y of the table a keyboard can lie on
 MIN_AREA_FRACTION = 0.01     # of the image; smaller blobs are not a keyboard
 MIN_CONTRAST = 12.0          # Lab units: a keyboard differs from its table by more than this
+NOISE_FACTOR = 3.0           # x the table's median contrast: the hysteresis's floor (weak_level)
 WINDOW_MARGIN_PX = 24        # around the blob, where the silhouette is compared
 MAX_MISMATCH = 0.10          # of the silhouette's area: the right layout fits to about 2-4%
+RETRY_MISMATCH = 0.05        # a fit leaving more than this is tried again from a lower threshold
 MAX_OUT_OF_VIEW = 0.03       # of the silhouette's area allowed outside the frame
 
 
@@ -133,9 +135,21 @@ def contrast_map(frame: np.ndarray, area: np.ndarray) -> np.ndarray:
     return np.linalg.norm(lab - table, axis=2)
 
 
-def _blob(frame: np.ndarray, area: np.ndarray, hint: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, float]:
+def weak_level(dist: np.ndarray, area: np.ndarray, level: float) -> float:
+    """The hysteresis's lower threshold on a quiet table: under half the contrast, down to NOISE_FACTOR
+    times the table's median contrast (its noise). A light grey case rim on a beige table lies at 4-11
+    Lab units against the noise's median of 2.2; half of that scene's threshold, 10.9, cut off the
+    case's front and left and the layout was refused."""
+    quiet = dist[area & (dist < level)]
+    noise = float(np.median(quiet)) if quiet.size else level
+    return float(np.clip(NOISE_FACTOR * noise, MIN_CONTRAST / 2, level / 2))
+
+
+def _blob(frame: np.ndarray, area: np.ndarray, hint: np.ndarray | None = None, quiet: bool = False
+          ) -> tuple[np.ndarray, np.ndarray, float, float]:
     """The keyboard's region: unlike the table, inside `area`, the biggest one (or, with `hint`, the one
-    that covers most of the hint's pixels); its mask, the contrast map and the threshold."""
+    that covers most of the hint's pixels); its mask, the contrast map and the two thresholds (`quiet`:
+    the lower one down to the table's noise, weak_level)."""
     if area.sum() < MIN_AREA_FRACTION * area.size:
         raise DetectionError("no keyboard in view (the camera does not see the table)")
     dist = contrast_map(frame, area)
@@ -151,7 +165,8 @@ def _blob(frame: np.ndarray, area: np.ndarray, hint: np.ndarray | None = None) -
     # Hysteresis, as an edge detector's: what is half as unlike the table and touches the blob is keyboard
     # too (a black keyboard on a black table, its far end in less light, came out a third short; dark
     # keys under a light row that set the threshold left the row alone, smaller than the table's edge).
-    weak = ((dist > level / 2) & area).astype(np.uint8)
+    low = weak_level(dist, area, level) if quiet else level / 2
+    weak = ((dist > low) & area).astype(np.uint8)
     weak = cv2.morphologyEx(weak, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
     count, labels, stats, _ = cv2.connectedComponentsWithStats(weak | mask, connectivity=8)
     seeded = np.zeros(count, bool)          # the regions that hold pixels over the threshold
@@ -169,7 +184,7 @@ def _blob(frame: np.ndarray, area: np.ndarray, hint: np.ndarray | None = None) -
     contours, _ = cv2.findContours((labels == best).astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     solid = np.zeros_like(mask)
     cv2.drawContours(solid, contours, -1, 1, thickness=cv2.FILLED)
-    return solid.astype(bool), dist, level
+    return solid.astype(bool), dist, level, low
 
 
 def _pattern_search(cost, p0: np.ndarray, steps: np.ndarray, min_steps: np.ndarray) -> tuple[np.ndarray, float]:
@@ -191,6 +206,36 @@ def _pattern_search(cost, p0: np.ndarray, steps: np.ndarray, min_steps: np.ndarr
     return p, best
 
 
+def _fit_blob(blob: np.ndarray, dist: np.ndarray, level: float, low: float, keyboard: Keyboard,
+              intrinsics: np.ndarray, camera_pose: np.ndarray, table_z: float) -> tuple:
+    """The case's pose fitted to `blob` (or, where the case cannot explain it, the key field's): the pose,
+    the fraction unexplained, the silhouette's area and how much of it is in the frame (px), the blob
+    and its lower threshold."""
+    h, w = blob.shape
+    ys, xs = np.nonzero(blob)
+    x0, y0 = max(xs.min() - WINDOW_MARGIN_PX, 0), max(ys.min() - WINDOW_MARGIN_PX, 0)
+    x1, y1 = min(xs.max() + WINDOW_MARGIN_PX + 1, w), min(ys.max() + WINDOW_MARGIN_PX + 1, h)
+    origin = np.array([x0, y0], float)
+    # Soft blob: the contrast ramps from the table's (0) to the keyboard's (1) over the threshold, so an
+    # edge's blurred pixels say where between two pixels it lies.
+    inner = np.median(dist[blob])
+    window = dist[y0:y1, x0:x1]
+    target = np.clip((window - low) / max(inner - low, 1e-6), 0.0, 1.0)
+    target[~(blob[y0:y1, x0:x1] | (window <= level))] = 0.0      # other things unlike the table: not the keyboard
+    core = cv2.erode(blob[y0:y1, x0:x1].astype(np.uint8), np.ones((3, 3), np.uint8), iterations=2).astype(bool)
+    target[core] = 1.0                  # keys and case alike, whatever their own contrast
+    case = _CaseModel(keyboard, intrinsics, camera_pose, table_z)
+    fit = _fit(case, target, origin, xs, ys, (w, h))
+    if fit[1] > MAX_MISMATCH:
+        # A case nearly the table's colour leaves only its keys in the blob: fit the key field, and take
+        # it where it explains the blob as the case should (a wrong layout's field does not).
+        field = _CaseModel(keyboard, intrinsics, camera_pose, table_z, field=True)
+        field_fit = _fit(field, target, origin, xs, ys, (w, h))
+        if field_fit[1] <= MAX_MISMATCH:
+            fit = field_fit
+    return (*fit, blob, low)
+
+
 def detect_keyboard(frame: np.ndarray, keyboard: Keyboard, intrinsics: np.ndarray, camera_pose: np.ndarray,
                     table_z: float, region: tuple[float, float, float, float] | None = None) -> KeyboardDetection:
     """The keyboard's pose in the base frame from one RGB frame, the camera's intrinsics and pose (the
@@ -203,28 +248,19 @@ def detect_keyboard(frame: np.ndarray, keyboard: Keyboard, intrinsics: np.ndarra
         x1, y1, x2, y2 = region
         hint = np.zeros_like(area)
         hint[max(int(y1), 0):min(int(y2), h), max(int(x1), 0):min(int(x2), w)] = True
-    blob, dist, level = _blob(frame, area, hint)
-    ys, xs = np.nonzero(blob)
-    x0, y0 = max(xs.min() - WINDOW_MARGIN_PX, 0), max(ys.min() - WINDOW_MARGIN_PX, 0)
-    x1, y1 = min(xs.max() + WINDOW_MARGIN_PX + 1, w), min(ys.max() + WINDOW_MARGIN_PX + 1, h)
-    origin = np.array([x0, y0], float)
-    # Soft blob: the contrast ramps from the table's (0) to the keyboard's (1) over the threshold, so an
-    # edge's blurred pixels say where between two pixels it lies.
-    inner = np.median(dist[blob])
-    window = dist[y0:y1, x0:x1]
-    target = np.clip((window - level / 2) / max(inner - level / 2, 1e-6), 0.0, 1.0)
-    target[~(blob[y0:y1, x0:x1] | (window <= level))] = 0.0      # other things unlike the table: not the keyboard
-    core = cv2.erode(blob[y0:y1, x0:x1].astype(np.uint8), np.ones((3, 3), np.uint8), iterations=2).astype(bool)
-    target[core] = 1.0                  # keys and case alike, whatever their own contrast
+    # The blob as the hysteresis grows it from half the contrast; where the fit leaves more unexplained
+    # than the right layout does (RETRY_MISMATCH), once more from the table's noise (a case rim nearly
+    # the table's colour), and the better fit is taken.
+    fits = [_fit_blob(*_blob(frame, area, hint), keyboard, intrinsics, camera_pose, table_z)]
+    if fits[0][1] > RETRY_MISMATCH:
+        try:
+            quiet = _blob(frame, area, hint, quiet=True)
+        except DetectionError:
+            quiet = None
+        if quiet is not None and quiet[3] < fits[0][5]:
+            fits.append(_fit_blob(*quiet, keyboard, intrinsics, camera_pose, table_z))
+    p, mismatch, sil_area, inside, blob, _ = min(fits, key=lambda fit: fit[1])
     case = _CaseModel(keyboard, intrinsics, camera_pose, table_z)
-    p, mismatch, sil_area, inside = _fit(case, target, origin, xs, ys, (w, h))
-    if mismatch > MAX_MISMATCH:
-        # A case nearly the table's colour leaves only its keys in the blob: fit the key field, and take
-        # it where it explains the blob as the case should (a wrong layout's field does not).
-        field = _CaseModel(keyboard, intrinsics, camera_pose, table_z, field=True)
-        fit = _fit(field, target, origin, xs, ys, (w, h))
-        if fit[1] <= MAX_MISMATCH:
-            p, mismatch, sil_area, inside = fit
     if inside < (1 - MAX_OUT_OF_VIEW) * sil_area:
         raise DetectionError("the keyboard is partly out of the camera's view")
     if mismatch > MAX_MISMATCH:
@@ -243,7 +279,14 @@ def _fit(model: _CaseModel, target: np.ndarray, origin: np.ndarray, xs: np.ndarr
     """The pose (x, y, yaw) whose silhouette of `model` best matches `target`; with the fraction of the
     silhouette it leaves unexplained, the silhouette's area and how much of it lies in the frame (px)."""
     def cost(p):
-        return float(np.abs(_raster(model.silhouette(p), target.shape, origin) - target).sum())
+        # Over the whole image: the window's mismatch, and all of the silhouette that falls outside the
+        # window (no blob there). Without the second term a silhouette put mostly off the window cost
+        # almost nothing: on a black table whose black keyboard stayed under the threshold, one laid
+        # over a sliver of the robot's body passed with "9.5% unexplained", 115 mm from the keyboard.
+        sil = model.silhouette(p)
+        inside = _raster(sil, target.shape, origin)
+        outside = max(abs(float(cv2.contourArea(sil.astype(np.float32)))) - float(inside.sum()), 0.0)
+        return float(np.abs(inside - target).sum()) + outside
 
     centre = pixel_to_plane([[xs.mean(), ys.mean()]], model.pose, model.k, model.top)[0]
     start = min((np.array([centre[0], centre[1], math.radians(a)]) for a in range(-15, 16, 5)), key=cost)
