@@ -24,8 +24,8 @@ estimated zero offsets (`zero_offsets`, which only the check below uses), kept i
 per robot setup (`setup_path`): the real robot's survives restarts; a simulated scene's is its own.
 A calibration is reused while it is valid (same setup, same head pose, good quality) and while it
 still fits: a camera knocked on its mount, or a robot whose joints were re-zeroed, keeps its file but
-not its geometry, and a stale calibration misplaces the camera (4 randomised scenes given another
-scene's file: 6-16 mm off, and 3 first presses of 4 missed). So before it is reused, the hands show their
+not its geometry, and a stale calibration misplaces the camera (6 randomised scenes given another
+scene's file: 10-24 mm off, and 4 first presses of 6 missed; benchmarks/stale_calibration.py). So before it is reused, the hands show their
 markers at the first CHECK_POSES calibration poses (1.8 s of the robot's time against the 8.7 of
 a calibration), and a ball seen more than STALE_PX from where the stored calibration puts it sends the
 robot through the whole calibration again (`check`).
