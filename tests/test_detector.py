@@ -148,6 +148,21 @@ def test_a_case_rim_near_the_tables_colour_is_grown_from_the_tables_noise(sim, t
         assert np.linalg.norm(pt[:2] - truth.key_centre(key.index)[:2]) < 0.003
 
 
+def test_rows_apart_on_a_case_the_tables_colour_are_joined(sim, tmp_path):
+    """Dark brown keys on a near-black case (the public GB Retro DSA sample's colours) on a randomised
+    scene's black table in dim light (seed 87): the case is lost in the table, so the F-row stands
+    apart from the other rows, the blob was the rows below it, and 31% stayed unexplained by the case
+    and by the key field: refused as the wrong layout. The regions a key's gap away join the blob."""
+    kb = _recoloured("A", case="#222222", keys="#483527", path=tmp_path / "retro_colours.json")
+    driver, truth = sim(kb, seed=87, randomize=True)
+    world = driver._world
+    det = detect_keyboard(driver.camera_frame(), kb, driver.model.camera.intrinsics(), world.true_camera_pose(),
+                          world.table_z)
+    a, l = reference_keys(kb)
+    for key, pt in zip((a, l), det.to_base(np.array([a.center, l.center]), kb.height_mm)):
+        assert np.linalg.norm(pt[:2] - truth.key_centre(key.index)[:2]) < 0.003
+
+
 def test_a_sliver_is_not_explained_by_a_keyboard_laid_off_it(sim):
     """Whatever of a silhouette falls outside the blob's window is unexplained too: counting only the
     window, a full-size case laid mostly off an 8-pixel sliver (on a black table in dim light, a sliver

@@ -36,6 +36,7 @@ NOISE_FACTOR = 3.0           # x the table's median contrast: the hysteresis's f
 WINDOW_MARGIN_PX = 24        # around the blob, where the silhouette is compared
 MAX_MISMATCH = 0.10          # of the silhouette's area: the right layout fits to about 2-4%
 RETRY_MISMATCH = 0.05        # a fit leaving more than this is tried again from a lower threshold
+MERGE_PX = 10                # and then with the regions this near joined (a key's gap, 10 mm, is 6-8 px)
 MAX_OUT_OF_VIEW = 0.03       # of the silhouette's area allowed outside the frame
 
 
@@ -145,11 +146,12 @@ def weak_level(dist: np.ndarray, area: np.ndarray, level: float) -> float:
     return float(np.clip(NOISE_FACTOR * noise, MIN_CONTRAST / 2, level / 2))
 
 
-def _blob(frame: np.ndarray, area: np.ndarray, hint: np.ndarray | None = None, quiet: bool = False
-          ) -> tuple[np.ndarray, np.ndarray, float, float]:
+def _blob(frame: np.ndarray, area: np.ndarray, hint: np.ndarray | None = None, quiet: bool = False,
+          merge_px: int = 0) -> tuple[np.ndarray, np.ndarray, float, float]:
     """The keyboard's region: unlike the table, inside `area`, the biggest one (or, with `hint`, the one
     that covers most of the hint's pixels); its mask, the contrast map and the two thresholds (`quiet`:
-    the lower one down to the table's noise, weak_level)."""
+    the lower one down to the table's noise, weak_level). With `merge_px`, the regions within that
+    distance of it join it, and the blob is their hull."""
     if area.sum() < MIN_AREA_FRACTION * area.size:
         raise DetectionError("no keyboard in view (the camera does not see the table)")
     dist = contrast_map(frame, area)
@@ -179,10 +181,19 @@ def _blob(frame: np.ndarray, area: np.ndarray, hint: np.ndarray | None = None, q
         best = int(np.argmax(np.where(seeded, stats[:, cv2.CC_STAT_AREA], -1)))
     if stats[best, cv2.CC_STAT_AREA] < MIN_AREA_FRACTION * area.size:
         raise DetectionError("no keyboard in view (the largest thing on the table is too small)")
+    region = labels == best
+    solid = np.zeros_like(mask)
+    if merge_px:
+        # Rows of keys apart on a case the table's colour (dark keys on a near-black case on a black
+        # table: the F-row stood alone, the rest was the blob, and neither the case nor the field fitted).
+        near = cv2.dilate(region.astype(np.uint8), np.ones((2 * merge_px + 1,) * 2, np.uint8)).astype(bool)
+        region = np.isin(labels, np.unique(labels[near & seeded[labels]]))
+        ys, xs = np.nonzero(region)
+        cv2.fillConvexPoly(solid, cv2.convexHull(np.column_stack([xs, ys]).astype(np.int32)), 1)
+        return solid.astype(bool), dist, level, low
     # A keyboard is solid: what its outline encloses is keyboard, even keys nearly the table's colour
     # (light keys on a light table leave only the case's rim above the threshold).
-    contours, _ = cv2.findContours((labels == best).astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
-    solid = np.zeros_like(mask)
+    contours, _ = cv2.findContours(region.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     cv2.drawContours(solid, contours, -1, 1, thickness=cv2.FILLED)
     return solid.astype(bool), dist, level, low
 
@@ -250,15 +261,18 @@ def detect_keyboard(frame: np.ndarray, keyboard: Keyboard, intrinsics: np.ndarra
         hint[max(int(y1), 0):min(int(y2), h), max(int(x1), 0):min(int(x2), w)] = True
     # The blob as the hysteresis grows it from half the contrast; where the fit leaves more unexplained
     # than the right layout does (RETRY_MISMATCH), once more from the table's noise (a case rim nearly
-    # the table's colour), and the better fit is taken.
+    # the table's colour), and where still no fit explains it, with the regions within a key's gap
+    # joined (rows apart on a case the table's colour); the best fit is taken.
     fits = [_fit_blob(*_blob(frame, area, hint), keyboard, intrinsics, camera_pose, table_z)]
-    if fits[0][1] > RETRY_MISMATCH:
+    for merge, enough in ((0, RETRY_MISMATCH), (MERGE_PX, MAX_MISMATCH)):     # (joined: only where none fits)
+        if min(fit[1] for fit in fits) <= enough:
+            break
         try:
-            quiet = _blob(frame, area, hint, quiet=True)
+            retry = _blob(frame, area, hint, quiet=True, merge_px=merge)
         except DetectionError:
-            quiet = None
-        if quiet is not None and quiet[3] < fits[0][5]:
-            fits.append(_fit_blob(*quiet, keyboard, intrinsics, camera_pose, table_z))
+            continue
+        if merge or retry[3] < fits[0][5]:
+            fits.append(_fit_blob(*retry, keyboard, intrinsics, camera_pose, table_z))
     p, mismatch, sil_area, inside, blob, _ = min(fits, key=lambda fit: fit[1])
     case = _CaseModel(keyboard, intrinsics, camera_pose, table_z)
     if inside < (1 - MAX_OUT_OF_VIEW) * sil_area:
