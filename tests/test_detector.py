@@ -140,12 +140,7 @@ def test_a_case_rim_near_the_tables_colour_is_grown_from_the_tables_noise(sim, t
     noise, the blob is the whole keyboard. (The detector alone, on the true camera and table.)"""
     kb = _recoloured("A", case="#B1B1A3", keys="#93928A", path=tmp_path / "symbolics_colours.json")
     driver, truth = sim(kb, seed=80, randomize=True)
-    world = driver._world
-    det = detect_keyboard(driver.camera_frame(), kb, driver.model.camera.intrinsics(), world.true_camera_pose(),
-                          world.table_z)
-    a, l = reference_keys(kb)
-    for key, pt in zip((a, l), det.to_base(np.array([a.center, l.center]), kb.height_mm)):
-        assert np.linalg.norm(pt[:2] - truth.key_centre(key.index)[:2]) < 0.003
+    _assert_reference_keys_found(driver.camera_frame(), kb, driver, truth, true_camera=True)
 
 
 def test_rows_apart_on_a_case_the_tables_colour_are_joined(sim, tmp_path):
@@ -155,12 +150,7 @@ def test_rows_apart_on_a_case_the_tables_colour_are_joined(sim, tmp_path):
     and by the key field: refused as the wrong layout. The regions a key's gap away join the blob."""
     kb = _recoloured("A", case="#222222", keys="#483527", path=tmp_path / "retro_colours.json")
     driver, truth = sim(kb, seed=87, randomize=True)
-    world = driver._world
-    det = detect_keyboard(driver.camera_frame(), kb, driver.model.camera.intrinsics(), world.true_camera_pose(),
-                          world.table_z)
-    a, l = reference_keys(kb)
-    for key, pt in zip((a, l), det.to_base(np.array([a.center, l.center]), kb.height_mm)):
-        assert np.linalg.norm(pt[:2] - truth.key_centre(key.index)[:2]) < 0.003
+    _assert_reference_keys_found(driver.camera_frame(), kb, driver, truth, true_camera=True)
 
 
 def test_a_sliver_is_not_explained_by_a_keyboard_laid_off_it(sim):
@@ -192,9 +182,13 @@ def _recoloured(builtin: str, case: str, keys: str, path: Path):
     return load_keyboard(path)
 
 
-def _assert_reference_keys_found(frame, kb, driver, truth):
-    """The keyboard fit from `frame` puts 'A' and 'L' within 3 mm of their true centres."""
-    det = detect_keyboard(frame, kb, driver.model.camera.intrinsics(), driver.camera_pose(), driver.table_z)
+def _assert_reference_keys_found(frame, kb, driver, truth, true_camera=False):
+    """The keyboard fit from `frame` puts 'A' and 'L' within 3 mm of their true centres (`true_camera`:
+    the detector alone, given the true camera pose and table height, as a randomised scene's are not
+    the robot's until it calibrates)."""
+    world = driver._world
+    pose, table_z = (world.true_camera_pose(), world.table_z) if true_camera else (driver.camera_pose(), driver.table_z)
+    det = detect_keyboard(frame, kb, driver.model.camera.intrinsics(), pose, table_z)
     a, l = reference_keys(kb)
     for key, pt in zip((a, l), det.to_base(np.array([a.center, l.center]), kb.height_mm)):
         assert np.linalg.norm(pt[:2] - truth.key_centre(key.index)[:2]) < 0.003
