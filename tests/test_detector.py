@@ -44,6 +44,23 @@ def test_a_keyboard_of_another_shape_is_a_layout_error_not_a_pose(sim):
                         driver.camera_pose(), driver.table_z)
 
 
+def test_nothing_a_keyboards_size_is_no_keyboard_not_a_wrong_layout(sim):
+    """A table with only a sliver on it unlike the table (a black keyboard on a black table in dim light
+    leaves one at the table's edge, the keyboard itself under the threshold): "no keyboard stands out",
+    a failed calibration, not "wrong keyboard layout?", which sent the user to check the layout file."""
+    from typist.perception.keyboard_detector import LayoutMismatch, _area_mask
+    driver, _ = sim(builtin_keyboard("A"), seed=0)
+    k, pose = driver.model.camera.intrinsics(), driver.camera_pose()
+    frame = driver.camera_frame()
+    area = _area_mask(frame.shape[:2], k, pose, driver.table_z)
+    noise = np.random.default_rng(0).normal(0, 2, frame.shape)
+    frame = np.clip(np.median(frame[area], axis=0) + noise, 0, 255).astype(np.uint8)      # the table alone
+    frame[np.nonzero(area)[0].max() - 45:np.nonzero(area)[0].max() - 35] = 200              # and a sliver
+    with pytest.raises(DetectionError, match="no keyboard in view stands out") as raised:
+        detect_keyboard(frame, builtin_keyboard("A"), k, pose, driver.table_z)
+    assert not isinstance(raised.value, LayoutMismatch)
+
+
 def test_a_keyboard_turned_15_degrees_is_still_its_layout(sim):
     # Seen from the head, this board's right end is higher in the image than its left end's back
     # corner: ordering corners by height alone took both right corners for the back edge.

@@ -38,6 +38,8 @@ MAX_MISMATCH = 0.10          # of the silhouette's area: the right layout fits t
 RETRY_MISMATCH = 0.05        # a fit leaving more than this is tried again from a lower threshold
 MERGE_PX = 10                # and then with the regions this near joined (a key's gap, 10 mm, is 6-8 px)
 MAX_OUT_OF_VIEW = 0.03       # of the silhouette's area allowed outside the frame
+FAINT_RATIO = 0.15           # a blob this much smaller than the layout's silhouette is no keyboard of
+                             # another shape (a 40% board where a full-size one was said: 0.29)
 
 
 class DetectionError(RuntimeError):
@@ -277,6 +279,11 @@ def detect_keyboard(frame: np.ndarray, keyboard: Keyboard, intrinsics: np.ndarra
     case = _CaseModel(keyboard, intrinsics, camera_pose, table_z)
     if inside < (1 - MAX_OUT_OF_VIEW) * sil_area:
         raise DetectionError("the keyboard is partly out of the camera's view")
+    if mismatch > MAX_MISMATCH and blob.sum() < FAINT_RATIO * sil_area:
+        # Not a keyboard of another shape: nothing a keyboard's size stands out from the table at all.
+        raise DetectionError(f"no keyboard in view stands out from the table: the largest thing unlike it "
+                             f"is {blob.sum() / max(sil_area, 1.0):.0%} of what '{keyboard.name}' would "
+                             "cover (a keyboard the table's colour, or too little light?)")
     if mismatch > MAX_MISMATCH:
         # A case of another size or proportion cannot be fitted to the blob: a wrong layout, not a pose.
         raise LayoutMismatch(f"the keyboard in view does not have the shape of '{keyboard.name}' "
