@@ -39,7 +39,7 @@ RETRY_MISMATCH = 0.05        # a fit leaving more than this is tried again from 
 MERGE_PX = 10                # and then with the regions this near joined (a key's gap, 10 mm, is 6-8 px)
 MAX_OUT_OF_VIEW = 0.03       # of the silhouette's area allowed outside the frame
 FAINT_RATIO = 0.15           # a blob this much smaller than the layout's silhouette is no keyboard of
-                             # another shape (a 40% board where a full-size one was said: 0.29)
+                             # another shape (by area, a 40% board where a full-size one was said: 0.29)
 
 
 class DetectionError(RuntimeError):
