@@ -218,6 +218,12 @@ class Sighting:
     uv: np.ndarray
 
 
+def _offset_joints(model) -> list[str]:
+    """The fourteen arm joints whose zero offsets the fit estimates, left arm first (the torso's turns
+    the camera and both arms alike: no fit to the arms can see it)."""
+    return list(model.arms["left"].joints) + list(model.arms["right"].joints)
+
+
 def _small_pose(x: np.ndarray) -> np.ndarray:
     """4x4 from a rotation vector and a translation (6,)."""
     out = np.eye(4)
@@ -271,7 +277,7 @@ def fit_mounting_and_zeros(driver: Driver, sightings: list[Sighting], correction
     (rad per arm joint) and each sighting's reprojection error (Nx2 px)."""
     model = driver.model
     k = model.camera.intrinsics()
-    joints = list(model.arms["left"].joints) + list(model.arms["right"].joints)
+    joints = _offset_joints(model)
     uv = np.array([s.uv for s in sightings], float)
     prior = sigma_px / math.radians(sigma_deg)      # an offset of sigma_deg weighs as much as sigma_px
     zeros, correction = np.zeros(len(joints)), np.array(correction, float)
@@ -360,7 +366,7 @@ def apply(driver: Driver, cal: CameraCalibration) -> None:
 def reprojection_px(driver: Driver, cal: CameraCalibration, sightings: list[Sighting]) -> np.ndarray:
     """Each sighting's distance (px) from where `cal`, its mounting and its zero offsets, puts that ball."""
     k = driver.model.camera.intrinsics()
-    joints = list(driver.model.arms["left"].joints) + list(driver.model.arms["right"].joints)
+    joints = _offset_joints(driver.model)
     zeros = np.array([cal.zero_offsets.get(name, 0.0) for name in joints])
     centres, _ = _balls_linearised(driver, sightings, joints, zeros)
     inv = np.linalg.inv(cal.matrix)

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import cv2
 import numpy as np
@@ -148,12 +149,17 @@ def weak_level(dist: np.ndarray, area: np.ndarray, level: float) -> float:
     return float(np.clip(NOISE_FACTOR * noise, MIN_CONTRAST / 2, level / 2))
 
 
-def _blob(frame: np.ndarray, area: np.ndarray, hint: np.ndarray | None = None, quiet: bool = False,
-          merge_px: int = 0) -> tuple[np.ndarray, np.ndarray, float, float]:
-    """The keyboard's region: unlike the table, inside `area`, the biggest one (or, with `hint`, the one
-    that covers most of the hint's pixels); its mask, the contrast map and the two thresholds (`quiet`:
-    the lower one down to the table's noise, weak_level). With `merge_px`, the regions within that
-    distance of it join it, and the blob is their hull."""
+@dataclass
+class _Contrast:
+    """What every attempt at the keyboard's blob shares: each pixel's contrast with the table, the
+    threshold and the pixels over it (closed, then opened)."""
+    dist: np.ndarray
+    area: np.ndarray
+    level: float
+    strong: np.ndarray
+
+
+def _contrast(frame: np.ndarray, area: np.ndarray) -> _Contrast:
     if area.sum() < MIN_AREA_FRACTION * area.size:
         raise DetectionError("no keyboard in view (the camera does not see the table)")
     dist = contrast_map(frame, area)
@@ -161,30 +167,36 @@ def _blob(frame: np.ndarray, area: np.ndarray, hint: np.ndarray | None = None, q
     level, _ = cv2.threshold(scaled[area].reshape(-1, 1), 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
     # Half of Otsu's split: the table's own noise stays below it, keys that are nearly the table's colour do not.
     level = max(level / 4, MIN_CONTRAST)
-    mask = ((dist > level) & area).astype(np.uint8)
-    mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8))
-    mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
-    if not mask.any():
+    strong = ((dist > level) & area).astype(np.uint8)
+    strong = cv2.morphologyEx(strong, cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8))
+    strong = cv2.morphologyEx(strong, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
+    if not strong.any():
         raise DetectionError("no keyboard in view (nothing on the table differs from it)")
-    # Hysteresis, as an edge detector's: what is half as unlike the table and touches the blob is keyboard
+    return _Contrast(dist, area, float(level), strong)
+
+
+def _blob(c: _Contrast, hint: np.ndarray | None, low: float, merge_px: int = 0) -> np.ndarray:
+    """The keyboard's region: what the pixels over the threshold seed down to `low`, inside the area, the
+    biggest one (or, with `hint`, the one that covers most of the hint's pixels), filled. With
+    `merge_px`, the regions within that distance of it join it, and the blob is their hull."""
+    # Hysteresis, as an edge detector's: what is less unlike the table and touches the blob is keyboard
     # too (a black keyboard on a black table, its far end in less light, came out a third short; dark
     # keys under a light row that set the threshold left the row alone, smaller than the table's edge).
-    low = weak_level(dist, area, level) if quiet else level / 2
-    weak = ((dist > low) & area).astype(np.uint8)
+    weak = ((c.dist > low) & c.area).astype(np.uint8)
     weak = cv2.morphologyEx(weak, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
-    count, labels, stats, _ = cv2.connectedComponentsWithStats(weak | mask, connectivity=8)
+    count, labels, stats, _ = cv2.connectedComponentsWithStats(weak | c.strong, connectivity=8)
     seeded = np.zeros(count, bool)          # the regions that hold pixels over the threshold
-    seeded[np.unique(labels[mask > 0])] = True
+    seeded[np.unique(labels[c.strong > 0])] = True
     seeded[0] = False
     hinted = labels[hint & seeded[labels]] if hint is not None else np.zeros(0, int)
     if len(hinted):
         best = int(np.argmax(np.bincount(hinted, minlength=count)))
     else:
         best = int(np.argmax(np.where(seeded, stats[:, cv2.CC_STAT_AREA], -1)))
-    if stats[best, cv2.CC_STAT_AREA] < MIN_AREA_FRACTION * area.size:
+    if stats[best, cv2.CC_STAT_AREA] < MIN_AREA_FRACTION * c.area.size:
         raise DetectionError("no keyboard in view (the largest thing on the table is too small)")
     region = labels == best
-    solid = np.zeros_like(mask)
+    solid = np.zeros_like(c.strong)
     if merge_px:
         # Rows of keys apart on a case the table's colour (dark keys on a near-black case on a black
         # table: the F-row stood alone, the rest was the blob, and neither the case nor the field fitted).
@@ -192,12 +204,12 @@ def _blob(frame: np.ndarray, area: np.ndarray, hint: np.ndarray | None = None, q
         region = np.isin(labels, np.unique(labels[near & seeded[labels]]))
         ys, xs = np.nonzero(region)
         cv2.fillConvexPoly(solid, cv2.convexHull(np.column_stack([xs, ys]).astype(np.int32)), 1)
-        return solid.astype(bool), dist, level, low
+        return solid.astype(bool)
     # A keyboard is solid: what its outline encloses is keyboard, even keys nearly the table's colour
     # (light keys on a light table leave only the case's rim above the threshold).
     contours, _ = cv2.findContours(region.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     cv2.drawContours(solid, contours, -1, 1, thickness=cv2.FILLED)
-    return solid.astype(bool), dist, level, low
+    return solid.astype(bool)
 
 
 def _pattern_search(cost, p0: np.ndarray, steps: np.ndarray, min_steps: np.ndarray) -> tuple[np.ndarray, float]:
@@ -219,11 +231,18 @@ def _pattern_search(cost, p0: np.ndarray, steps: np.ndarray, min_steps: np.ndarr
     return p, best
 
 
-def _fit_blob(blob: np.ndarray, dist: np.ndarray, level: float, low: float, keyboard: Keyboard,
-              intrinsics: np.ndarray, camera_pose: np.ndarray, table_z: float) -> tuple:
-    """The case's pose fitted to `blob` (or, where the case cannot explain it, the key field's): the pose,
-    the fraction unexplained, the silhouette's area and how much of it is in the frame (px), the blob
-    and its lower threshold."""
+class _Fit(NamedTuple):
+    pose: np.ndarray        # x, y, yaw
+    mismatch: float         # the fraction of the silhouette unexplained
+    sil_area: float         # px
+    inside: float           # px of the silhouette inside the frame
+    blob: np.ndarray
+
+
+def _fit_blob(blob: np.ndarray, c: _Contrast, low: float, keyboard: Keyboard, intrinsics: np.ndarray,
+              camera_pose: np.ndarray, table_z: float) -> _Fit:
+    """The case's pose fitted to `blob` (grown down to `low`), or, where the case cannot explain it, the
+    key field's."""
     h, w = blob.shape
     ys, xs = np.nonzero(blob)
     x0, y0 = max(xs.min() - WINDOW_MARGIN_PX, 0), max(ys.min() - WINDOW_MARGIN_PX, 0)
@@ -231,10 +250,10 @@ def _fit_blob(blob: np.ndarray, dist: np.ndarray, level: float, low: float, keyb
     origin = np.array([x0, y0], float)
     # Soft blob: the contrast ramps from the table's (0) to the keyboard's (1) over the threshold, so an
     # edge's blurred pixels say where between two pixels it lies.
-    inner = np.median(dist[blob])
-    window = dist[y0:y1, x0:x1]
+    inner = np.median(c.dist[blob])
+    window = c.dist[y0:y1, x0:x1]
     target = np.clip((window - low) / max(inner - low, 1e-6), 0.0, 1.0)
-    target[~(blob[y0:y1, x0:x1] | (window <= level))] = 0.0      # other things unlike the table: not the keyboard
+    target[~(blob[y0:y1, x0:x1] | (window <= c.level))] = 0.0      # other things unlike the table: not the keyboard
     core = cv2.erode(blob[y0:y1, x0:x1].astype(np.uint8), np.ones((3, 3), np.uint8), iterations=2).astype(bool)
     target[core] = 1.0                  # keys and case alike, whatever their own contrast
     case = _CaseModel(keyboard, intrinsics, camera_pose, table_z)
@@ -246,7 +265,7 @@ def _fit_blob(blob: np.ndarray, dist: np.ndarray, level: float, low: float, keyb
         field_fit = _fit(field, target, origin, xs, ys, (w, h))
         if field_fit[1] <= MAX_MISMATCH:
             fit = field_fit
-    return (*fit, blob, low)
+    return _Fit(*fit, blob)
 
 
 def detect_keyboard(frame: np.ndarray, keyboard: Keyboard, intrinsics: np.ndarray, camera_pose: np.ndarray,
@@ -265,17 +284,21 @@ def detect_keyboard(frame: np.ndarray, keyboard: Keyboard, intrinsics: np.ndarra
     # than the right layout does (RETRY_MISMATCH), once more from the table's noise (a case rim nearly
     # the table's colour), and where still no fit explains it, with the regions within a key's gap
     # joined (rows apart on a case the table's colour); the best fit is taken.
-    fits = [_fit_blob(*_blob(frame, area, hint), keyboard, intrinsics, camera_pose, table_z)]
+    c = _contrast(frame, area)
+    fits = [_fit_blob(_blob(c, hint, c.level / 2), c, c.level / 2, keyboard, intrinsics, camera_pose, table_z)]
+    quiet = None                            # (its median is taken only where the first fit needs it)
     for merge, enough in ((0, RETRY_MISMATCH), (MERGE_PX, MAX_MISMATCH)):     # (joined: only where none fits)
-        if min(fit[1] for fit in fits) <= enough:
+        if min(fit.mismatch for fit in fits) <= enough:
             break
+        quiet = weak_level(c.dist, area, c.level) if quiet is None else quiet
+        if not merge and quiet >= c.level / 2:
+            continue                        # a loud table: the same threshold, the same blob
         try:
-            retry = _blob(frame, area, hint, quiet=True, merge_px=merge)
+            blob = _blob(c, hint, quiet, merge)
         except DetectionError:
             continue
-        if merge or retry[3] < fits[0][5]:
-            fits.append(_fit_blob(*retry, keyboard, intrinsics, camera_pose, table_z))
-    p, mismatch, sil_area, inside, blob, _ = min(fits, key=lambda fit: fit[1])
+        fits.append(_fit_blob(blob, c, quiet, keyboard, intrinsics, camera_pose, table_z))
+    p, mismatch, sil_area, inside, blob = min(fits, key=lambda fit: fit.mismatch)
     case = _CaseModel(keyboard, intrinsics, camera_pose, table_z)
     if inside < (1 - MAX_OUT_OF_VIEW) * sil_area:
         raise DetectionError("the keyboard is partly out of the camera's view")
