@@ -232,11 +232,11 @@ def _small_pose(x: np.ndarray) -> np.ndarray:
     return out
 
 
-def _balls_linearised(driver: Driver, sightings: list[Sighting], joints: list[str], zeros: np.ndarray
-                      ) -> tuple[np.ndarray, np.ndarray]:
+def _balls_linearised(driver: Driver, sightings: list[Sighting], joints: list[str], zeros: np.ndarray,
+                      jacobian: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """Each ball's centre in the nominal camera frame of its moment with the arm joints at encoder +
-    `zeros` (Nx3), and its Jacobian over all of `joints` (Nx3xJ, zero for the other arm's), by the
-    robot's own model."""
+    `zeros` (Nx3), and its Jacobian over all of `joints` (Nx3xJ, zero for the other arm's; all zero
+    without `jacobian`, which costs seven more FK calls a sighting), by the robot's own model."""
     ik, model = driver.ik, driver.model
     col = {name: i for i, name in enumerate(joints)}
     centres, jac = np.zeros((len(sightings), 3)), np.zeros((len(sightings), 3, len(joints)))
@@ -249,7 +249,7 @@ def _balls_linearised(driver: Driver, sightings: list[Sighting], joints: list[st
         at = ik.frame_poses(q, [model.camera.frame, frame])
         inv = np.linalg.inv(at[model.camera.frame])     # the arms do not move the head
         centres[n] = inv[:3, :3] @ at[frame][:3, 3] + inv[:3, 3]
-        for name in arm_joints:
+        for name in arm_joints if jacobian else ():
             nudged = {**q, name: q[name] + FK_STEP_RAD}
             moved = inv[:3, :3] @ ik.frame_position(nudged, frame) + inv[:3, 3]
             jac[n, :, col[name]] = (moved - centres[n]) / FK_STEP_RAD
@@ -368,7 +368,7 @@ def reprojection_px(driver: Driver, cal: CameraCalibration, sightings: list[Sigh
     k = driver.model.camera.intrinsics()
     joints = _offset_joints(driver.model)
     zeros = np.array([cal.zero_offsets.get(name, 0.0) for name in joints])
-    centres, _ = _balls_linearised(driver, sightings, joints, zeros)
+    centres, _ = _balls_linearised(driver, sightings, joints, zeros, jacobian=False)
     inv = np.linalg.inv(cal.matrix)
     pix = (centres @ inv[:3, :3].T + inv[:3, 3]) @ k.T
     return np.linalg.norm(pix[:, :2] / pix[:, 2:3] - np.array([s.uv for s in sightings]), axis=1)
