@@ -268,6 +268,19 @@ def test_delete_is_the_backspace_only_where_a_layout_has_none(tmp_path):
     assert [k.name for k in load_keyboard(write_layout(tmp_path, [["\u232b", "A"]])).keys] == ["backspace", "a"]
 
 
+def test_named_keys_labelled_with_symbols_sides_or_arrows_are_those_keys(tmp_path):
+    # Layouts users draw label the named keys with their symbols ("⇧", "⏎"), beside the name or alone,
+    # with a side ("Left Shift", "RShift") or an arrow ("← Backspace"). The Programmer's Keyboard's
+    # Shift is '⇧' under a lock's icons. An arrow key alone stays an arrow key, and a name the symbol
+    # beside it contradicts ("⇧ Tab") is no key typist knows.
+    rows = [["\u21e7 Shift", "Enter \u21b5", "\u21b9 Tab", "\u2190 Backspace", "Right Shift", "RShift", "\u23ce",
+             "\u21e7", "\u2190", "\u21e7 Tab", "Caps", '<i class="fa fa-lock"></i>\n\u21e7', "A", "L"]]
+    kb = load_keyboard(write_layout(tmp_path, rows))
+    assert [k.name for k in kb.keys] == ["shift", "enter", "tab", "backspace", "shift", "shift", "enter", "shift",
+                                         "\u2190", "\u21e7 tab", "caps lock", "shift", "a", "l"]
+    assert kb.unsupported_chars("A\n\tL") == []
+
+
 def test_a_keypad_key_types_its_digit_as_with_num_lock_on():
     # '7' over 'Home': Num Lock on (as a computer starts), the keypad's 7 types '7' without Shift (with
     # it, a computer gives Home): a stand-in for a dead main-row '7' must not hold Shift.

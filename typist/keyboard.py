@@ -40,10 +40,12 @@ row and one on the bottom ("!\\n1") type the bottom one, and the top one with Sh
 single printable ASCII character (so "£\\n3" still types '3'; a keypad's "7\\nHome" types '7', as with Num
 Lock on); any other single printable character legend ("5", "/") types itself. ``Space`` or an unlabelled
 key at least 2u wide with no key below it types ' ', ``Enter``/``Return`` '\\n', ``Tab`` '\\t'; other
-legends name keys that type nothing. A letter under a legend typist does not type ('∧' over 'Q') is a
-letter key. Where no key is named Backspace, the one named Rub Out, Inst Del, Delete or Del (Apple's and
-Commodore's name for it) is. Keys square to each other that reach slightly into each other (less than a
-quarter of the smaller one; KLE draws keys inset) meet halfway; deeper overlaps are refused.
+legends name keys that type nothing. Named keys are also read by their keycap symbols ('⇧', '⏎'), alone
+or beside the name, with a side ("Left Shift") or an arrow ("← Backspace") beside it (`_key_name`). A
+letter under a legend typist does not type ('∧' over 'Q') is a letter key. Where no key is named
+Backspace, the one named Rub Out, Inst Del, Delete or Del (Apple's and Commodore's name for it) is.
+Keys square to each other that reach slightly into each other (less than a quarter of the smaller one;
+KLE draws keys inset) meet halfway; deeper overlaps are refused.
 """
 
 from __future__ import annotations
@@ -71,8 +73,14 @@ _ROW_PROPS = ("x", "y", "w", "h", "x2", "y2", "w2", "h2", "r", "rx", "ry")
 _SIZE_PROPS = ("w", "h", "w2", "h2")
 _KEY_RESET = (1.0, 1.0, 0.0, 0.0, None, None)  # w, h, x2, y2, w2, h2 after each key (w2/h2 None: as w/h)
 _ALIASES = {"return": "enter", "escape": "esc", "control": "ctrl", "bksp": "backspace",
-            "back space": "backspace", "⌫": "backspace", "spacebar": "space", "capslock": "caps lock"}
+            "back space": "backspace", "spacebar": "space", "capslock": "caps lock", "caps": "caps lock"}
 _NAMED_CHARS = {"space": " ", "enter": "\n", "tab": "\t"}
+# Keycap symbols for the named keys, alone ("⇧") or beside the name ("⇧ Shift", "Enter ⏎"); the
+# arrows a layout also uses for arrow keys ('←') are not among them, though beside a name ("← Backspace")
+# they are decoration too.
+_NAME_SYMBOLS = {"⇧": "shift", "⇪": "caps lock", "⏎": "enter", "↵": "enter", "↩": "enter", "⌤": "enter",
+                 "⇥": "tab", "↹": "tab", "⌫": "backspace", "␣": "space"}
+_SIDES = ("left ", "right ", "l ", "r ", "l-", "r-", "l", "r")       # "Left Shift", "RShift"
 # A key with two legends that are names (Apple's "enter" over "return") is the one typist knows.
 _KNOWN_NAMES = ("space", "enter", "tab", "backspace", "shift", "caps lock")
 _BACKSPACE_ELSEWHERE = ("rub out", "inst del", "delete", "del")     # its name where a layout has no Backspace
@@ -587,7 +595,7 @@ def _finish(keys: list[Key], shift: Point, pitch_x: float) -> list[Key]:
                 # A letter under a legend it does not type ('∧' over 'Q' on a Symbolics board, a national
                 # alphabet's letter beside the Latin one): a letter key, as a single-letter legend is.
                 unshifted, shifted = unshifted.lower(), unshifted.upper()
-            named = [n for n in (_ALIASES.get(line.lower(), line.lower()) for line in lines) if n in _KNOWN_NAMES]
+            named = [n for n in map(_key_name, lines) if n in _KNOWN_NAMES]
             name = unshifted.lower() if unshifted else (named or [" ".join(lines).lower()])[0]
         elif not lines:
             # 2u: an ortholinear board's space bar (Planck's) is a blank 2u key; a full-size one's is 6.25u.
@@ -598,10 +606,7 @@ def _finish(keys: list[Key], shift: Point, pitch_x: float) -> list[Key]:
             shifted = lines[0].upper() if lines[0].isalpha() else None
             name = unshifted
         else:
-            name = lines[0].lower()
-            if re.fullmatch(r"(?:\S )+\S", name):      # spelled down the keycap: "S H I F T" (Commodore's)
-                name = name.replace(" ", "")
-            name = _ALIASES.get(name, name)
+            name = _key_name(lines[0])
         unshifted = unshifted or _NAMED_CHARS.get(name)
         secondary = (move(key.secondary[0]), key.secondary[1]) if key.secondary else None
         out.append(replace(key, name=name, unshifted=unshifted, shifted=shifted, center=move(key.center),
@@ -613,6 +618,25 @@ def _finish(keys: list[Key], shift: Point, pitch_x: float) -> list[Key]:
         if eraser is not None:
             out[eraser.index] = replace(eraser, name="backspace")
     return out
+
+
+def _key_name(legend: str) -> str:
+    """A legend as the name of the key it labels, lower-case: aliases ("Return" is Enter), symbols alone
+    or beside the name ("⇧ Shift", "⏎"), a side ("Left Shift", "RShift") and a name spelled down the
+    keycap ("S H I F T", Commodore's) read as the key typist knows; anything else as it stands."""
+    name = legend.lower()
+    if re.fullmatch(r"(?:\S )+\S", name):            # spelled down the keycap
+        name = name.replace(" ", "")
+    if name in _NAME_SYMBOLS:
+        return _NAME_SYMBOLS[name]
+    bare = " ".join(name.translate({ord(c): " " for c in (*_NAME_SYMBOLS, "←", "→")}).split())
+    symbol = next((_NAME_SYMBOLS[c] for c in name if c in _NAME_SYMBOLS), None)
+    for text in (bare, *(bare[len(side):] for side in _SIDES if bare.startswith(side))):
+        known = _ALIASES.get(text, text)
+        # The name beside a symbol must agree with it: "⇧ Tab" is not a Tab key.
+        if known in _KNOWN_NAMES and symbol in (None, known):
+            return known
+    return _ALIASES.get(name, name)
 
 
 def _main_legends(labels: tuple[str, ...]) -> list[str]:
