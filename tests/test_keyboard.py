@@ -270,14 +270,15 @@ def test_delete_is_the_backspace_only_where_a_layout_has_none(tmp_path):
 
 def test_named_keys_labelled_with_symbols_sides_or_arrows_are_those_keys(tmp_path):
     # Layouts users draw label the named keys with their symbols ("⇧", "⏎"), beside the name or alone,
-    # with a side ("Left Shift", "RShift") or an arrow ("← Backspace"). The Programmer's Keyboard's
-    # Shift is '⇧' under a lock's icons. An arrow key alone stays an arrow key, and a name the symbol
+    # with a side ("Left Shift", "RShift"), an arrow ("← Backspace") or KLE's icon font. The
+    # Programmer's Keyboard's Shift is '⇧' under a lock's icons. An arrow key alone stays an arrow key, and a name the symbol
     # beside it contradicts ("⇧ Tab") is no key typist knows.
     rows = [["\u21e7 Shift", "Enter \u21b5", "\u21b9 Tab", "\u2190 Backspace", "Right Shift", "RShift", "\u23ce",
-             "\u21e7", "\u2190", "\u21e7 Tab", "Caps", '<i class="fa fa-lock"></i>\n\u21e7', "A", "L"]]
+             "\u21e7", "\u2190", "\u21e7 Tab", "Caps", '<i class="fa fa-lock"></i>\n\u21e7', "A", "L",
+             "<i class='kb kb-Return-2'></i>", "<i class='kb kb-Unicode-BackSpace-DeleteLeft-Big'></i>"]]
     kb = load_keyboard(write_layout(tmp_path, rows))
     assert [k.name for k in kb.keys] == ["shift", "enter", "tab", "backspace", "shift", "shift", "enter", "shift",
-                                         "\u2190", "\u21e7 tab", "caps lock", "shift", "a", "l"]
+                                         "\u2190", "\u21e7 tab", "caps lock", "shift", "a", "l", "enter", "backspace"]
     assert kb.unsupported_chars("A\n\tL") == []
 
 

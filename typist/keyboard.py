@@ -80,6 +80,10 @@ _NAMED_CHARS = {"space": " ", "enter": "\n", "tab": "\t"}
 # they are decoration too.
 _NAME_SYMBOLS = {"⇧": "shift", "⇪": "caps lock", "⏎": "enter", "↵": "enter", "↩": "enter", "⌤": "enter",
                  "⇥": "tab", "↹": "tab", "⌫": "backspace", "␣": "space"}
+# KLE's own icon font draws these keys' symbols: <i class='kb kb-Return-2'></i> is a '⏎'.
+_KLE_ICONS = ((re.compile(r"<i\s+class=['\"]kb kb-(?:Return|Unicode-Enter)-\d['\"]\s*>\s*</i>", re.I), "⏎"),
+              (re.compile(r"<i\s+class=['\"]kb kb-Tab-\d['\"]\s*>\s*</i>", re.I), "⇥"),
+              (re.compile(r"<i\s+class=['\"]kb kb-Unicode-BackSpace-DeleteLeft-\w+['\"]\s*>\s*</i>", re.I), "⌫"))
 _SIDES = ("left ", "right ", "l ", "r ", "l-", "r-", "l", "r")       # "Left Shift", "RShift"
 # A key with two legends that are names (Apple's "enter" over "return") is the one typist knows.
 _KNOWN_NAMES = ("space", "enter", "tab", "backspace", "shift", "caps lock")
@@ -622,9 +626,11 @@ def _finish(keys: list[Key], shift: Point, pitch_x: float) -> list[Key]:
 
 def _key_name(legend: str) -> str:
     """A legend as the name of the key it labels, lower-case: aliases ("Return" is Enter), symbols alone
-    or beside the name ("⇧ Shift", "⏎"), a side ("Left Shift", "RShift") and a name spelled down the
+    or beside the name ("⇧ Shift", "⏎", KLE's icons of them), a side ("Left Shift", "RShift") and a name spelled down the
     keycap ("S H I F T", Commodore's) read as the key typist knows; anything else as it stands."""
-    name = legend.lower()
+    for icon, symbol in _KLE_ICONS:
+        legend = icon.sub(f" {symbol} ", legend)
+    name = " ".join(legend.lower().split())
     if re.fullmatch(r"(?:\S )+\S", name):            # spelled down the keycap
         name = name.replace(" ", "")
     if name in _NAME_SYMBOLS:
