@@ -282,6 +282,30 @@ def test_named_keys_labelled_with_symbols_sides_or_arrows_are_those_keys(tmp_pat
     assert kb.unsupported_chars("A\n\tL") == []
 
 
+def test_kles_raw_data_reads_as_its_json(tmp_path):
+    # KLE's "Raw data" box (and its upload) writes the rows without the outer brackets and with bare
+    # property names: a layout pasted from there is the same keyboard as its downloaded JSON.
+    import json
+    import re
+    source = KLE_DIR / "ansi-104.json"
+    if not source.exists():
+        pytest.skip("shared/reference/kle missing")
+    rows = json.loads(source.read_text())
+    raw = ",\n".join(re.sub(r'"(\w+)":', r"\1:", json.dumps(row, ensure_ascii=False)) for row in rows)
+    with pytest.raises(json.JSONDecodeError):
+        json.loads(raw)                      # not JSON: bare names, no outer brackets
+    (tmp_path / "raw.txt").write_text(raw)
+    assert load_keyboard(tmp_path / "raw.txt").keys == load_keyboard(source).keys
+    # Names inside legends stay as they are; one row alone is a layout of one row.
+    (tmp_path / "one.txt").write_text('{name:"one row"},[{w:2},"x: 1","A",{w:1.5},"L"]')
+    kb = load_keyboard(tmp_path / "one.txt")
+    assert kb.name == "one row" and [k.name for k in kb.keys] == ["x: 1", "a", "l"]
+    assert [k.name for k in load_keyboard(write_layout(tmp_path, ["Q", "A", "L"])).keys] == ["q", "a", "l"]
+    # Neither JSON nor raw data: the JSON's own error.
+    (tmp_path / "bad.txt").write_text('[{w:2}, "A"')
+    assert_one_line_error(lambda: load_keyboard(tmp_path / "bad.txt"), "malformed JSON")
+
+
 def test_a_keypad_key_types_its_digit_as_with_num_lock_on():
     # '7' over 'Home': Num Lock on (as a computer starts), the keypad's 7 types '7' without Shift (with
     # it, a computer gives Home): a stand-in for a dead main-row '7' must not hold Shift.

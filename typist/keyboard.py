@@ -309,13 +309,40 @@ def _load(path: Path, source: str) -> Keyboard:
         reason = getattr(err, "strerror", None) or err
         raise KeyboardError(f"{source}: cannot read keyboard file ({reason})") from None
     try:
-        data = json.loads(text)
+        data = _parse_layout(text)
     except json.JSONDecodeError as err:
         where = f"line {err.lineno}, column {err.colno}"
         raise KeyboardError(f"{source}: malformed JSON at {where}: {err.msg}") from None
     except RecursionError:
         raise KeyboardError(f"{source}: the JSON is nested too deeply to be a keyboard layout") from None
     return _build(data, source, path.stem)
+
+
+_JSON_STRING = re.compile(r'("(?:[^"\\]|\\.)*")')
+_BARE_KEY = re.compile(r"([{,]\s*)([A-Za-z_$][\w$]*)(\s*:)")
+
+
+def _parse_layout(text: str) -> Any:
+    """A layout file's JSON, or what KLE's "Raw data" box shows (and its upload reads): the same rows
+    without the outer brackets, property names unquoted (`{w:1.5},"Tab"`). A file that is neither
+    raises the JSON error of reading it as JSON."""
+    try:
+        data = json.loads(text)
+        if not (isinstance(data, list) and any(isinstance(item, str) for item in data)
+                and not any(isinstance(item, list) for item in data)):
+            return data
+    except json.JSONDecodeError as err:
+        strict_error = err
+    else:
+        strict_error = None                  # one row's keys alone (`["Q","W"]`): raw data's single row
+    parts = _JSON_STRING.split(text)         # the strings at odd places: names inside them stay as they are
+    quoted = "".join(part if i % 2 else _BARE_KEY.sub(r'\1"\2"\3', part) for i, part in enumerate(parts))
+    try:
+        return json.loads(f"[{quoted}]")
+    except json.JSONDecodeError:
+        if strict_error is None:
+            return data
+        raise strict_error from None
 
 
 def _build(data: Any, source: str, default_name: str) -> Keyboard:
