@@ -282,7 +282,7 @@ def test_named_keys_labelled_with_symbols_sides_or_arrows_are_those_keys(tmp_pat
     assert kb.unsupported_chars("A\n\tL") == []
 
 
-def test_kles_raw_data_reads_as_its_json(tmp_path):
+def test_kles_raw_data_and_a_file_with_a_byte_order_mark_read_as_their_json(tmp_path):
     # KLE's "Raw data" box (and its upload) writes the rows without the outer brackets and with bare
     # property names: a layout pasted from there is the same keyboard as its downloaded JSON.
     import json
@@ -301,6 +301,9 @@ def test_kles_raw_data_reads_as_its_json(tmp_path):
     kb = load_keyboard(tmp_path / "one.txt")
     assert kb.name == "one row" and [k.name for k in kb.keys] == ["x: 1", "a", "l"]
     assert [k.name for k in load_keyboard(write_layout(tmp_path, ["Q", "A", "L"])).keys] == ["q", "a", "l"]
+    # Saved by a Windows editor, with a byte-order mark.
+    (tmp_path / "bom.json").write_bytes(b"\xef\xbb\xbf" + source.read_bytes())
+    assert load_keyboard(tmp_path / "bom.json").keys == load_keyboard(source).keys
     # Neither JSON nor raw data: the JSON's own error.
     (tmp_path / "bad.txt").write_text('[{w:2}, "A"')
     assert_one_line_error(lambda: load_keyboard(tmp_path / "bad.txt"), "malformed JSON")

@@ -302,7 +302,7 @@ def _load(path: Path, source: str) -> Keyboard:
         if path.is_file() and path.stat().st_size > MAX_FILE_BYTES:
             raise KeyboardError(f"{source}: the keyboard file is {path.stat().st_size / 1e6:.1f} MB; a keyboard "
                                 f"layout is at most {MAX_FILE_BYTES / 1e6:g} MB")
-        text = path.read_text(encoding="utf-8")
+        text = path.read_text(encoding="utf-8-sig")     # a BOM, as Windows editors save it, is no JSON error
     except FileNotFoundError:
         raise KeyboardError(f"keyboard file not found: {path}") from None
     except (OSError, UnicodeDecodeError) as err:
