@@ -310,7 +310,7 @@ def test_escapes_read_newline_tab_and_backslash_once():
 
 def test_text_from_standard_input(capsys, monkeypatch):
     import io
-    monkeypatch.setattr("sys.stdin", io.StringIO("a\tb\r\n"))     # a file with Windows line ends
+    monkeypatch.setattr("sys.stdin", io.StringIO("\ufeffa\tb\r\n"))     # a Windows file: a BOM, CRLF
     code, out, err = run(capsys, "type", "-", "--keyboard", "C", "--json")
     assert code == 0, err
     assert json.loads(out)["typed"] == "a\tb\n"

@@ -382,8 +382,9 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
     from .kinematics import IKError
     from .policies import get_policy
     from .typewriter import Typewriter, TypingAborted, plan_strokes
-    if text == "-":     # a file's line ends as Windows or old Macs write them are newlines (Enter)
-        text = sys.stdin.read().replace("\r\n", "\n").replace("\r", "\n")
+    if text == "-":     # a file's line ends as Windows or old Macs write them are newlines (Enter),
+        # and the byte-order mark a Windows editor starts a file with is no character of its text
+        text = sys.stdin.read().removeprefix("\ufeff").replace("\r\n", "\n").replace("\r", "\n")
     if escapes:
         text = _unescape(text)
     if not text:
