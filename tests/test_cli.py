@@ -379,6 +379,24 @@ def test_a_chart_that_cannot_be_drawn_after_training_costs_a_warning_not_the_run
     assert "warning: training curves not drawn" in err and "Traceback" not in err
 
 
+def test_train_says_when_its_final_test_starts_and_what_it_took(capsys, monkeypatch, tmp_path):
+    """The final test (112 fresh scenes, then the true-key ceiling on them) outlasts a short run's
+    training by minutes: typist says it is testing, how to skip it, and reports both times."""
+    import typist.learning.plots as plots
+    import typist.learning.train as train
+
+    def trained(algo, episodes, seed, out, *args, on_test=None, **kwargs):
+        on_test(112)
+        return train.TrainResult(algo, episodes, 2.0, {"episode": 1, "success_rate": 0.5}, None, [],
+                                 {"scenes": 112, "success_rate": 0.25, "wall_s": 321.0})
+    monkeypatch.setattr(train, "train", trained)
+    monkeypatch.setattr(plots, "plot_training", lambda folder, prefix="": [])
+    code, out, err = run(capsys, "train", "--algo", "hddpg", "--episodes", "1", "--out", str(tmp_path / "h.pt"))
+    assert code == 0, err
+    assert "testing the kept weights on 112 fresh scenes" in err and "test_per_keyboard: 0" in err
+    assert "training 2.0 s, testing 321.0 s" in " ".join(out.split()) and "25.0%" in out
+
+
 def test_train_replaces_a_model_in_models_only_with_force(capsys, monkeypatch, tmp_path):
     """`typist train --algo hddpg` wrote over the shipped hddpg.pt (which `calibrate` loads) and the logs
     its card cites: a file already in models/ is refused (exit 2, the file untouched), replaced with

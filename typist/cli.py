@@ -774,8 +774,14 @@ def _train_agent(algo, episodes, resume, config, out_file, seed, as_json, jobs=1
                 bar.console.print(f"episode {row['episode']}: held-out success {ev['success_rate']:.1%}, "
                                   f"press error {ev['mean_error_mm'] or float('nan'):.2f} mm", highlight=False)
             bar.update(task, completed=row["episode"], stats=stats)
+
+        def on_test(scenes):
+            bar.console.print(f"testing the kept weights on {scenes} fresh scenes" +
+                              (", then the true-key policy on them (the ceiling)" if cfg.get("test_ceiling", True) else "")
+                              + " (test_per_keyboard: 0 in a --config file skips this)", highlight=False)
         with pool_cm as pool:
-            result = train(algo, episodes, seed, out_file, resume, config, command, on_episode, eval_pool=pool)
+            result = train(algo, episodes, seed, out_file, resume, config, command, on_episode, eval_pool=pool,
+                           on_test=on_test)
     try:
         plots = plot_training(out_file.parent, prefix=_figure_prefix(out_file))
     except Exception as e:      # the model and its logs are saved: a chart is no reason to lose the run's summary
@@ -788,7 +794,8 @@ def _train_agent(algo, episodes, resume, config, out_file, seed, as_json, jobs=1
     _emit(as_json, payload)
     if not as_json:
         b = result.best
-        out.print(f"wrote {out_file} ({payload['seconds']} s); best held-out success {b.get('success_rate', 0):.1%} "
+        tested = f", testing {result.test['wall_s']:.1f} s" if result.test else ""
+        out.print(f"wrote {out_file} (training {payload['seconds']} s{tested}); best held-out success {b.get('success_rate', 0):.1%} "
                   f"at episode {b.get('episode')}, episodes to 96%: {result.episodes_to_goal or 'not reached'}; "
                   + (f"on {result.test['scenes']} fresh test scenes {describe_test(result.test)}; " if result.test else "")
                   + f"log {payload['log']}; plots {', '.join(payload['plots']) or 'none'}")
