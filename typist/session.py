@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .errors import InputError
-from .keyboard import Keyboard
+from .keyboard import Keyboard, KeyboardError
 
 
 class Interrupted(KeyboardInterrupt):
@@ -124,11 +124,13 @@ def open_thormang3(kb: Keyboard, link: RobotLink):
     from .drivers.base import DriverError
     from .drivers.ros.messages import RosUnavailable
     from .drivers.thormang3 import EvdevKeyInput, Thormang3Driver
+    from .drivers.key_codes import check_codes_readable
     keys = None
     if not link.key_topic:      # the keyboard first: a wrong device is said before the robot is reached
         try:
+            check_codes_readable(kb)            # its key codes must name the layout's keys
             keys = EvdevKeyInput(link.key_device, clock=time.monotonic)
-        except DriverError as e:
+        except (DriverError, KeyboardError) as e:
             raise InputError(str(e)) from None
     try:
         from .drivers.ros.bus import RospyBus, TopicKeyInput

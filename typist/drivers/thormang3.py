@@ -33,16 +33,16 @@ THORMANG3 (tests/test_ros_e2e.py, .ci/ros-e2e); not yet on the robot itself.
 from __future__ import annotations
 
 import base64
-import functools
 import threading
 from dataclasses import dataclass, field
 from typing import Callable, Protocol
 
 import numpy as np
 
-from ..keyboard import Key, Keyboard
+from ..keyboard import Keyboard
 from ..robot_model import ARMS, RobotModel, load_robot
 from .base import Driver, DriverError, KeyEvent, fit_frame
+from .key_codes import key_reports
 
 CONTROL_DT = 0.008          # the framework's control cycle
 USB_POLL_S = 0.008          # a full-speed USB keyboard's slowest polling interval (125 Hz)
@@ -79,52 +79,6 @@ class KeyInput(Protocol):
         """(the key as `key_reports` reads it, down?, time on this driver's clock) since the last poll."""
 
     # Optional: `caps_lock() -> bool | None`, the keyboard's Caps Lock LED (None: cannot tell).
-
-
-# Linux input key codes (linux/input-event-codes.h) of the keys typist types with: what each is on a
-# QWERTY layout, a key's name or the character it types. evdev reports where a key sits, not what its
-# legend says: a layout whose letters lie elsewhere (AZERTY, Dvorak) is not told apart (docs/real-robot.md).
-_EVDEV = {
-    **{f"KEY_{c.upper()}": c for c in "abcdefghijklmnopqrstuvwxyz1234567890"},
-    "KEY_SPACE": "space", "KEY_ENTER": "enter", "KEY_TAB": "tab", "KEY_BACKSPACE": "backspace",
-    "KEY_CAPSLOCK": "caps lock", "KEY_LEFTSHIFT": "shift", "KEY_RIGHTSHIFT": "shift", "KEY_MINUS": "-",
-    "KEY_EQUAL": "=", "KEY_LEFTBRACE": "[", "KEY_RIGHTBRACE": "]", "KEY_BACKSLASH": "\\", "KEY_SEMICOLON": ";",
-    "KEY_APOSTROPHE": "'", "KEY_GRAVE": "`", "KEY_COMMA": ",", "KEY_DOT": ".", "KEY_SLASH": "/",
-    **{f"KEY_KP{d}": d for d in "0123456789"}, "KEY_KPMINUS": "-", "KEY_KPPLUS": "+", "KEY_KPASTERISK": "*",
-    "KEY_KPSLASH": "/", "KEY_KPDOT": ".", "KEY_KPENTER": "enter",
-}
-
-
-def key_reports(keyboard: Keyboard) -> Callable[[str], Key | None]:
-    """What a keyboard report names, as a key of the layout: "#N" the key of index N (the emulator
-    knows it), "KEY_..." a Linux key code, else a key's name. Where several keys fit (a full-size
-    board's two Shifts, two Enters, two '5's), a left or right code is the leftmost or rightmost, a
-    keypad code the one farthest from the letters, any other the one nearest them: the main block's
-    (one map for every key of a layout kept the last of each name, so the left Shift's and the main
-    '5', '-', '/' and Enter's reports named another key)."""
-    def fitting(what: str) -> list[Key]:
-        if len(what) == 1:
-            return [k for k in keyboard.keys if what in (k.name, k.unshifted, k.shifted)]
-        return keyboard.named(what)
-
-    @functools.cache
-    def resolve(ref: str) -> Key | None:
-        if ref.startswith("#") and ref[1:].isdigit():
-            i = int(ref[1:])
-            return keyboard.keys[i] if i < len(keyboard.keys) else None
-        if ref.startswith("KEY_") and ref not in _EVDEV:
-            return None
-        keys = fitting(_EVDEV.get(ref, ref))
-        if not keys:
-            return None
-        if ref.startswith("KEY_LEFT"):
-            return min(keys, key=lambda k: k.center[0])
-        if ref.startswith("KEY_RIGHT"):
-            return max(keys, key=lambda k: k.center[0])
-        if ref.startswith("KEY_KP"):        # (a layout with no keypad sends no keypad codes)
-            return max(keys, key=keyboard.main_distance) if len(keys) > 1 else None
-        return min(keys, key=keyboard.main_distance)
-    return resolve
 
 
 LIST_DEVICES = "its input device is listed by `ls -l /dev/input/by-id/`"
