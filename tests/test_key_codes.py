@@ -1,5 +1,7 @@
 """Which layout key a Linux key code names (typist.drivers.key_codes): a code says where a key sits,
 not what its keycap says, so a layout whose letters lie elsewhere than QWERTY's is read by place."""
+import json
+
 import pytest
 from layouts import ansi_60_rows, write_layout
 
@@ -74,3 +76,11 @@ def test_the_cli_refuses_such_a_layout_on_the_real_robot_in_one_line(tmp_path, c
     err = capsys.readouterr().err
     assert code == 2 and "cannot tell which of its keys" in err
     assert len([line for line in err.splitlines() if line.strip()]) == 1
+
+
+def test_typist_keyboards_says_which_layouts_the_real_robots_key_codes_cannot_name(tmp_path, capsys):
+    from typist import cli
+    for path, problem in ((unreadable(tmp_path), True), (write_layout(tmp_path, ansi_60_rows(), "ansi.json"), False)):
+        assert cli.main(["keyboards", "--keyboard-file", str(path), "--json"]) == 0
+        report = json.loads(capsys.readouterr().out)
+        assert report["usable"] and bool(report["key_device_problem"]) == problem

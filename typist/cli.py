@@ -893,10 +893,16 @@ def _inspect_keyboard(name: str | None, path: Path | None, as_json: bool, seed: 
         except TypingError as e:        # a key, but no way to press it (a Shift on the wrong side)
             cannot[ch] = str(e).replace(repr(ch), "it")
     named = {n: len(kb.named(n)) for n in NAMED_KEYS}
+    from .drivers.key_codes import check_codes_readable
+    try:                # the real robot reads a keyboard's key codes, which name places, not keycaps
+        check_codes_readable(kb)
+        key_device = None
+    except KeyboardError as e:
+        key_device = str(e)
     payload = {"keyboard": kb.name, "source": str(path) if path else name, "keys": len(kb.keys),
                "case_mm": [round(v, 2) for v in kb.case_size], "pitch_mm": list(kb.pitch),
                "travel_mm": kb.travel_mm, "named_keys": named, "usable": not problems, "problems": problems,
-               "cannot_type": "".join(cannot), "seed": seed}
+               "cannot_type": "".join(cannot), "key_device_problem": key_device, "seed": seed}
     _emit(as_json, payload)
     if not as_json:
         out.print(f"{kb.name}: {len(kb.keys)} keys, case {kb.case_size[0]:.1f} x {kb.case_size[1]:.1f} mm, "
@@ -915,6 +921,9 @@ def _inspect_keyboard(name: str | None, path: Path | None, as_json: bool, seed: 
             out.print(f"[red]not usable[/]: {problem}", soft_wrap=True)
         if not problems:
             out.print("[green]usable[/]: typist calibrate and typist type take it")
+        if key_device and not problems:
+            out.print(f"but not on the real robot with --key-device: {key_device}", markup=False,
+                      highlight=False, soft_wrap=True)
     if problems:
         raise JobFailed("")
 
