@@ -394,6 +394,7 @@ def test_train_says_when_its_final_test_starts_and_what_it_took(capsys, monkeypa
     code, out, err = run(capsys, "train", "--algo", "hddpg", "--episodes", "1", "--out", str(tmp_path / "h.pt"))
     assert code == 0, err
     assert "testing the kept weights on 112 fresh scenes" in err and "test_per_keyboard: 0" in err
+    assert "--jobs N" in err
     assert "training 2.0 s, testing 321.0 s" in " ".join(out.split()) and "25.0%" in out
 
 
