@@ -84,7 +84,10 @@ def _character_rows(keyboard: Keyboard) -> list[list[Key]]:
         runs = [[row[0]]]
         for a, b in zip(row, row[1:]):
             gap = (b.center[0] - b.size[0] / 2) - (a.center[0] + a.size[0] / 2)
-            runs.append([b]) if gap > ROW_GAP * keyboard.pitch[0] else runs[-1].append(b)
+            if gap > ROW_GAP * keyboard.pitch[0]:
+                runs.append([b])
+            else:
+                runs[-1].append(b)
         main = [r for r in runs if any(k.unshifted.isalnum() for k in r)]
         if main:
             out.append(max(main, key=len))
@@ -130,6 +133,9 @@ def key_reports(keyboard: Keyboard) -> Callable[[str], Key | None]:
 
     placed = positional_codes(keyboard) or {}
     qwerty = letters_are_qwerty(keyboard)
+    if qwerty and any(QWERTY_CODES[c] not in (k.name, k.unshifted) for c, k in placed.items()
+                      if c in QWERTY_CODES and QWERTY_CODES[c].isalnum()):
+        placed = {}         # a QWERTY board whose rows read otherwise than a standard one's: by name
 
     @functools.cache
     def resolve(ref: str) -> Key | None:
