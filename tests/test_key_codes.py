@@ -36,6 +36,14 @@ def test_an_iso_boards_key_beside_enter_and_beside_the_left_shift():
     assert resolve("KEY_LEFTSHIFT").center[0] < resolve("KEY_102ND").center[0] < resolve("KEY_Z").center[0]
 
 
+def test_a_qwerty_board_whose_rows_read_otherwise_is_read_by_name(tmp_path):
+    # Its '`' at the number row's right end: thirteen keys as on a standard row, but not in its order.
+    rows = ansi_60_rows()
+    rows[0] = [*rows[0][1:13], rows[0][0], *rows[0][13:]]
+    resolve = key_reports(load_keyboard(write_layout(tmp_path, rows)))
+    assert [resolve(c).unshifted for c in ("KEY_1", "KEY_GRAVE", "KEY_EQUAL", "KEY_Q")] == ["1", "`", "=", "q"]
+
+
 def test_an_azerty_or_dvorak_keycap_set_is_read_by_place(tmp_path):
     azerty = relabelled(tmp_path, {"Q": "A", "A": "Q", "W": "Z", "Z": "W", ":\n;": "M", "M": "?\n,"}, "azerty")
     resolve = key_reports(azerty)
