@@ -221,7 +221,7 @@ def _try_calibrate(driver, kb, policy, detector, camera=True, closed_loop=True, 
         return None, f"calibration failed: {e}"
     if cal.camera is not None and cal.camera.stored == "stale":     # a log line (stderr), with --json too
         off = cal.camera.checked_px
-        err.print(f"camera: this setup's stored calibration no longer fits ("
+        err.print("camera: this setup's stored calibration no longer fits ("
                   + ("its markers were not seen" if off is None else f"a marker {off:.1f} px from where it puts it")
                   + "; the camera or the joints have moved since): measured again", highlight=False, soft_wrap=True)
     return cal, None
