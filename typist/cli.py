@@ -28,8 +28,8 @@ NoArgsIsHelpError = getattr(_click_errors, "NoArgsIsHelpError", ())
 
 from .drivers.robot_view import robot_view
 from .errors import InputError
-from .keyboard import (BUILTIN_NAMES, Keyboard, KeyboardError, builtin_keyboard, check_reach, load_keyboard,
-                       reference_keys)
+from .keyboard import (BUILTIN_NAMES, NAMED_KEYS, Keyboard, KeyboardError, builtin_keyboard, check_reach,
+                       load_keyboard, reference_keys)
 from .session import (Interrupted, RobotLink, dry_run_watch, lift_and_go_home, link_stats, robot_session, run_figures,
                       signals_stop_the_job)
 
@@ -869,7 +869,6 @@ def keyboards_cmd(keyboard: KeyboardOpt = None, keyboard_file: KeyboardFileOpt =
         out.print(t)
 
 
-NAMED_KEYS = ("space", "enter", "tab", "backspace", "shift", "caps lock")
 
 
 def _inspect_keyboard(name: str | None, path: Path | None, as_json: bool, seed: int) -> None:

@@ -85,8 +85,9 @@ _KLE_ICONS = ((re.compile(r"<i\s+class=['\"]kb kb-(?:Return|Unicode-Enter)-\d['\
               (re.compile(r"<i\s+class=['\"]kb kb-Tab-\d['\"]\s*>\s*</i>", re.I), "⇥"),
               (re.compile(r"<i\s+class=['\"]kb kb-Unicode-BackSpace-DeleteLeft-\w+['\"]\s*>\s*</i>", re.I), "⌫"))
 _SIDES = ("left ", "right ", "l ", "r ", "l-", "r-", "l", "r")       # "Left Shift", "RShift"
-# A key with two legends that are names (Apple's "enter" over "return") is the one typist knows.
-_KNOWN_NAMES = ("space", "enter", "tab", "backspace", "shift", "caps lock")
+# The keys typist knows by name (what `Keyboard.named` finds); a key with two legends that are names
+# (Apple's "enter" over "return") is the one typist knows.
+NAMED_KEYS = ("space", "enter", "tab", "backspace", "shift", "caps lock")
 _BACKSPACE_ELSEWHERE = ("rub out", "inst del", "delete", "del")     # its name where a layout has no Backspace
 # KLE's legend places, in the order its format numbers them: rows top, centre, bottom (each left, centre,
 # right), then the front face. A legend's n-th line goes to place _LABEL_PLACES[a][n] for the alignment `a`
@@ -626,7 +627,7 @@ def _finish(keys: list[Key], shift: Point, pitch_x: float) -> list[Key]:
                 # A letter under a legend it does not type ('∧' over 'Q' on a Symbolics board, a national
                 # alphabet's letter beside the Latin one): a letter key, as a single-letter legend is.
                 unshifted, shifted = unshifted.lower(), unshifted.upper()
-            named = [n for n in map(_key_name, lines) if n in _KNOWN_NAMES]
+            named = [n for n in map(_key_name, lines) if n in NAMED_KEYS]
             name = unshifted.lower() if unshifted else (named or [" ".join(lines).lower()])[0]
         elif not lines:
             # 2u: an ortholinear board's space bar (Planck's) is a blank 2u key; a full-size one's is 6.25u.
@@ -667,7 +668,7 @@ def _key_name(legend: str) -> str:
     for text in (bare, *(bare[len(side):] for side in _SIDES if bare.startswith(side))):
         known = _ALIASES.get(text, text)
         # The name beside a symbol must agree with it: "⇧ Tab" is not a Tab key.
-        if known in _KNOWN_NAMES and symbol in (None, known):
+        if known in NAMED_KEYS and symbol in (None, known):
             return known
     return _ALIASES.get(name, name)
 

@@ -16,7 +16,7 @@ from __future__ import annotations
 import functools
 from typing import Callable
 
-from ..keyboard import Keyboard, Key, KeyboardError
+from ..keyboard import NAMED_KEYS, Key, Keyboard, KeyboardError
 
 # Linux input key codes (linux/input-event-codes.h) of the keys typist types with: what each types on
 # a QWERTY layout, or the name of its key.
@@ -42,9 +42,8 @@ STANDARD_ROWS = {
     "ANSI": (_NUMBER_ROW, (*_TOP, "KEY_BACKSLASH"), _HOME, _BOTTOM),
     "ISO": (_NUMBER_ROW, _TOP, (*_HOME, "KEY_BACKSLASH"), ("KEY_102ND", *_BOTTOM)),
 }
-_NAMED = ("space", "enter", "tab", "backspace", "shift", "caps lock")
 # Codes found by their key's name or keypad place on any layout (the named keys, the keypad's).
-_BY_NAME_ANYWHERE = frozenset(c for c, what in QWERTY_CODES.items() if what in _NAMED or c.startswith("KEY_KP"))
+_BY_NAME_ANYWHERE = frozenset(c for c, what in QWERTY_CODES.items() if what in NAMED_KEYS or c.startswith("KEY_KP"))
 ROW_GAP = 0.25          # of the pitch: keys further apart than this in a row are another block (the keypad)
 
 
@@ -69,7 +68,7 @@ def letters_are_qwerty(keyboard: Keyboard) -> bool:
 def _character_rows(keyboard: Keyboard) -> list[list[Key]]:
     """The layout's rows of unturned character keys, back to front, each its run of keys that holds a
     letter or a digit (the main block, not the keypad beside it), left to right."""
-    keys = [k for k in keyboard.keys if k.unshifted and k.name not in _NAMED and abs(k.angle_deg) < 1e-6
+    keys = [k for k in keyboard.keys if k.unshifted and k.name not in NAMED_KEYS and abs(k.angle_deg) < 1e-6
             and k.secondary is None]
     keys.sort(key=lambda k: -k.center[1])
     rows: list[list[Key]] = []
