@@ -385,8 +385,8 @@ def test_train_says_when_its_final_test_starts_and_what_it_took(capsys, monkeypa
     import typist.learning.plots as plots
     import typist.learning.train as train
 
-    def trained(algo, episodes, seed, out, *args, on_test=None, **kwargs):
-        on_test(112)
+    def trained(algo, episodes, seed, out, *args, on_test_start=None, **kwargs):
+        on_test_start(112)
         return train.TrainResult(algo, episodes, 2.0, {"episode": 1, "success_rate": 0.5}, None, [],
                                  {"scenes": 112, "success_rate": 0.25, "wall_s": 321.0})
     monkeypatch.setattr(train, "train", trained)

@@ -775,7 +775,7 @@ def _train_agent(algo, episodes, resume, config, out_file, seed, as_json, jobs=1
                                   f"press error {ev['mean_error_mm'] or float('nan'):.2f} mm", highlight=False)
             bar.update(task, completed=row["episode"], stats=stats)
 
-        def on_test(scenes):
+        def on_test_start(scenes):
             hints = (["--jobs N spreads it over N processes"] if jobs == 1 and not ray else []) + \
                 ["test_per_keyboard: 0 in a --config file skips it"]
             bar.console.print(f"testing the kept weights on {scenes} fresh scenes"
@@ -783,7 +783,7 @@ def _train_agent(algo, episodes, resume, config, out_file, seed, as_json, jobs=1
                               + "; " + ", ".join(hints), highlight=False)
         with pool_cm as pool:
             result = train(algo, episodes, seed, out_file, resume, config, command, on_episode, eval_pool=pool,
-                           on_test=on_test)
+                           on_test_start=on_test_start)
     try:
         plots = plot_training(out_file.parent, prefix=_figure_prefix(out_file))
     except Exception as e:      # the model and its logs are saved: a chart is no reason to lose the run's summary

@@ -654,8 +654,9 @@ def _finish(keys: list[Key], shift: Point, pitch_x: float) -> list[Key]:
 
 def _key_name(legend: str) -> str:
     """A legend as the name of the key it labels, lower-case: aliases ("Return" is Enter), symbols alone
-    or beside the name ("⇧ Shift", "⏎", KLE's icons of them), a side ("Left Shift", "RShift") and a name spelled down the
-    keycap ("S H I F T", Commodore's) read as the key typist knows; anything else as it stands."""
+    or beside the name ("⇧ Shift", "⏎", KLE's icons of them), a side ("Left Shift", "RShift") and a
+    name spelled down the keycap ("S H I F T", Commodore's) read as the key typist knows; anything else
+    as it stands."""
     for icon, symbol in _KLE_ICONS:
         legend = icon.sub(f" {symbol} ", legend)
     name = " ".join(legend.lower().split())

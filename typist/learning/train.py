@@ -212,9 +212,10 @@ def _fmt(v):
 
 def train(algo: str, episodes: int, seed: int, out: Path, resume: bool = False, config_file: Path | None = None,
           command: str = "", on_episode: Callable[[dict], None] | None = None,
-          keyboards=BUILTIN_NAMES, eval_pool=None, on_test: Callable[[int], None] | None = None) -> TrainResult:
+          keyboards=BUILTIN_NAMES, eval_pool=None, on_test_start: Callable[[int], None] | None = None
+          ) -> TrainResult:
     """`eval_pool`: where the held-out evaluations' episodes run (see `evaluate`); None: here.
-    `on_test(scenes)` is told before the final test starts (it can take longer than a short run's training)."""
+    `on_test_start(scenes)` is told before the final test starts (it can outlast a short run's training)."""
     cfg = load_config(algo, config_file)
     torch.set_num_threads(1)
     paths = _paths(out)
@@ -329,8 +330,8 @@ def train(algo: str, episodes: int, seed: int, out: Path, resume: bool = False, 
     if best_state is not None:
         policy.load_state_dict(best_state)
     if cfg.get("test_per_keyboard"):
-        if on_test:
-            on_test(cfg["test_per_keyboard"] * len(BUILTIN_NAMES))
+        if on_test_start:
+            on_test_start(cfg["test_per_keyboard"] * len(BUILTIN_NAMES))
         test_started = time.perf_counter()
         on_test = evaluate(evaluation_env(), agent, cfg["test_per_keyboard"], pool=eval_pool, cfg=cfg,
                            seed_base=TEST_SEED_BASE, episodes=True)
