@@ -308,6 +308,13 @@ def test_escapes_read_newline_tab_and_backslash_once():
     assert cli._unescape(r"a\\nb\tc\n") == "a\\nb\tc\n"      # \\n is a backslash, then n
 
 
+def test_the_typing_line_counts_what_is_left_and_what_a_continued_text_erases():
+    assert cli._typing_line("", "hello") == "typing 5 characters"
+    assert cli._typing_line("hell", "hello") == "typing 1 character"
+    # a stopped run's text that parts from TEXT: its last 2 characters go, then 3 are typed
+    assert cli._typing_line("hexy", "hello") == "typing 3 characters after erasing 2 characters that differ from TEXT"
+
+
 def test_text_from_standard_input(capsys, monkeypatch):
     import io
     monkeypatch.setattr("sys.stdin", io.StringIO("\ufeffa\tb\r\n"))     # a Windows file: a BOM, CRLF

@@ -46,6 +46,17 @@ def _quiet(as_json: bool) -> bool:
     return as_json and not err.is_terminal
 
 
+def _typing_line(already: str, text: str) -> str:
+    """What typing is about to do, said before it starts: "typing 5 characters", and with --continue
+    whose text parts from TEXT, what it erases first (only the part after what they share is kept)."""
+    same = len(os.path.commonprefix([already, text]))
+    left, erase = len(text) - same, len(already) - same
+
+    def count(n: int) -> str:
+        return f"{n} character{'' if n == 1 else 's'}"
+    return f"typing {count(left)}" + (f" after erasing {count(erase)} that differ from TEXT" if erase else "")
+
+
 MAX_TEXT_CHARS = 100_000        # one run's text (100,000 characters are about 7 hours of typing)
 
 
@@ -435,7 +446,7 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
                 writer = Typewriter(robot, kb, cal.frame, editor, keep=len(already),
                                     look_again=lambda: look_again(robot, kb, detector), tops=cal.key_tops)
                 # One line on stderr (with --json too: a log, not output) saying the typing has begun.
-                err.print(f"calibrated; typing {len(text) - len(already)} characters", highlight=False)
+                err.print(f"calibrated; {_typing_line(already, text)}", highlight=False)
 
                 def progress(typed: str) -> None:
                     right = text.startswith(typed)
