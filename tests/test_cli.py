@@ -79,6 +79,7 @@ def no_robot(monkeypatch):
     (["type", "hi", "--continue", "a much longer text than hi"], "--continue must be"),
     (["type", "a\\qb", "--escapes"], "TEXT has \\q at character 2"),     # (was typed as it stood)
     (["type", "ab\\", "--escapes"], "TEXT has a lone \\ at its end"),
+    (["type", "-5 apples"], "a TEXT that starts with '-' goes after '--'"),     # (was "No such option: -5")
 ])
 def test_bad_input_is_one_line_and_exit_2(capsys, tmp_path, no_robot, args, message):
     bad = tmp_path / "bad.json"

@@ -57,6 +57,17 @@ def _typing_line(already: str, text: str) -> str:
     return f"typing {count(left)}" + (f" after erasing {count(erase)} that differ from TEXT" if erase else "")
 
 
+def _dash_text_hint(e: Exception) -> str:
+    """`typist type "-x"` reads -x as an option (click's rule, as every CLI's); a text that starts with
+    a dash is given after `--`, which the bare "No such option" does not say."""
+    ctx = getattr(e, "ctx", None)
+    name = getattr(e, "option_name", "") or ""
+    if type(e).__name__ == "NoSuchOption" and ctx is not None and ctx.info_name == "type" and \
+            not re.fullmatch(r"--[a-z][a-z-]+", name):         # (not a misspelt long option)
+        return "; a TEXT that starts with '-' goes after '--' and the options: typist type [OPTIONS] -- TEXT"
+    return ""
+
+
 MAX_TEXT_CHARS = 100_000        # one run's text (100,000 characters are about 7 hours of typing)
 
 
@@ -971,7 +982,7 @@ def main(argv: list[str] | None = None) -> int:
         err.print(e.format_message(), markup=False, highlight=False, soft_wrap=True)
         return 2
     except UsageError as e:
-        return fail(2, e.format_message().replace("\n", " "))
+        return fail(2, e.format_message().replace("\n", " ") + _dash_text_hint(e))
     except ClickException as e:
         return fail(2, e.format_message().replace("\n", " "))
     except KeyboardInterrupt:           # Ctrl-C before a job began (nothing had moved)
