@@ -209,6 +209,36 @@ def test_a_press_descends_until_the_keystroke_and_returns(robot):
     assert np.allclose(driver.tip_positions(pressing=True)["left"], rest, atol=2e-4)
 
 
+def test_a_press_from_the_edge_of_reach_turns_the_torso_with_its_descent(robot):
+    """The stock arm presses by lowering itself (IK), the torso held. From a hover at the edge of what
+    the arm reaches that way (the left finger across the split, as for 'h' after 't') the descent was
+    out of reach 1.6 mm down and typing stopped ("cannot reach ... off by 0.2 mm"); the press now turns
+    the torso with it, and the other fingertip stays where it was."""
+    fake, driver = robot
+    xy, q0 = (0.318, -0.0405), dict(driver._q_cmd)
+
+    def reaches(z):
+        return driver.ik.converged(driver.ik.solve({"left": np.array([*xy, z])}, q0, lock_torso=True))
+    low, high = -0.14, -0.07            # (out of reach, in reach) with the torso as it stands
+    assert not reaches(low) and reaches(high)
+    for _ in range(12):
+        mid = (low + high) / 2
+        low, high = (low, mid) if reaches(mid) else (mid, high)
+    move_tips_and_wait(driver, {"left": np.array([*xy, high + 0.0005])}, lock_torso=True)
+    torso, right = driver._q_cmd[MODEL.torso_joint], driver.tip_positions()["right"]
+    fake.key_top_z = high - 0.003               # a key 3.5 mm under the finger: a 5.5 mm descent
+    result = press_once(driver, "left", actuation_m=0.002)
+    assert result.event is not None and result.event.down
+    assert result.tip[2] == pytest.approx(fake.key_top_z - 0.002, abs=0.002)
+    turned = [q[MODEL.torso_joint] for t, m in fake.published if t == "/robotis/set_joint_states"
+              for q in [dict(zip(m["name"], m["position"]))]]
+    assert max(abs(v - torso) for v in turned) > 1e-3           # the torso turned during the press ...
+    assert np.allclose(driver.tip_positions()["right"], right, atol=3e-4)      # ... the right tip held
+    driver.advance(0.3)
+    assert driver.press_extension("left") == pytest.approx(0.0)
+    assert driver._q_cmd[MODEL.torso_joint] == pytest.approx(torso)             # and back as it was
+
+
 def test_a_dry_run_floor_holds_on_the_real_driver(robot):
     """The real robot's dry run: a move to a target under the floor ends on it (a rehearsal goes on),
     a press stops at it, and the key 10 mm under the fingertip never registers."""

@@ -108,11 +108,11 @@ class DualArmIK:
             self.robot.reset()
             self._set_state(start)
             sol = self._iterate(goals, iterations)
-            if not self._converged(sol) and max(sol.position_error.values()) < NEAR_M:
+            if not self.converged(sol) and max(sol.position_error.values()) < NEAR_M:
                 # Close but slow (an unusual start, e.g. a joint left where it stuck): keep going
                 # from here rather than give up a reachable target by a fraction of a millimetre.
                 sol = self._iterate(goals, 4 * iterations, posture=False)
-            if self._converged(sol):
+            if self.converged(sol):
                 return sol
             if best is None or max(sol.position_error.values()) < max(best.position_error.values()):
                 best = sol
@@ -142,13 +142,13 @@ class DualArmIK:
         return out
 
     @staticmethod
-    def _converged(sol: IKSolution) -> bool:
+    def converged(sol: IKSolution) -> bool:
         return all(e < POSITION_TOL for e in sol.position_error.values()) and all(
             e < AXIS_TOL for e in sol.axis_error.values())
 
     def solve_or_raise(self, targets, q_start, lock_torso=False) -> IKSolution:
         sol = self.solve(targets, q_start, lock_torso)
-        if not self._converged(sol):
+        if not self.converged(sol):
             # The arm that fails: by position if one does, else by the finger's axis (naming the arm
             # with the larger position error alone named the other arm, "off by 0.0 mm").
             failing = [a for a in ARMS if sol.position_error[a] >= POSITION_TOL] or \

@@ -153,6 +153,7 @@ class _Press:
     target: float = 0.0        # commanded descent (m)
     depth: float = 0.0         # current commanded descent (m)
     last_down: float = -1e9    # when the descent was last above zero (driver clock)
+    torso_free: bool = False   # this press turns the torso too (see _descend)
 
 
 @dataclass
@@ -385,21 +386,39 @@ class Thormang3Driver(Driver):
     def _descend(self) -> dict[str, float]:
         """Advance each press by one tick at the press speed; joint targets lowering those tips."""
         q = {}
+        rest = None
         for arm in ARMS:
             pr = self._press[arm]
+            if pr.depth <= 1e-6 and pr.target > 0:        # a press begins: can the torso stay?
+                rest = rest or self.ik.tip_positions(self._q_cmd)
+                pr.torso_free = not self._reaches_locked(arm, rest[arm] - np.array([0, 0, pr.target]))
             step = PRESS_SPEED_M_S * self.speed_scale * self.control_dt
             pr.depth = float(np.clip(pr.target, pr.depth - step, pr.depth + step))
             if pr.depth > 0:
                 pr.last_down = self.time()
         pressing = [a for a in ARMS if self._press[a].depth > 1e-6]
         if pressing:
-            rest = self.ik.tip_positions(self._q_cmd)
+            rest = rest or self.ik.tip_positions(self._q_cmd)
             targets = {a: rest[a] - np.array([0, 0, self._press[a].depth]) for a in pressing}
             for a, t in targets.items():
                 self.check_tip(a, t)
-            sol = self.ik.solve_or_raise(targets, self._q_cmd, lock_torso=True)
-            q = {j: sol.q[j] for a in pressing for j in self.model.arms[a].joints}
+            # The torso stays as it is (an arm holding a key down must not be swept off it), unless a
+            # press's stroke is out of reach that way: a hover at the edge of the arm's reach, a key
+            # across the split (the left arm's 'h' after 't' was 0.2 mm short 1.6 mm down, and typing
+            # stopped). That press turns the torso a little with its descent, from its first tick so
+            # that nothing jumps, and the IK holds the other tip where it is commanded.
+            free = any(self._press[a].torso_free for a in pressing)
+            sol = self.ik.solve_or_raise(targets, self._q_cmd, lock_torso=not free)
+            moved = ARMS if free else pressing
+            q = {j: sol.q[j] for a in moved for j in self.model.arms[a].joints}
+            if free:
+                q[self.model.torso_joint] = sol.q[self.model.torso_joint]
         return q
+
+    def _reaches_locked(self, arm: str, bottom: np.ndarray) -> bool:
+        """Whether `arm`'s fingertip reaches `bottom` (its press's full descent) with the torso held."""
+        sol = self.ik.solve({arm: bottom}, self._q_cmd, lock_torso=True)
+        return self.ik.converged(sol)
 
     def _halt(self, why: str, present_known: bool = True) -> None:
         """Stop, then raise. The goal becomes where the robot is (its present positions) or, when its
