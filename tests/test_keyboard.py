@@ -387,3 +387,19 @@ def test_fuzzed_layouts_load_or_are_refused_in_one_line(tmp_path):
                 assert "\n" not in str(e)
     assert loaded >= 5         # (most are refused: keys on top of each other)
     assert json.loads(write_layout(tmp_path, BASES["60"](1053), "x.json").read_text())[0]["travel_mm"] == 1.9
+
+
+def test_keys_beyond_the_arms_reach_are_left_out_of_typing_not_the_keyboard(tmp_path):
+    """A wide board's far keys (a numpad 340 mm out) were a refusal of the whole keyboard, whatever the
+    text; they are left out: a character with a key in reach is typed with it, one without is refused."""
+    from typist.keyboard import beyond_reach, check_reach
+    from typist.typewriter import TypingError, plan_strokes
+    rows = [["Backspace", "_\n-"], [*"ASDFGHJKL", {"x": 13}, "-", "*"]]   # '-' and '*' 340+ mm from A-L's middle
+    kb = load_keyboard(write_layout(tmp_path, rows))
+    far = beyond_reach(kb)
+    assert sorted(kb.keys[i].name for i in far) == ["*", "-"]
+    check_reach(kb)                                             # 'A', 'L' and Backspace are in reach
+    (dash,) = plan_strokes(kb, "-")
+    assert dash.key.index not in far and dash.key.center[1] > kb.find("a").center[1]   # the top row's
+    with pytest.raises(TypingError, match="'\\*' is beyond the arms' reach on 'kb': key '\\*' lies 362 mm to the side"):
+        plan_strokes(kb, "a*")

@@ -28,7 +28,7 @@ NoArgsIsHelpError = getattr(_click_errors, "NoArgsIsHelpError", ())
 
 from .drivers.robot_view import robot_view
 from .errors import InputError
-from .keyboard import (BUILTIN_NAMES, NAMED_KEYS, Keyboard, KeyboardError, builtin_keyboard, check_reach,
+from .keyboard import (BUILTIN_NAMES, NAMED_KEYS, Keyboard, KeyboardError, beyond_reach, builtin_keyboard, check_reach,
                        load_keyboard, reference_keys)
 from .session import (Interrupted, RobotLink, dry_run_watch, lift_and_go_home, link_stats, robot_session, run_figures,
                       signals_stop_the_job)
@@ -916,6 +916,10 @@ def _inspect_keyboard(name: str | None, path: Path | None, as_json: bool, seed: 
         except TypingError as e:        # a key, but no way to press it (a Shift on the wrong side)
             cannot[ch] = str(e).replace(repr(ch), "it")
     named = {n: len(kb.named(n)) for n in NAMED_KEYS}
+    try:
+        far = [kb.keys[i].name for i in sorted(beyond_reach(kb))]
+    except KeyboardError:           # (no 'A' or 'L' to measure from: a problem above)
+        far = []
     from .drivers.key_codes import check_codes_readable
     try:                # the real robot reads a keyboard's key codes, which name places, not keycaps
         check_codes_readable(kb)
@@ -925,7 +929,7 @@ def _inspect_keyboard(name: str | None, path: Path | None, as_json: bool, seed: 
     payload = {"keyboard": kb.name, "source": str(path) if path else name, "keys": len(kb.keys),
                "case_mm": [round(v, 2) for v in kb.case_size], "pitch_mm": list(kb.pitch),
                "travel_mm": kb.travel_mm, "named_keys": named, "usable": not problems, "problems": problems,
-               "cannot_type": "".join(cannot), "key_device_problem": key_device, "seed": seed}
+               "cannot_type": "".join(cannot), "key_device_problem": key_device, "beyond_reach": far, "seed": seed}
     _emit(as_json, payload)
     if not as_json:
         out.print(f"{kb.name}: {len(kb.keys)} keys, case {kb.case_size[0]:.1f} x {kb.case_size[1]:.1f} mm, "
@@ -940,6 +944,9 @@ def _inspect_keyboard(name: str | None, path: Path | None, as_json: bool, seed: 
                 out.print(f"cannot type {' '.join(chars)}: {why}", markup=False, highlight=False, soft_wrap=True)
         else:
             out.print("types every printable ASCII character, newline and tab", markup=False, highlight=False)
+        if far and not problems:
+            out.print(f"left out, beyond the arms' reach: {len(far)} keys ({', '.join(far[:6])}"
+                      f"{', ...' if len(far) > 6 else ''})", markup=False, highlight=False, soft_wrap=True)
         for problem in problems:
             out.print(f"[red]not usable[/]: {problem}", soft_wrap=True)
         if not problems:

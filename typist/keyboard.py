@@ -258,17 +258,36 @@ REACH_SIDEWAYS_MM = 320.0
 REACH_DEPTH_MM = 90.0
 
 
-def check_reach(kb: Keyboard) -> None:
-    """Refuse a keyboard with keys beyond the arms' tested reach (before anything moves)."""
+def _reach_offset(kb: Keyboard, key: Key) -> tuple[float, float]:
     a, l = reference_keys(kb)
     mid = (np.array(a.center) + np.array(l.center)) / 2
-    for key in kb.keys:
-        dx, dy = np.abs(np.subtract(key.center, mid))
-        if dx > REACH_SIDEWAYS_MM or dy > REACH_DEPTH_MM:
-            raise KeyboardError(
-                f"{kb.name}: key {key.name!r} lies {dx:.0f} mm to the side and {dy:.0f} mm ahead/behind of the "
-                f"home row's middle; the arms reach keys up to {REACH_SIDEWAYS_MM:g} mm to the side and "
-                f"{REACH_DEPTH_MM:g} mm ahead or behind")
+    dx, dy = np.abs(np.subtract(key.center, mid))
+    return float(dx), float(dy)
+
+
+def beyond_reach(kb: Keyboard) -> frozenset[int]:
+    """The keys further from the home row's middle than the arms' tested reach (a wide keyboard's
+    numpad): typing leaves them out (typewriter.plan_strokes), and a text that needs one is refused."""
+    offsets = {k.index: _reach_offset(kb, k) for k in kb.keys}
+    return frozenset(i for i, (dx, dy) in offsets.items() if dx > REACH_SIDEWAYS_MM or dy > REACH_DEPTH_MM)
+
+
+def reach_problem(kb: Keyboard, key: Key) -> str:
+    """Why `key` is beyond the arms' reach, in words."""
+    dx, dy = _reach_offset(kb, key)
+    return (f"key {key.name!r} lies {dx:.0f} mm to the side and {dy:.0f} mm ahead/behind of the home row's "
+            f"middle; the arms reach keys up to {REACH_SIDEWAYS_MM:g} mm to the side and {REACH_DEPTH_MM:g} mm "
+            "ahead or behind")
+
+
+def check_reach(kb: Keyboard) -> None:
+    """Refuse a keyboard whose keys every run needs ('A', 'L', Backspace) lie beyond the arms' tested
+    reach (before anything moves); other keys beyond it are only left out of typing."""
+    far = beyond_reach(kb)
+    needed = [*reference_keys(kb), *kb.named("backspace")[:1]]
+    for key in needed:
+        if key.index in far:
+            raise KeyboardError(f"{kb.name}: {reach_problem(kb, key)}")
 
 
 def keyboard_to_base_xy(xy_mm, x: float, y: float, yaw: float) -> np.ndarray:

@@ -28,7 +28,7 @@ import numpy as np
 from .arm_clearance import ArmClearance
 from .drivers.base import Driver, DriverError, JointPath, KeyEvent, rest_to_rest
 from .editor import Editor
-from .keyboard import Key, Keyboard, reference_keys
+from .keyboard import Key, Keyboard, beyond_reach, reach_problem, reference_keys
 from .keyframe import KeyFrame
 from .kinematics import IKError
 from .motion import (CLEAR_M, MIN_PRESS_EXTENSION_M, WAYPOINT_SPACING_M, joint_line, move_tips, other, plan_tips,
@@ -176,6 +176,8 @@ def plan_strokes(keyboard: Keyboard, text: str, avoid: frozenset[int] = frozense
         shown = ", ".join(repr(c) for c in missing)
         raise TypingError(f"the keyboard '{keyboard.name}' cannot type {shown}")
     require_backspace(keyboard)
+    far = beyond_reach(keyboard)          # left out as dead keys are: a character has another key, or fails
+    avoid = avoid | far
     shifts = sorted((k for k in keyboard.named("shift") if k.index not in avoid), key=lambda k: k.center[0])
     caps_lock = any(k.index not in avoid for k in keyboard.named("caps lock"))
     cache: dict[str, Stroke] = {}
@@ -208,7 +210,10 @@ def plan_strokes(keyboard: Keyboard, text: str, avoid: frozenset[int] = frozense
             ways.append(Stroke(ch, key, arm, shift))
         ways = ways or across
         if not ways:
-            dead = [k.name for k, _ in keyboard.keys_for_char(ch) if k.index in avoid]
+            keys = [k for k, _ in keyboard.keys_for_char(ch)]
+            if keys and all(k.index in far for k in keys):
+                raise TypingError(f"{ch!r} is beyond the arms' reach on '{keyboard.name}': {reach_problem(keyboard, keys[0])}")
+            dead = [k.name for k in keys if k.index in avoid and k.index not in far]
             why = f" (the '{dead[0]}' key does not register)" if dead else ""
             raise TypingError(f"{ch!r} needs a Shift key on the other arm's side of '{keyboard.name}'{why}"
                               if not dead else f"no working key types {ch!r} on '{keyboard.name}'{why}")
