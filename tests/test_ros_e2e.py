@@ -108,7 +108,9 @@ def finish(proc, timeout=600):
 
 def test_calibrate_then_type_the_pangram_exactly(master, emulator):
     uri, env = master
-    emulator()
+    # Seed 1: its left arm presses 'h' across the split from the edge of its reach with the torso as it
+    # stands, which stopped typing at "T" before the press could turn the torso (stop 43).
+    emulator(seed=1)
     code, cal, errors = finish(typist_cli(uri, env, "calibrate", "--keyboard", "E", "--policy", "scripted"))
     # The key frame typing needs. (The paper's strict success, nothing else registered, is not asked:
     # the emulator's kinematic arm now and then bounces a key twice; docs/real-robot.md.)
