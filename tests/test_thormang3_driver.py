@@ -239,6 +239,23 @@ def test_a_press_from_the_edge_of_reach_turns_the_torso_with_its_descent(robot):
     assert driver._q_cmd[MODEL.torso_joint] == pytest.approx(torso)             # and back as it was
 
 
+def test_a_reference_key_standing_higher_than_told_ends_its_press_where_it_registers(robot):
+    """The stock arm cannot touch the table, so a keyboard standing higher than the set-up table height
+    says registers its key early. A press ignores a key-down before 5 mm of descent (a late report of
+    an earlier press), and pushed on into the keyboard; the key it was sent to press, which no other
+    finger presses (a reference key), counts from 1 mm."""
+    fake, driver = robot
+    g = builtin_keyboard("A").find("g").index
+    rest = driver.tip_positions()["left"]
+    fake.key_top_z = rest[2] - 0.001            # the key registers 3 mm down, not 12
+    early = press_once(driver, "left", actuation_m=0.002)
+    assert early.event is None and early.extension == 0.0 and [e.name for e in early.other_events][:1] == ["g"]
+    driver.advance(0.3)
+    result = press_once(driver, "left", actuation_m=0.002, expected=g)
+    assert result.event is not None and result.event.name == "g"
+    assert result.extension == pytest.approx(0.003, abs=0.0015)
+
+
 def test_a_dry_run_floor_holds_on_the_real_driver(robot):
     """The real robot's dry run: a move to a target under the floor ends on it (a rehearsal goes on),
     a press stops at it, and the key 10 mm under the fingertip never registers."""

@@ -162,7 +162,7 @@ def feedback_presses(driver: Driver, keyboard: Keyboard, detection: KeyboardDete
                 move_tips_and_wait(driver, {arm: goal + np.array([0.0, 0.0, act + HOVER_M])})
             except IKError:
                 continue
-            last[arm] = press_once(driver, arm, act)
+            last[arm] = press_once(driver, arm, act, expected=expected[arm].index)
             made.append(last[arm])
     return last, made
 

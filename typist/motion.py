@@ -19,6 +19,7 @@ from .robot_model import ARMS
 
 HOVER_M = 0.010          # fingertip height above the (estimated) key tops while moving
 MIN_PRESS_EXTENSION_M = 0.5 * HOVER_M   # a finger extended less than this cannot have pressed a key
+EXPECTED_MIN_M = 0.001   # ... but the key under it, which no other finger presses, from this far (press_once)
 CLEAR_M = 0.004          # the finger counts as retracted once its tip is this far above the key tops
 PRESS_TIMEOUT_S = 0.6
 WAYPOINT_SPACING_M = 0.004   # IK waypoints along a straight fingertip path
@@ -120,7 +121,8 @@ def move_tips_and_wait(driver: Driver, targets: dict[str, np.ndarray], lock_tors
 
 def press_once(driver: Driver, arm: str, actuation_m: float, hold: bool = False,
                force_fraction: float = 1.0, each_tick=None, wait_clear: bool = True,
-               foreign: frozenset[int] = frozenset(), min_extension: float = MIN_PRESS_EXTENSION_M) -> PressResult:
+               foreign: frozenset[int] = frozenset(), min_extension: float = MIN_PRESS_EXTENSION_M,
+               expected: int | None = None) -> PressResult:
     """Press with `arm` until a key registers; release it unless `hold` (Shift is held this way).
     The press also ends when the stroke runs out or the finger stalls (it pushes on something that is
     not a key, or too weakly to move one): the actuator's own sensing, no keystroke.
@@ -129,7 +131,10 @@ def press_once(driver: Driver, arm: str, actuation_m: float, hold: bool = False,
     `clear_at` before this arm moves or presses again (the other arm may press meanwhile).
     `each_tick()`, if given, runs after every control tick meanwhile (the other arm's motions).
     Key-downs of the `foreign` keys (the other finger's, still on its way up) are never this press's,
-    nor any before the finger has extended `min_extension` (it could not have reached a key yet)."""
+    nor any before the finger has extended `min_extension` (it could not have reached a key yet), except
+    the `expected` key's (a reference key, which no other finger presses) from EXPECTED_MIN_M on: a
+    keyboard standing higher than the robot was told (the real robot cannot touch the table) registers
+    its key early, and a press that ignored it pushed on to the end of its stroke."""
     driver.press(arm, force_fraction)
     start = driver.time()
     event, tip, ext, others, stall_tip = None, None, 0.0, [], None
@@ -142,8 +147,8 @@ def press_once(driver: Driver, arm: str, actuation_m: float, hold: bool = False,
         for ev in driver.keystrokes():
             # A key-down before the finger could have reached the key tops is not this press's (a
             # keystroke the keyboard reported late, or another finger's).
-            if ev.down and event is None and ev.key_index not in foreign and \
-                    driver.press_extension(arm) >= min_extension:
+            reached = min_extension if ev.key_index != expected else min(min_extension, EXPECTED_MIN_M)
+            if ev.down and event is None and ev.key_index not in foreign and driver.press_extension(arm) >= reached:
                 event = ev
                 ext = driver.press_extension(arm)
                 tip = driver.tip_positions(pressing=True)[arm]

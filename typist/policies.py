@@ -62,7 +62,8 @@ class ScriptedPolicy:
     def press_reference_keys(self, driver, keyboard, detection, tips):
         move_tips_and_wait(driver, tips)
         act = keyboard.actuation_mm / 1000
-        return {arm: press_once(driver, arm, act) for arm in ARMS}
+        keys = dict(zip(ARMS, reference_keys(keyboard)))
+        return {arm: press_once(driver, arm, act, expected=keys[arm].index) for arm in ARMS}
 
 
 class LearnedPolicy:
@@ -138,6 +139,7 @@ class LearnedPolicy:
         move_tips_and_wait(driver, tips)
         start_tips = dict(tips)
         act_m = keyboard.actuation_mm / 1000
+        keys = {arm: key.index for arm, key in zip(ARMS, reference_keys(keyboard))}
         pressed: dict[str, PressResult] = {}
         for step in range(self.max_steps):
             a = self.act(self.state(driver), controller_state(pressed, step, self.max_steps),
@@ -150,12 +152,13 @@ class LearnedPolicy:
                 pass            # out of reach: the arms stay, as in training
             for i, arm in enumerate(ARMS):
                 if arm not in pressed and presses(a, i):
-                    pressed[arm] = press_once(driver, arm, act_m, force_fraction=float(a[3 * i + 2]))
+                    pressed[arm] = press_once(driver, arm, act_m, force_fraction=float(a[3 * i + 2]),
+                                              expected=keys[arm])
             if len(pressed) == len(ARMS):
                 break
         for arm in ARMS:            # out of steps: press where it is
             if arm not in pressed:
-                pressed[arm] = press_once(driver, arm, act_m)
+                pressed[arm] = press_once(driver, arm, act_m, expected=keys[arm])
         return pressed
 
 
