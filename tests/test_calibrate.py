@@ -8,6 +8,7 @@ from typist.calibrate import calibrate, measure_table
 from typist.drivers.sim_appearance import Unknowns
 from typist.editor import Editor
 from typist.keyboard import builtin_keyboard
+from typist.policies import get_policy
 from typist.motion import move_tips_and_wait, press_once
 from typist.robot_model import ARMS
 from typist.scoring import frame_error
@@ -31,7 +32,6 @@ def test_a_keyboard_case_under_one_arms_home_point_is_not_taken_for_the_table(si
     from layouts import write_layout
 
     from typist.keyboard import load_keyboard
-    from typist.policies import get_policy
     letters = [["Q", "W", "E", "R", "T", "Y", "U", "I", "O", "P", {"w": 2}, "Backspace"],
                ["A", "S", "D", "F", "G", "H", "J", "K", "L"], ["X", "C", "V", "B", "N", "M"]]
     kb = load_keyboard(write_layout(tmp_path, [{"name": "numpad-left"}, *[[{"x": 12.6}, *row] for row in letters],
@@ -78,3 +78,15 @@ def test_without_retries_the_wrong_key_stays(sim):
     cal = calibrate(driver, kb, OneKeyRight(), retries=0, save_camera=False)
     assert not cal.success and not cal.success_after_retries and not cal.retries
     assert cal.frame is not None        # two other keys still fix a key frame
+
+
+def test_a_keyboard_higher_than_told_where_the_table_cannot_be_touched(sim, monkeypatch):
+    """The real robot cannot touch the table; it is told its height (robot.yaml). A keyboard standing
+    8 mm higher registers 'A' and 'L' 4 mm into their presses, which ignored any key-down before 5 mm
+    (a late report of an earlier press) and failed; a reference key counts from 1 mm of descent."""
+    kb = builtin_keyboard("A")
+    driver, truth = sim(kb, seed=6)
+    monkeypatch.setattr(type(driver), "senses_contact", False)
+    driver._world.set_pose(truth.pose, Unknowns(0.008))
+    cal = calibrate(driver, kb, get_policy("scripted"), save_camera=False)
+    assert cal.success and all(r.extension < 0.005 for r in cal.presses.values())

@@ -234,8 +234,15 @@ def calibrate(driver: Driver, keyboard: Keyboard, policy: ReferencePolicy, detec
                     frame.add(keyboard.keys[r.event.key_index], r.tip)
     elif not hit:
         idle = [arm for arm in ARMS if arm not in pressed]
-        reason = (f"the policy did not press with the {' and '.join(idle)} arm" if idle
-                  else "no reference press registered a key")
+        early = list(dict.fromkeys(ev.name for r in list(presses.values()) + made for ev in r.other_events if ev.down))
+        if idle:
+            reason = f"the policy did not press with the {' and '.join(idle)} arm"
+        elif early:     # (the real robot, which cannot touch the table, is told its height: robot.yaml)
+            reason = (f"keys registered before the fingers could have reached the key tops "
+                      f"({', '.join(map(repr, early))}): the keyboard stands higher than the robot was told "
+                      "(on the real robot, setup.table_z_m)")
+        else:
+            reason = "no reference press registered a key"
     else:
         reason = "a reference press registered no key" if len(hit) < 2 else "both arms pressed the same key"
     if not success and not reason:
