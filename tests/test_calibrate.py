@@ -90,3 +90,25 @@ def test_a_keyboard_higher_than_told_where_the_table_cannot_be_touched(sim, monk
     driver._world.set_pose(truth.pose, Unknowns(0.008))
     cal = calibrate(driver, kb, get_policy("scripted"), save_camera=False)
     assert cal.success and all(r.extension < 0.005 for r in cal.presses.values())
+
+
+@dataclass(frozen=True)
+class EarlyKeys:
+    """Presses whose keys went down before the fingers could have reached the key tops (none counted)."""
+    name: str = "early-keys"
+    detector: str = "opencv"
+
+    def press_reference_keys(self, driver, keyboard, detection, tips):
+        from typist.drivers.base import KeyEvent
+        from typist.motion import PressResult
+        caps = keyboard.find("caps lock")
+        return {arm: PressResult(arm, None, None, 0.0, [KeyEvent(caps.index, caps.name, True, driver.time())])
+                for arm in ARMS}
+
+
+def test_keys_down_before_the_presses_could_reach_them_are_said_so(sim):
+    kb = builtin_keyboard("C")
+    driver, _ = sim(kb, seed=2)
+    cal = calibrate(driver, kb, EarlyKeys(), retries=0, save_camera=False)
+    assert not cal.success_after_retries
+    assert cal.reason.startswith("keys registered before the fingers could have reached the key tops ('caps lock')")

@@ -130,6 +130,7 @@ def test_calibrate_json_contract(capsys):
     cam = payload["camera"]
     assert cam["points"] >= 12 and cam["rms_px"] < 1.5 and cam["error_mm"] < 2.0   # a camera as drawn: found so
     assert abs(payload["table_z_m"] + 0.16) < 0.001
+    assert payload["reason"] is None
 
 
 def test_calibrate_report_reads_at_80_columns(capsys, monkeypatch):

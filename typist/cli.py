@@ -343,7 +343,7 @@ def calibrate_cmd(keyboard: KeyboardOpt = None, keyboard_file: KeyboardFileOpt =
                "frame_error": frame_error(cal, truth, kb) if scored else {"mm": None, "deg": None},
                "policy": pol.name, "detector": detector, "closed_loop": closed_loop, "camera": camera,
                "table_z_m": round(cal.table_z, 5), "keyboard": kb.name, "seed": seed,
-               "sim_seconds": round(cal.sim_seconds, 3), **link, **extra}
+               "sim_seconds": round(cal.sim_seconds, 3), "reason": cal.reason or None, **link, **extra}
     _emit(as_json, payload)
     if not as_json:
         # The title as lines of their own: a table's title wraps at the table's (narrow) width.
