@@ -35,13 +35,17 @@ class FakeRobot:
         self.modules = {n: "none" for n in self.q}
         self.calls = []
         self.frozen = False         # a robot whose joints stop following
+        self.floor_z = None         # a surface the left fingertip cannot go below (the arm stops there)
 
     # RosBus
     def publish(self, topic, msg_type, msg, wait=False):
         self.published.append((topic, msg))
         if topic == "/robotis/set_joint_states":
             if not self.frozen:
-                self.q.update((n, v) for n, v in zip(msg["name"], msg["position"]) if self.modules.get(n) == "none")
+                goal = self.q | {n: v for n, v in zip(msg["name"], msg["position"]) if self.modules.get(n) == "none"}
+                tip = self.ik.tip_positions({n: goal[n] for n in MODEL.arm_joints})["left"]
+                if self.floor_z is None or tip[2] >= self.floor_z:
+                    self.q = goal
             self._scan()
             self._send_state()
         elif topic == "/robotis/base/ini_pose":
@@ -254,6 +258,28 @@ def test_a_reference_key_standing_higher_than_told_ends_its_press_where_it_regis
     result = press_once(driver, "left", actuation_m=0.002, expected=g)
     assert result.event is not None and result.event.name == "g"
     assert result.extension == pytest.approx(0.003, abs=0.0015)
+
+
+def test_a_press_that_meets_no_key_stops_deepening_where_the_finger_is_blocked(robot):
+    """No force sensor: a finger on the case, a gap between keys or the table stops moving while its
+    descent goes on being commanded. It pushed on to the 25 mm stroke's end (the servos' position error,
+    and so the force, growing all the way); the press now stops deepening within BLOCKED_M of where the
+    encoders put the finger, and ends as a stall."""
+    from typist.drivers.thormang3 import BLOCKED_M
+    fake, driver = robot
+    rest = driver.tip_positions()["left"]
+    fake.floor_z = rest[2] - 0.006                 # something hard 6 mm under the hovering fingertip
+    n0 = len(fake.published)
+    result = press_once(driver, "left", actuation_m=0.002)
+    assert result.event is None and result.stall_tip is not None
+    assert result.stall_tip[2] == pytest.approx(fake.floor_z, abs=0.001)
+    commanded = [driver.ik.tip_positions({n: q.get(n, driver._q_cmd[n]) for n in MODEL.arm_joints})["left"][2]
+                 for t, m in fake.published[n0:] if t == "/robotis/set_joint_states"
+                 for q in [dict(zip(m["name"], m["position"]))]]
+    assert fake.floor_z - min(commanded) <= BLOCKED_M + 0.001      # never pushed further than that past it
+    fake.floor_z = None
+    driver.advance(0.5)
+    assert driver.press_extension("left") == pytest.approx(0.0)
 
 
 def test_a_dry_run_floor_holds_on_the_real_driver(robot):

@@ -58,6 +58,7 @@ FRESH_IMAGE_TIMEOUT_S = 1.0
 HOLD_PAST_M = 0.0015        # a held key (Shift) is held this much deeper than where it registered
 RETRACT_WATCH_S = 0.5       # after a press, the measured fingertip counts until it is back up ...
 TRACKING_DEADBAND_M = 0.001  # ... beyond the arm's steady tracking error (SETTLE_TOL_RAD is about 1 mm)
+BLOCKED_M = 0.004           # a pressing fingertip this far above its commanded descent (by the encoders) is blocked
 KEY_GRACE_S = 0.3           # after a stop, keystrokes still in flight from the keyboard are waited for
 STREAMING_MODULE = "none"
 HOME_MODULE = "base_module"
@@ -392,6 +393,15 @@ class Thormang3Driver(Driver):
             if pr.depth <= 1e-6 and pr.target > 0:        # a press begins: can the torso stay?
                 rest = rest or self.ik.tip_positions(self._q_cmd)
                 pr.torso_free = not self._reaches_locked(arm, rest[arm] - np.array([0, 0, pr.target]))
+            elif pr.target > pr.depth > BLOCKED_M:
+                # No force sensor: a finger that met something not a key (the case, a gap between keys,
+                # the table) shows as its encoders' fingertip staying above the descent commanded. The
+                # press stops deepening where the finger is (it pushed on to its 25 mm stroke's end,
+                # as hard as the servos' position error made it), and press_once sees it stall.
+                rest = rest or self.ik.tip_positions(self._q_cmd)
+                reached = self._measured_descent(arm, rest[arm])
+                if pr.depth - reached > BLOCKED_M:
+                    pr.target = pr.depth = reached + TRACKING_DEADBAND_M
             step = PRESS_SPEED_M_S * self.speed_scale * self.control_dt
             pr.depth = float(np.clip(pr.target, pr.depth - step, pr.depth + step))
             if pr.depth > 0:
@@ -414,6 +424,13 @@ class Thormang3Driver(Driver):
             if free:
                 q[self.model.torso_joint] = sol.q[self.model.torso_joint]
         return q
+
+    def _measured_descent(self, arm: str, rest: np.ndarray) -> float:
+        """How far below `rest` the encoders put `arm`'s fingertip (FK of the present joints)."""
+        with self._lock:
+            present = dict(self._present)
+        here = self.ik.tip_positions({n: present.get(n, self._q_cmd[n]) for n in self.model.arm_joints})[arm]
+        return float(rest[2] - here[2])
 
     def _reaches_locked(self, arm: str, bottom: np.ndarray) -> bool:
         """Whether `arm`'s fingertip reaches `bottom` (its press's full descent) with the torso held."""
