@@ -23,6 +23,7 @@ try:        # typer >= 0.26 vendors click
 except ImportError:  # pragma: no cover - older typer on top of click
     from click import exceptions as _click_errors
 ClickException, UsageError = _click_errors.ClickException, _click_errors.UsageError
+NoSuchOption = _click_errors.NoSuchOption
 # `typist` alone: click (>= 8.2) raises its help as a usage error
 NoArgsIsHelpError = getattr(_click_errors, "NoArgsIsHelpError", ())
 
@@ -62,7 +63,7 @@ def _dash_text_hint(e: Exception) -> str:
     a dash is given after `--`, which the bare "No such option" does not say."""
     ctx = getattr(e, "ctx", None)
     name = getattr(e, "option_name", "") or ""
-    if type(e).__name__ == "NoSuchOption" and ctx is not None and ctx.info_name == "type" and \
+    if isinstance(e, NoSuchOption) and ctx is not None and ctx.info_name == "type" and \
             not re.fullmatch(r"--[a-z][a-z-]+", name):         # (not a misspelt long option)
         return "; a TEXT that starts with '-' goes after '--' and the options: typist type [OPTIONS] -- TEXT"
     return ""

@@ -258,23 +258,24 @@ REACH_SIDEWAYS_MM = 320.0
 REACH_DEPTH_MM = 90.0
 
 
-def _reach_offset(kb: Keyboard, key: Key) -> tuple[float, float]:
+def _reach_offsets(kb: Keyboard) -> np.ndarray:
+    """Every key's distance (mm) to the side and ahead/behind of the home row's middle (between 'A'
+    and 'L'), in the order of `kb.keys`."""
     a, l = reference_keys(kb)
     mid = (np.array(a.center) + np.array(l.center)) / 2
-    dx, dy = np.abs(np.subtract(key.center, mid))
-    return float(dx), float(dy)
+    return np.abs(np.array([k.center for k in kb.keys], float) - mid)
 
 
 def beyond_reach(kb: Keyboard) -> frozenset[int]:
     """The keys further from the home row's middle than the arms' tested reach (a wide keyboard's
     numpad): typing leaves them out (typewriter.plan_strokes), and a text that needs one is refused."""
-    offsets = {k.index: _reach_offset(kb, k) for k in kb.keys}
-    return frozenset(i for i, (dx, dy) in offsets.items() if dx > REACH_SIDEWAYS_MM or dy > REACH_DEPTH_MM)
+    far = (_reach_offsets(kb) > (REACH_SIDEWAYS_MM, REACH_DEPTH_MM)).any(axis=1)
+    return frozenset(k.index for k, out in zip(kb.keys, far) if out)
 
 
 def reach_problem(kb: Keyboard, key: Key) -> str:
     """Why `key` is beyond the arms' reach, in words."""
-    dx, dy = _reach_offset(kb, key)
+    dx, dy = _reach_offsets(kb)[kb.keys.index(key)]
     return (f"key {key.name!r} lies {dx:.0f} mm to the side and {dy:.0f} mm ahead/behind of the home row's "
             f"middle; the arms reach keys up to {REACH_SIDEWAYS_MM:g} mm to the side and {REACH_DEPTH_MM:g} mm "
             "ahead or behind")

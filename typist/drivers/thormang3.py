@@ -326,11 +326,8 @@ class Thormang3Driver(Driver):
         commanded = self._press[arm].depth
         if commanded <= 0 and not self._pressed_recently(arm):
             return 0.0
-        with self._lock:
-            present = dict(self._present)
-        here = self.ik.tip_positions({n: present.get(n, self._q_cmd[n]) for n in self.model.arm_joints})[arm]
         rest = self.ik.tip_positions({n: self._q_cmd[n] for n in self.model.arm_joints})[arm]
-        return max(commanded, float(rest[2] - here[2]) - TRACKING_DEADBAND_M)
+        return max(commanded, self._measured_descent(arm, rest) - TRACKING_DEADBAND_M)
 
     def _pressed_recently(self, arm: str) -> bool:
         return self.time() - self._press[arm].last_down < RETRACT_WATCH_S
