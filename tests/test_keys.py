@@ -159,3 +159,26 @@ def test_keys_at_rest_asleep_and_unread_give_the_keystrokes_of_keys_always_awake
     asleep, awake = presses(False), presses(True)
     assert [(n, d) for n, d, _ in asleep[0]] == [("g", True), ("g", False), ("t", True), ("t", False)]
     assert asleep == awake
+
+
+def test_a_key_held_still_near_its_actuation_point_by_a_stiff_arm_registers_once(sim):
+    """The real arm presses with its own joints (the emulator's arm is as stiff) and holds still
+    while the key's report travels: held just past a laptop key's actuation point, Bullet drops the
+    finger's contact for a tick now and then and the key springs up past its 0.25 mm hysteresis for
+    4 ms. Its release is not reported until the switch has stayed open for the debounce time, so the
+    key registers once ('j' held 0.05 mm past its actuation point registered 15 times in 0.3 s when
+    releases were reported at once)."""
+    kb = builtin_keyboard("laptop-b")
+    driver, truth = sim(kb, seed=2)
+    downs = []
+    for name, past in (("j", 0.05), ("k", 0.1), ("l", 0.15)):       # mm past actuation
+        key = kb.find(name)
+        move_tips_and_wait(driver, {"right": over(truth, key, 0.004)})
+        driver.keystrokes()
+        move_tips_and_wait(driver, {"right": over(truth, key, -(kb.actuation_mm + past) / 1000)})
+        events = run(driver, 0.3)
+        assert driver._world.key_down[key.index]
+        downs.append(sum(e.down for e in events))
+        move_tips_and_wait(driver, {"right": over(truth, key, 0.004)})
+        run(driver, 0.2)
+    assert downs == [1, 1, 1]

@@ -642,10 +642,11 @@ class Typewriter:
             self.driver.lower(arm, depth)
             self._lowered[arm] = (key, target)
 
-    def _settle(self, arm: str, wait: bool) -> None:
+    def _settle(self, arm: str, wait: bool, retire: bool = True) -> None:
         """Done with `arm`'s rising finger once it is clear (waited for, with `wait`): what the keyboard
-        reported meanwhile is taken, and its key's events say whether that switch chattered. Called
-        between presses only: a press's own loop reads the keystrokes it is waiting for."""
+        reported meanwhile is taken, and its key's events say whether that switch chattered (unless
+        `retire` is False: the caller closes the books later). Called between presses only: a press's
+        own loop reads the keystrokes it is waiting for."""
         if wait:
             self._raise(arm)
         r = self._rising.get(arm)
@@ -653,7 +654,8 @@ class Typewriter:
             return
         if wait:
             self._take(wait_retracted(self.driver, arm, r.clear_at, self._send_during_press))
-        self._retire(arm)
+        if retire:
+            self._retire(arm)
 
     def _retire(self, arm: str) -> None:
         """Close the books on `arm`'s last press (between presses: what the keyboard reported meanwhile
@@ -1311,12 +1313,20 @@ class Typewriter:
                 return
 
     def _finish(self) -> None:
-        """Let go of any held key and wait for the last releases."""
-        self._settle_all(wait=True)
+        """Let go of any held key and wait for the last releases. The last presses' books stay open
+        until then: a chattering switch closes again after its release has been reported, which a
+        keyboard debouncing its releases reports once the switch has stayed open a while (the echo of
+        the text's last key came after its finger was clear, was erased, and no note said why)."""
+        for arm in list(self._lowered):
+            self._raise(arm)
+        for arm in list(self._rising):
+            self._settle(arm, wait=True, retire=False)
         self._set_shift(None, "left")
         self.driver.wait_motion()
         self.driver.advance(0.05)
         self._take(self.driver.keystrokes())
+        for arm in list(self._rising):
+            self._retire(arm)
 
 
 def type_text(driver: Driver, keyboard: Keyboard, frame: KeyFrame, text: str, editor: Editor | None = None,

@@ -41,7 +41,8 @@ CAP_THICKNESS_M = 0.006        # a keycap's; thinner where a low keyboard leaves
 KEY_COLOR = (0.16, 0.16, 0.18, 1)
 PRESSED_COLOR = (0.1, 0.75, 0.3, 1)
 EVENT_TIPS_KEPT = 256          # true fingertips kept for the latest key-downs (scoring needs the last few)
-DEBOUNCE_S = 0.005             # keyboard firmware: a switch change is final for 5 ms (contact bounce)
+DEBOUNCE_S = 0.005             # keyboard firmware: a switch change is final for 5 ms (contact bounce), and a
+                               # release counts once the switch has stayed open this long (see _scan_switches)
 KEY_AT_REST_M = 1e-4           # a key this near its rest position, still, up and untouched, is not read
 CASE_COLOR = (0.08, 0.08, 0.09, 1)
 TABLE_COLOR = (0.78, 0.72, 0.62, 1)
@@ -158,6 +159,7 @@ class SimWorld:
         self._keys_asleep()
         self.key_down = [False] * len(kb.keys)
         self.key_changed = [-1.0] * len(kb.keys)
+        self._open_since: dict[int, float] = {}  # pressed keys back above their release point, since when
         self._keys_moving: set[int] = set()     # keys touched, or not back at rest since (_scan_switches)
         self.events: list[KeyEvent] = []
         self._event_tips: dict[KeyEvent, dict[str, np.ndarray]] = {}
@@ -191,6 +193,7 @@ class SimWorld:
                 p.changeVisualShape(self.key_bodies[i], 0, rgbaColor=self._key_rgba[i], physicsClientId=c)
         self.key_down = [False] * len(kb.keys)
         self.key_changed = [-1.0] * len(kb.keys)
+        self._open_since = {}
         self._keys_moving = set()
         self.events = []
         self._event_tips = {}
@@ -288,8 +291,13 @@ class SimWorld:
         return self.steps * PHYSICS_DT
 
     def _scan_switches(self) -> None:
-        """The keyboard's electronics: travel past actuation -> down; back above the hysteresis -> up;
-        each change reported at once and then held for the debounce time, as keyboard firmware does.
+        """The keyboard's electronics: travel past actuation -> down, reported at once; back above the
+        hysteresis -> up, reported once the switch has stayed open for the debounce time; each change
+        then final for that long (QMK's eager-press, deferred-release debouncing). A deferred release
+        matters where a stiff finger holds a key still near its actuation point (the real arm's, in
+        the emulator): Bullet drops the finger's contact for a tick every 20 ms or so and the key's
+        return servo springs it up by up to 0.42 mm, past a laptop key's 0.25 mm hysteresis, for one
+        4 ms tick (reported at once, a held key typed itself again: the emulator's doubled keys).
         Only a key the robot touches in this tick, or one not back at rest since, can have travelled:
         the others are not read (reading all 100 cost 0.8 ms a tick)."""
         kb, c = self.keyboard, self.client
@@ -312,13 +320,18 @@ class SimWorld:
             if not self.key_down[i] and travel >= act:
                 self._switch(i, True)
             elif self.key_down[i] and travel < rel and i not in self.sticky_keys:
-                self._switch(i, False)
+                opened = self._open_since.setdefault(i, self.time)
+                if self.time - opened >= DEBOUNCE_S - 1e-9:
+                    self._switch(i, False)
+            else:
+                self._open_since.pop(i, None)
             if i not in touched and not self.key_down[i] and travel < KEY_AT_REST_M and abs(speed) < 1e-3:
                 self._keys_moving.discard(i)
 
     def _switch(self, i: int, down: bool) -> None:
         self.key_down[i] = down
         self.key_changed[i] = self.time
+        self._open_since.pop(i, None)
         if down and i in self.sticky_keys:      # its stem jams at the bottom of its travel
             p.setJointMotorControl2(self.key_bodies[i], 0, p.POSITION_CONTROL, targetPosition=-self.keyboard.travel_mm / 1000,
                                     force=5.0, physicsClientId=self.client)
