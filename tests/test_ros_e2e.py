@@ -287,3 +287,42 @@ def test_another_scenes_calibration_is_found_stale_and_measured_again(master, em
     assert cal["camera"]["stored"] == "stale" and cal["camera"]["checked_px"] > 3.0, cal["camera"]
     assert "stored calibration no longer fits" in err
 
+
+
+def test_ctrl_c_mid_text_lifts_the_arms_hands_the_joints_back_and_reports_what_was_typed(master, emulator):
+    """Ctrl-C to `typist type --robot thormang3` while it types: exit 130, the report says so with the
+    text the keyboard received, and the robot is left as the framework expects it: every joint back
+    with its module (none left to typist's streaming, "none"), the arms at rest."""
+    from typist.drivers.base import KeyEvent
+    from typist.drivers.ros.bus import RospyBus
+    from typist.editor import Editor
+    from typist.keyboard import builtin_keyboard
+    uri, env = master
+    emulator()
+    kb = builtin_keyboard("E")
+    by_name = {k.name: k for k in kb.keys}
+    bus = RospyBus(uri)
+    events, present = [], {}
+    bus.subscribe(KEY_TOPIC, "std_msgs/String", lambda m: events.append(json.loads(m["data"])))
+    bus.subscribe("/robotis/present_joint_states", "sensor_msgs/JointState",
+                  lambda m: present.update(zip(m["name"], m["position"])))
+    text = "the quick brown fox jumps over the lazy dog " * 4
+    try:
+        proc = typist_cli(uri, env, "type", text, "--keyboard", "E", "--no-camera-calibration")
+        while proc.poll() is None and sum(e["down"] for e in events) < 12:     # (4 of them calibration's)
+            time.sleep(0.05)
+        proc.send_signal(signal.SIGINT)
+        code, run, errors = finish(proc)
+        time.sleep(0.5)
+        owners = bus.call("/robotis/get_present_joint_ctrl_modules", "robotis_controller_msgs/GetJointModule",
+                          {"joint_name": sorted(present)})
+        before = dict(present)
+        time.sleep(0.5)
+    finally:
+        bus.close()
+    editor = Editor(kb)
+    editor.feed([KeyEvent(by_name[e["name"]].index, e["name"], e["down"], i) for i, e in enumerate(events)])
+    assert code == 130 and run["stopped"] == "interrupted by SIGINT" and run["arms"] == "home", (code, run, errors)
+    assert run["typed"] == editor.text and text.startswith(run["typed"]) and run["typed"], (run["typed"], editor.text)
+    assert "none" not in owners["module_name"] and set(owners["module_name"]) <= {"base_module", "head_control_module"}
+    assert max(abs(present[n] - before[n]) for n in before) < 1e-3       # at rest
