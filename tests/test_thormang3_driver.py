@@ -362,3 +362,45 @@ def test_camera_images_decode():
         assert np.array_equal(decode_image(msg4), rgb), enc
     with pytest.raises(Exception, match="not supported"):
         decode_image(dict(msg, encoding="yuv422"))
+
+
+def test_a_press_goes_faster_in_the_air_and_meets_the_key_at_the_press_speed(robot):
+    """The part of a press above where any key top can be (in_air_m) and the way back up are covered
+    faster than the press speed; a key is only ever met at the press speed; every change of speed is
+    within the air's acceleration (the press used to start, stop and turn with a step of the press
+    speed in one tick: 2.5-2.9 times the joints' acceleration limits). A press over a key 6 mm down,
+    told 4 mm of it is air, registers sooner than one told nothing."""
+    from typist.drivers.thormang3 import AIR_ACCEL_M_S2, AIR_SPEED_M_S, CONTROL_DT, PRESS_SPEED_M_S
+    fake, driver = robot
+    rest = driver.tip_positions()["left"]
+    fake.key_top_z = rest[2] - 0.006
+    took, ticks, sent = {}, {}, {}
+    for in_air in (0.0, 0.004):
+        depths = []
+        fake.published.clear()
+        start = driver.time()
+        result = press_once(driver, "left", actuation_m=0.002, in_air_m=in_air,
+                            each_tick=lambda: depths.append(driver._press["left"].depth))
+        took[in_air] = result.event.time - start
+        while driver._press["left"].depth > 0:
+            driver.advance(CONTROL_DT)
+            depths.append(driver._press["left"].depth)
+        ticks[in_air] = np.diff([0.0] + depths) / CONTROL_DT       # commanded speed per tick, down positive
+        sent[in_air] = [dict(zip(m["name"], m["position"])) for t, m in fake.published if t == "/robotis/set_joint_states"]
+        driver.advance(0.2)
+        assert np.allclose(driver.tip_positions(pressing=True)["left"], rest, atol=2e-4)
+    speeds = ticks[0.004]
+    assert took[0.004] < took[0.0] - 0.02, took
+    ends = np.cumsum(speeds * CONTROL_DT)
+    starts = ends - speeds * CONTROL_DT
+    past_air = ends - np.maximum(starts, 0.004)          # of each tick's way down, how much below the air
+    assert np.all(past_air[speeds > 0] <= PRESS_SPEED_M_S * CONTROL_DT + 1e-9)    # there: the press speed
+    assert speeds.max() > 1.5 * PRESS_SPEED_M_S and np.abs(speeds).max() <= AIR_SPEED_M_S + 1e-9
+    for in_air in (0.0, 0.004):
+        assert -ticks[in_air].min() > 1.5 * PRESS_SPEED_M_S          # back up faster, both presses
+        assert np.all(np.abs(np.diff(np.r_[0.0, ticks[in_air], 0.0])) <= AIR_ACCEL_M_S2 * CONTROL_DT + 1e-9)
+        joints = [n for n in MODEL.arm_joints if n.startswith("l_")]
+        q = np.array([[c[n] for n in joints] for c in sent[in_air]])
+        accel = np.abs(np.diff(q, n=2, axis=0)) / CONTROL_DT ** 2
+        assert accel.max() <= MODEL.acceleration_limit
+    assert ticks[0.0].max() <= PRESS_SPEED_M_S + 1e-9

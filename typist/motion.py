@@ -122,7 +122,7 @@ def move_tips_and_wait(driver: Driver, targets: dict[str, np.ndarray], lock_tors
 def press_once(driver: Driver, arm: str, actuation_m: float, hold: bool = False,
                force_fraction: float = 1.0, each_tick=None, wait_clear: bool = True,
                foreign: frozenset[int] = frozenset(), min_extension: float = MIN_PRESS_EXTENSION_M,
-               expected: int | None = None) -> PressResult:
+               expected: int | None = None, in_air_m: float = 0.0) -> PressResult:
     """Press with `arm` until a key registers; release it unless `hold` (Shift is held this way).
     The press also ends when the stroke runs out or the finger stalls (it pushes on something that is
     not a key, or too weakly to move one): the actuator's own sensing, no keystroke.
@@ -134,8 +134,9 @@ def press_once(driver: Driver, arm: str, actuation_m: float, hold: bool = False,
     nor any before the finger has extended `min_extension` (it could not have reached a key yet), except
     the `expected` key's (a reference key, which no other finger presses) from EXPECTED_MIN_M on: a
     keyboard standing higher than the robot was told (the real robot cannot touch the table) registers
-    its key early, and a press that ignored it pushed on to the end of its stroke."""
-    driver.press(arm, force_fraction)
+    its key early, and a press that ignored it pushed on to the end of its stroke. `in_air_m`: how far
+    the finger goes before it could meet a key top (Driver.press)."""
+    driver.press(arm, force_fraction, in_air_m)
     start = driver.time()
     event, tip, ext, others, stall_tip = None, None, 0.0, [], None
     stroke = driver.model.press_stroke

@@ -782,9 +782,13 @@ class Typewriter:
         top = self._top_of(stroke.key, stroke.arm)
         start_z = self.tips[stroke.arm][2] if stroke.arm in self.tips else self._hover_z(stroke.key, stroke.arm)
         reach = start_z - top if top is not None else TYPING_HOVER_M
+        # Down to a margin above the highest its key's top may stand, the finger is in the air (the real
+        # arm, whose presses are slow, goes faster there); with nothing felt yet, all of it may be key.
+        in_air = max(reach - self._seen_late - REACH_MARGIN_M, 0.0) if top is not None else 0.0
         result = press_once(self.driver, stroke.arm, self.act, each_tick=self._send_during_press,
                             wait_clear=False, foreign=frozenset(self._foreign(stroke.arm)),
-                            min_extension=min(MIN_PRESS_EXTENSION_M, max(reach - REACH_MARGIN_M, REACH_MARGIN_M)))
+                            min_extension=min(MIN_PRESS_EXTENSION_M, max(reach - REACH_MARGIN_M, REACH_MARGIN_M)),
+                            in_air_m=in_air)
         self._take(result.events)
         top = result.key_top(self.act)
         if top is not None and result.event.key_index == stroke.key.index:

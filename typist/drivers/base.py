@@ -617,6 +617,10 @@ class Driver(abc.ABC):
     def _hw_press(self, arm: str, extension: float, force: float) -> None:
         """Drive the press actuator towards `extension` (m) with at most `force` (N)."""
 
+    def _hw_in_air(self, arm: str, depth: float) -> None:
+        """The next press's first `depth` (m) is in the air (see press). The simulated finger presses at
+        its actuator's own speed throughout (this default: nothing changes)."""
+
     def _hw_lower(self, arm: str, extension: float) -> None:
         """Drive the press actuator to `extension` (m) at the press speed and hold it there, in the air
         (see lower); by default as a press towards that extension."""
@@ -729,10 +733,13 @@ class Driver(abc.ABC):
         self._limiter.clear()
         self.safety.forget()
 
-    def press(self, arm: str, force_fraction: float = 1.0) -> None:
+    def press(self, arm: str, force_fraction: float = 1.0, in_air_m: float = 0.0) -> None:
         """Extend the arm's press actuator with a force up to the cap (`force_fraction` of it), never
-        below the dry-run floor."""
+        below the dry-run floor. `in_air_m`: the first part of the stroke known to be in the air, above
+        any key top (a typing press over a row whose tops its presses found): a driver whose presses are
+        slow covers it faster (_hw_in_air)."""
         force = float(np.clip(force_fraction, 0.0, 1.0)) * self.model.press_force
+        self._hw_in_air(arm, max(float(in_air_m), 0.0))
         self._hw_press(arm, self._stroke_limit(arm), force)
 
     def _stroke_limit(self, arm: str) -> float:

@@ -23,9 +23,9 @@ module is "none" (in DirectControlMode the control loop never writes them: nothi
 The head camera is `/robotis/sensor/camera/image_raw` (sensor_msgs/Image); keystrokes come from the
 keyboard's own report (`KeyInput`: `EvdevKeyInput` reads a Linux input device, `TopicKeyInput` the
 framework emulator's topic). The stock robot has no press actuator and no wrist force sensor, so a
-press lowers the fingertip along -z by IK, slowly (PRESS_SPEED_M_S), up to the stroke, and stops the
-moment the keyboard reports the key. Safety (joint limits, workspace, speed, a dry-run floor) is the base
-class's, as in the simulator. The transport is `drivers/ros/bus.py` (rospy on the robot's ROS network).
+press lowers the fingertip along -z by IK, slowly (PRESS_SPEED_M_S) where it may meet a key and faster
+in the air above (AIR_SPEED_M_S), up to the stroke, and stops the moment the keyboard reports the key.
+Safety (joint limits, workspace, speed, a dry-run floor) is the base class's, as in the simulator. The transport is `drivers/ros/bus.py` (rospy on the robot's ROS network).
 
 Tested end to end over real ROS 1 against `typist.emulator`, a framework emulator on the PyBullet
 THORMANG3 (tests/test_ros_e2e.py, .ci/ros-e2e); not yet on the robot itself.
@@ -53,6 +53,11 @@ MAX_LAG_RAD = 0.35          # a joint this far behind its goal while moving ...
 LAG_TIME_S = 0.5            # ... for this long is not following: the motion is stopped
 PRESS_SPEED_M_S = 0.05      # the arm's own descent for a press: slow, since it stops only when the keystroke
                             # arrives (a few control cycles of lag), and it pushes on the key until then
+AIR_SPEED_M_S = 0.15        # the fingertip's fastest vertical speed where it meets nothing: the part of a press
+                            # above the key tops its presses found (Driver.press's in_air_m), a finger lowered
+                            # to wait over its key, and every finger's way back up ...
+AIR_ACCEL_M_S2 = 3.0        # ... and every change of the fingertip's speed in a press at most this (0.5-0.7
+                            # of the joints' acceleration limits over the keys)
 START_TIMEOUT_S = 10.0      # the base module's ini_pose takes 4 s; the head's move about 1-3 s
 FRESH_IMAGE_TIMEOUT_S = 1.0
 HOLD_PAST_M = 0.0015        # a held key (Shift) is held this much deeper than where it registered
@@ -153,6 +158,8 @@ def decode_image(msg: dict) -> np.ndarray:
 class _Press:
     target: float = 0.0        # commanded descent (m)
     depth: float = 0.0         # current commanded descent (m)
+    speed: float = 0.0         # its rate at the last tick (m/s, down positive)
+    in_air: float = 0.0        # above this descent no key can be met (m; Driver.press's in_air_m)
     last_down: float = -1e9    # when the descent was last above zero (driver clock)
     torso_free: bool = False   # this press turns the torso too (see _descend)
 
@@ -381,8 +388,15 @@ class Thormang3Driver(Driver):
         # No force control on the stock arm: a zero force means "do not push" (stay at the rest point).
         self._press[arm].target = extension if force > 0 else 0.0
 
+    def _hw_in_air(self, arm: str, depth: float) -> None:
+        self._press[arm].in_air = depth
+
+    def _hw_lower(self, arm: str, extension: float) -> None:
+        # A finger lowered to wait over its key stops above the key tops: all of its way is in the air.
+        self._press[arm].target = self._press[arm].in_air = extension
+
     def _descend(self) -> dict[str, float]:
-        """Advance each press by one tick at the press speed; joint targets lowering those tips."""
+        """Advance each press by one tick (_step_descent); joint targets lowering those tips."""
         q = {}
         rest = None
         for arm in ARMS:
@@ -390,7 +404,7 @@ class Thormang3Driver(Driver):
             if pr.depth <= 1e-6 and pr.target > 0:        # a press begins: can the torso stay?
                 rest = rest or self.ik.tip_positions(self._q_cmd)
                 pr.torso_free = not self._reaches_locked(arm, rest[arm] - np.array([0, 0, pr.target]))
-            elif pr.target > pr.depth > BLOCKED_M:
+            elif pr.target > pr.depth > max(BLOCKED_M, pr.in_air):
                 # No force sensor: a finger that met something not a key (the case, a gap between keys,
                 # the table) shows as its encoders' fingertip staying above the descent commanded. The
                 # press stops deepening where the finger is (it pushed on to its 25 mm stroke's end,
@@ -399,8 +413,8 @@ class Thormang3Driver(Driver):
                 reached = self._measured_descent(arm, rest[arm])
                 if pr.depth - reached > BLOCKED_M:
                     pr.target = pr.depth = reached + TRACKING_DEADBAND_M
-            step = PRESS_SPEED_M_S * self.speed_scale * self.control_dt
-            pr.depth = float(np.clip(pr.target, pr.depth - step, pr.depth + step))
+                    pr.speed = 0.0
+            self._step_descent(pr)
             if pr.depth > 0:
                 pr.last_down = self.time()
         pressing = [a for a in ARMS if self._press[a].depth > 1e-6]
@@ -421,6 +435,35 @@ class Thormang3Driver(Driver):
             if free:
                 q[self.model.torso_joint] = sol.q[self.model.torso_joint]
         return q
+
+    def _step_descent(self, pr: _Press) -> None:
+        """One tick of a press's descent (or its way back up) towards its target: at most the press speed
+        where a key may be met, faster in the air (above `in_air` going down, and every way up), at most
+        AIR_SPEED_M_S; every change of speed at AIR_ACCEL_M_S2 or less, to a stop at the target as to
+        the press speed by the end of the air. (A press used to start, stop and turn at the key with a
+        step of the press speed in one tick: 2-2.9 times the joints' acceleration limits, by the commands
+        on a fake bus, over the keys; now at most 0.7 times.)"""
+        dt, scale = self.control_dt, self.speed_scale
+        slow, fast, accel = PRESS_SPEED_M_S * scale, AIR_SPEED_M_S * scale, AIR_ACCEL_M_S2 * scale
+
+        def braking(room: float, end: float) -> float:
+            # The fastest speed this tick from which what is left of `room` after it still slows to `end`
+            # (v = sqrt(end^2 + 2 a (room - v dt))).
+            return float(np.sqrt((accel * dt) ** 2 + end ** 2 + 2 * accel * max(room, 0.0)) - accel * dt)
+        if pr.target >= pr.depth:
+            room = pr.in_air - pr.depth       # of air left below the finger (none: press speed)
+            cap = min(fast, braking(room, slow)) if room > 0 else slow
+            cap = min(cap, braking(pr.target - pr.depth, accel * dt))
+        else:       # (to a stop from one tick's change of speed: braking to none would never arrive)
+            cap = -min(fast, braking(pr.depth - pr.target, accel * dt))
+        step = float(np.clip(cap, pr.speed - accel * dt, pr.speed + accel * dt)) * dt
+        before, depth = pr.depth, pr.depth + step
+        if step > 0 and before <= pr.target:        # (braking away from the target, no clamp: the way
+            depth = min(depth, pr.target)           # on past a key that has just registered)
+        elif step < 0 and before >= pr.target:
+            depth = max(depth, pr.target)
+        pr.depth = max(float(depth), 0.0)
+        pr.speed = (pr.depth - before) / dt
 
     def _measured_descent(self, arm: str, rest: np.ndarray) -> float:
         """How far below `rest` the encoders put `arm`'s fingertip (FK of the present joints)."""
@@ -444,7 +487,7 @@ class Thormang3Driver(Driver):
         for arm, pr in self._press.items():
             if pr.depth > 0:
                 here.update({j: self._q_cmd[j] for j in self.model.arms[arm].joints})
-            pr.target = pr.depth = 0.0
+            pr.target = pr.depth = pr.speed = 0.0
         self._stop_motion()
         self._q_cmd.update(here)
         self._commanded.update(here)
