@@ -665,11 +665,11 @@ class Typewriter:
         if r.key is not None:
             self._check_chatter(r.key, r.events)
 
-    def _settle_all(self, wait: bool = False) -> None:
+    def _settle_all(self, wait: bool = False, retire: bool = True) -> None:
         for arm in list(self._lowered) if wait else ():
             self._raise(arm)
         for arm in list(self._rising):
-            self._settle(arm, wait)
+            self._settle(arm, wait, retire)
 
     def _relocate_by_looking(self) -> None:
         """The presses say the keyboard moved: with Shift let go and the arms home (out of the camera's
@@ -1321,10 +1321,7 @@ class Typewriter:
         until then: a chattering switch closes again after its release has been reported, which a
         keyboard debouncing its releases reports once the switch has stayed open a while (the echo of
         the text's last key came after its finger was clear, was erased, and no note said why)."""
-        for arm in list(self._lowered):
-            self._raise(arm)
-        for arm in list(self._rising):
-            self._settle(arm, wait=True, retire=False)
+        self._settle_all(wait=True, retire=False)
         self._set_shift(None, "left")
         self.driver.wait_motion()
         self.driver.advance(0.05)

@@ -2,8 +2,8 @@
 
 Every key is its own body on a prismatic joint with a return spring, damping and a hard stop at full
 travel; it registers when its switch travels past the actuation point and releases below
-`actuation - hysteresis`, like a real switch, debounced as keyboard firmware does. The finger's press actuator is force-limited, so a key
-goes down only because the finger pushed it.
+`actuation - hysteresis`, like a real switch, debounced as keyboard firmware does. The finger's press
+actuator is force-limited, so a key goes down only because the finger pushed it.
 
 The arm joints follow the driver's speed-limited trajectories kinematically (the real arm's position
 servos are stiff); the press actuator and the keys are simulated dynamically.

@@ -25,7 +25,8 @@ keyboard's own report (`KeyInput`: `EvdevKeyInput` reads a Linux input device, `
 framework emulator's topic). The stock robot has no press actuator and no wrist force sensor, so a
 press lowers the fingertip along -z by IK, slowly (PRESS_SPEED_M_S) where it may meet a key and faster
 in the air above (AIR_SPEED_M_S), up to the stroke, and stops the moment the keyboard reports the key.
-Safety (joint limits, workspace, speed, a dry-run floor) is the base class's, as in the simulator. The transport is `drivers/ros/bus.py` (rospy on the robot's ROS network).
+Safety (joint limits, workspace, speed, a dry-run floor) is the base class's, as in the simulator. The
+transport is `drivers/ros/bus.py` (rospy on the robot's ROS network).
 
 Tested end to end over real ROS 1 against `typist.emulator`, a framework emulator on the PyBullet
 THORMANG3 (tests/test_ros_e2e.py, .ci/ros-e2e); not yet on the robot itself.
