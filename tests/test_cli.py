@@ -53,9 +53,12 @@ def no_robot(monkeypatch):
     (["train", "--algo", "detector"], "needs --data and --val"),
     (["train", "--algo", "hddpg", "--episodes", "0"], "--episodes must be a positive number"),
     (["train", "--algo", "dql", "--config", "/no/such.yaml"], "cannot read config"),
+    (["train", "--algo", "dql", "--config", "{bad}"], "cannot read config"),     # (was 7 lines of PyYAML's)
     (["train", "--algo", "ddpg", "--resume", "--out", "/no/such/ddpg.pt"], "no checkpoint"),
     (["train", "--algo", "hddpg", "--episodes", "1"], "models/hddpg.pt exists (a shipped model"),    # (was replaced)
-    (["bench", "--chart", "fig.svg"], "--chart must name a .png file"),
+    (["bench", "--chart", "fig.svg"], "--chart needs a .png file name"),
+    (["bench", "--chart", "/no/such/folder/fig8.png"], "--chart: the folder '/no/such/folder' does not exist"),
+    (["bench", "--chart", "/proc/fig8.png"], "--chart: cannot write '/proc/fig8.png'"),
     (["bench", "--closed-loop", "maybe"], "--closed-loop takes on or off"),
     (["type", "hi", "--retries", "9"], "--retries must be between 0 and 5"),
     # hostile and odd input (docs/faults.md)
@@ -185,6 +188,27 @@ def test_bench_compares_policies_with_the_paper_and_draws_fig_8(capsys, tmp_path
     assert [line.split(":")[0] for line in lines] == ["row 1/2 A / hddpg / hybrid", "row 2/2 A / scripted / opencv"]
     assert all(" first press, " in line and line.endswith(" s so far") for line in lines)
     assert chart.stat().st_size > 5_000
+
+
+def test_a_chart_that_cannot_be_written_after_a_bench_costs_a_warning_not_its_rows(capsys, monkeypatch, tmp_path):
+    """--chart is checked before the first trial; should writing it still fail after them (a disk
+    filled up meanwhile), the rows an hour measured are printed all the same."""
+    import typist.bench as bench
+
+    def row(kb, label, policy, trials, seed, *args, **kwargs):
+        return bench.BenchRow(label, policy, "opencv", trials, trials, [0.5] * trials, 0, 1.0, 2.0,
+                              (seed, seed + trials - 1))
+
+    def full(rows, path, title=""):
+        raise OSError(28, "No space left on device")
+    monkeypatch.setattr(bench, "bench_row", row)
+    monkeypatch.setattr(bench, "bench_chart", full)
+    code, out, err = run(capsys, "bench", "--keyboard", "A", "--trials", "2", "--policy", "scripted",
+                         "--jobs", "1", "--chart", str(tmp_path / "fig8.png"), "--json")
+    assert code == 0, err
+    payload = json.loads(out)
+    assert payload["chart"] is None and [r["successes"] for r in payload["rows"]] == [2]
+    assert "warning: chart not written" in err and "No space left" in err and "Traceback" not in err
 
 
 def test_version_and_bare_typist_show_what_they_should(capsys, no_robot):

@@ -28,7 +28,7 @@ NoSuchOption = _click_errors.NoSuchOption
 NoArgsIsHelpError = getattr(_click_errors, "NoArgsIsHelpError", ())
 
 from .drivers.robot_view import robot_view
-from .errors import InputError
+from .errors import InputError, check_output_file
 from .keyboard import (BUILTIN_NAMES, NAMED_KEYS, Keyboard, KeyboardError, beyond_reach, builtin_keyboard, check_reach,
                        load_keyboard, reference_keys)
 from .session import (Interrupted, RobotLink, dry_run_watch, lift_and_go_home, link_stats, robot_session, run_figures,
@@ -571,8 +571,8 @@ def bench_cmd(keyboard: Annotated[Optional[list[str]], typer.Option("--keyboard"
     for _, kb in kbs:
         _check_buildable(kb, "sim")
         _faults(fault, kb, "sim")          # every spec valid for every keyboard, before any trial runs
-    if chart is not None and chart.suffix.lower() != ".png":
-        raise InputError(f"--chart must name a .png file, not {chart}")
+    if chart is not None:     # before an hour of trials, not after them
+        check_output_file(chart, "--chart", ".png")
     policies = [get_policy(p).name for p in (policy or [*LEARNED, *SCRIPTED])]
     cameras = _switches("--camera-calibration", camera_calibration)
     loops = _switches("--closed-loop", closed_loop)
@@ -609,9 +609,13 @@ def bench_cmd(keyboard: Annotated[Optional[list[str]], typer.Option("--keyboard"
     count = f"{trials} trial{'s' * (trials != 1)}"
     seeds = f"seed {seed}" if trials == 1 else f"seeds {seed}..{seed + trials - 1}"
     if chart is not None:
-        bench_chart(payload["rows"], chart, title=f"{count} per bar, {seeds}"
-                    f"{', randomised looks' if randomize else ''}")
-        payload["chart"] = str(chart)
+        try:
+            bench_chart(payload["rows"], chart, title=f"{count} per bar, {seeds}"
+                        f"{', randomised looks' if randomize else ''}")
+            payload["chart"] = str(chart)
+        except OSError as e:    # an hour's rows are no less measured for a chart that could not be written
+            err.print(f"warning: chart not written ({e})", highlight=False)
+            payload["chart"] = None
     _emit(as_json, payload)
     if not as_json:
         out.print(rows_table(payload["rows"], f"calibration bench: {count} each, {seeds}, "

@@ -7,6 +7,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from .errors import check_output_file
+
 VIEWS = ("overview", "head")
 
 
@@ -15,20 +17,7 @@ class VideoRecorder:
         """`render()` returns an RGB frame; it is called every 1/fps seconds of driver time.
         `caption()`, if given, returns a line drawn under the picture (what has been typed)."""
         self.path = Path(path)
-        if self.path.suffix.lower() != ".mp4":
-            raise ValueError(f"--record needs a .mp4 file name, not '{self.path.name}'")
-        if not self.path.parent.exists():
-            raise ValueError(f"--record: the folder '{self.path.parent}' does not exist")
-        if self.path.is_dir():
-            raise ValueError(f"--record: '{self.path}' is a folder")
-        try:        # find out now, not after the run, that the video cannot be written there
-            existed = self.path.exists()
-            with open(self.path, "ab"):
-                pass
-            if not existed:
-                self.path.unlink()
-        except OSError as e:
-            raise ValueError(f"--record: cannot write '{self.path}' ({e.strerror or e})") from None
+        check_output_file(self.path, "--record", ".mp4")
         self.render, self.period, self.caption = render, 1.0 / fps, caption
         self.fps = fps
         self.writer = None

@@ -25,8 +25,10 @@ def load_config(algo: str, override: str | Path | None = None) -> dict:
     if override is not None:
         try:
             extra = yaml.safe_load(Path(override).read_text()) or {}
-        except (OSError, yaml.YAMLError) as e:
+        except (OSError, UnicodeDecodeError) as e:
             raise ConfigError(f"cannot read config {override}: {e}") from None
+        except yaml.YAMLError as e:
+            raise ConfigError(f"cannot read config {override}: {_one_line(e)}") from None
         if not isinstance(extra, dict):
             raise ConfigError(f"config {override} must be a mapping of settings")
         unknown = sorted(set(extra) - set(cfg))
@@ -35,3 +37,10 @@ def load_config(algo: str, override: str | Path | None = None) -> dict:
         cfg.update(extra)
     cfg["algo"] = algo
     return cfg
+
+
+def _one_line(e: yaml.YAMLError) -> str:
+    """PyYAML's message spans lines (the text quoted, a caret under it); an error is one line."""
+    mark = getattr(e, "problem_mark", None)
+    problem = getattr(e, "problem", None) or str(e).splitlines()[0]
+    return f"line {mark.line + 1}, column {mark.column + 1}: {problem}" if mark else " ".join(str(e).split())
