@@ -211,6 +211,19 @@ def test_a_chart_that_cannot_be_written_after_a_bench_costs_a_warning_not_its_ro
     assert "warning: chart not written" in err and "No space left" in err and "Traceback" not in err
 
 
+def test_a_calibration_store_that_cannot_be_written(capsys, monkeypatch, tmp_path):
+    """TYPIST_HOME on a file: `type` still types (the store costs the next run a calibration, and says
+    so in one warning); `camera`, whose job is the store, refuses before anything moves."""
+    blocked = tmp_path / "a-file"
+    blocked.write_text("")
+    monkeypatch.setenv("TYPIST_HOME", str(blocked))
+    code, out, err = run(capsys, "type", "hi", "--keyboard", "E", "--json")
+    assert code == 0 and json.loads(out)["exact"], err
+    assert "warning: camera calibration not kept for the next run: cannot write" in err and "Traceback" not in err
+    code, out, err = run(capsys, "camera", "--keyboard", "E")
+    assert code == 2 and err.startswith("error: the camera's calibration could not be kept: cannot write"), err
+
+
 def test_version_and_bare_typist_show_what_they_should(capsys, no_robot):
     from typist import __version__
     assert run(capsys, "--version")[:2] == (0, f"typist {__version__}\n")

@@ -35,6 +35,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import tempfile
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -85,6 +86,7 @@ class CameraCalibration:
     # worst ball's distance from where the stored calibration puts it (px; None: no check, or no ball seen).
     stored: str = "none"
     checked_px: float | None = None
+    not_kept: str | None = None     # why this one could not be written for the next job (None: kept, or not asked)
 
     @property
     def matrix(self) -> np.ndarray:
@@ -110,7 +112,7 @@ class CameraCalibration:
     def save(self, path: Path) -> None:
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_suffix(f".{os.getpid()}.tmp")     # runs side by side (a bench's) each write their own
-        kept = {k: v for k, v in asdict(self).items() if k not in ("stored", "checked_px")}
+        kept = {k: v for k, v in asdict(self).items() if k not in ("stored", "checked_px", "not_kept")}
         tmp.write_text(json.dumps(kept, indent=1) + "\n")
         os.replace(tmp, path)
 
@@ -137,6 +139,18 @@ def setup_path(setup: str) -> Path:
     """Where a robot setup's calibration lives: $TYPIST_HOME/calibration/SETUP.json (~/.typist)."""
     home = Path(os.environ.get("TYPIST_HOME", Path.home() / ".typist"))
     return home / "calibration" / f"{setup}.json"
+
+
+def store_problem() -> str | None:
+    """Why no calibration could be kept in the store (None: it can), found by writing a scrap file there."""
+    folder = setup_path("any").parent
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=folder, prefix=".probe-"):
+            pass
+    except OSError as e:
+        return f"cannot write {folder} ({e.strerror or e})"
+    return None
 
 
 def valid_for(cal: CameraCalibration | None, driver: Driver) -> bool:
@@ -400,6 +414,9 @@ def ensure_calibrated(driver: Driver, save: bool = True, progress=None, move=mov
     cal = self_calibrate(driver, progress, move)
     cal.stored, cal.checked_px = ("stale" if checked else "none"), off
     if save:
-        cal.save(path)
+        try:
+            cal.save(path)
+        except OSError as e:    # a store that cannot be written costs the next job a calibration, not this job
+            cal.not_kept = f"cannot write {path} ({e.strerror or e})"
     apply(driver, cal)
     return cal, True

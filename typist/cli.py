@@ -247,6 +247,9 @@ def _try_calibrate(driver, kb, policy, detector, camera=True, closed_loop=True, 
         err.print("camera: this setup's stored calibration no longer fits ("
                   + ("its markers were not seen" if off is None else f"a marker {off:.1f} px from where it puts it")
                   + "; the camera or the joints have moved since): measured again", highlight=False, soft_wrap=True)
+    if cal.camera is not None and cal.camera.not_kept:
+        err.print(f"warning: camera calibration not kept for the next run: {cal.camera.not_kept} "
+                  "(TYPIST_HOME sets where it is kept)", highlight=False, soft_wrap=True)
     return cal, None
 
 
@@ -838,10 +841,12 @@ def camera_cmd(keyboard: KeyboardOpt = None, keyboard_file: KeyboardFileOpt = No
                dry_run_mm: DryRunOpt = None, randomize: RandomizeOpt = False) -> None:
     """Measure the head camera's mounting with the hands' markers and keep it in this setup's calibration file
     (calibrate and type reuse it while it is valid)."""
-    from .camera_calibration import CameraCalibrationError, apply, self_calibrate, setup_path
+    from .camera_calibration import CameraCalibrationError, apply, self_calibrate, setup_path, store_problem
     kb = _keyboard(keyboard, keyboard_file)
     _check_yaw(yaw_range)
     _check_buildable(kb, robot)
+    if (problem := store_problem()) is not None:    # keeping it is this command's job: say so before moving
+        raise InputError(f"the camera's calibration could not be kept: {problem} (TYPIST_HOME sets where)")
     with robot_session(robot, kb, seed, yaw_range, gui,
                   RobotLink(ros_master, key_device, key_topic, speed_scale, dry_run_mm), record, view,
                   randomize=randomize) as (driver, truth):
