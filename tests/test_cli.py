@@ -356,10 +356,15 @@ def test_the_typing_line_counts_what_is_left_and_what_a_continued_text_erases():
 
 def test_text_from_standard_input(capsys, monkeypatch):
     import io
-    monkeypatch.setattr("sys.stdin", io.StringIO("\ufeffa\tb\r\n"))     # a Windows file: a BOM, CRLF
+    def stdin(data: bytes):
+        monkeypatch.setattr("sys.stdin", io.TextIOWrapper(io.BytesIO(data)))
+    stdin(b"\xef\xbb\xbfa\tb\r\n")      # a Windows file: a BOM, CRLF
     code, out, err = run(capsys, "type", "-", "--keyboard", "C", "--json")
     assert code == 0, err
     assert json.loads(out)["typed"] == "a\tb\n"
+    stdin(b"h\xffi")      # (was "cannot type '\udcff'")
+    code, out, err = run(capsys, "type", "-", "--keyboard", "C")
+    assert code == 2 and err == "error: standard input is not UTF-8 text (byte 0xff at 1)\n", err
 
 
 def test_a_keyboard_up_on_its_feet(capsys, monkeypatch):

@@ -410,7 +410,12 @@ def type_cmd(text: Annotated[str, typer.Argument(help="The text to type (printab
     from .typewriter import Typewriter, TypingAborted, plan_strokes
     if text == "-":     # a file's line ends as Windows or old Macs write them are newlines (Enter),
         # and the byte-order mark a Windows editor starts a file with is no character of its text
-        text = sys.stdin.read().removeprefix("\ufeff").replace("\r\n", "\n").replace("\r", "\n")
+        raw = sys.stdin.buffer.read()
+        try:
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError as e:
+            raise InputError(f"standard input is not UTF-8 text (byte 0x{raw[e.start]:02x} at {e.start})") from None
+        text = text.removeprefix("\ufeff").replace("\r\n", "\n").replace("\r", "\n")
     if escapes:
         text = _unescape(text)
     if not text:
