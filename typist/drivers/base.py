@@ -497,8 +497,8 @@ class Driver(abc.ABC):
         return self.model.press_speed * self.speed_scale * self.control_dt
 
     # Whether a finger stopped by a surface shows it (the press stalls): then the table can be found by
-    # touch. The simulated finger's force-limited actuator does; the stock THORMANG3 arm has no sensing
-    # for it, so the real driver keeps the table height it was set up with.
+    # touch (calibrate.measure_table). The simulated finger's force-limited actuator does, and so do the
+    # real arm's encoders (Thormang3Driver); a driver without either keeps the table height it was set up with.
     senses_contact: bool = False
     # Whether each tick reads the fingers' force (`_hw_finger_forces`): the simulated actuator's.
     senses_finger_force: bool = False

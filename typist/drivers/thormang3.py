@@ -191,6 +191,10 @@ class Thormang3Driver(Driver):
     commands stream every 8 ms of it. Connecting runs the framework's start-up (see the module's text)."""
 
     control_dt = CONTROL_DT
+    # No force sensor, but a finger stopped by a surface shows in the encoders: its fingertip stays
+    # BLOCKED_M above the descent commanded, and the press stalls (_descend). So the table is found by
+    # touch, as in the simulator, instead of trusted to robot.yaml's height.
+    senses_contact = True
 
     @property
     def keystroke_overrun_m(self) -> float:

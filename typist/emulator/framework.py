@@ -31,7 +31,10 @@ simulated keyboard's switches on a topic of its own (KEY_TOPIC, std_msgs/String,
 "down", "index"}: the key's index in the layout, since names repeat). For tests, FAULT_TOPIC injects
 faults: "stall" (joint states stop), "stuck JOINT" (that joint ignores its goals), "clear". The robot
 has no press actuator: the simulated finger stays retracted and a press is the arm's own motion, as on
-the real robot.
+the real robot. A streamed arm's fingertip stops on what is rigid (the table, the case, a key at the
+bottom of its travel) as a real arm's does, its joints holding where they met it while the goals go
+on down; the simulated arm is kinematic and would pass through (the base module's ini_pose still
+does: typist runs it only with the arms hanging below the table).
 """
 from __future__ import annotations
 
@@ -51,6 +54,9 @@ KEY_TOPIC = "/typist/emulator/keyboard"
 FAULT_TOPIC = "/typist/emulator/fault"
 INI_POSE_S = 4.0
 HEAD_SPEED_RAD_S = 0.45
+# How far a streamed arm's fingertip may sink into something rigid before its joints stop there (the
+# contact's own give; a key pressed by the finger yields, and sinks into it far less than this).
+RIGID_SINK_M = 0.001
 # The base module's standing pose for the joints this robot has (thormang3_base_module/data/ini_pose.yaml, deg).
 INI_POSE_DEG = {"r_arm_sh_p1": -25.0, "l_arm_sh_p1": 25.0, "r_arm_sh_r": -75.0, "l_arm_sh_r": 75.0,
                 "r_arm_sh_p2": -5.0, "l_arm_sh_p2": 5.0, "r_arm_el_y": 30.0, "l_arm_el_y": -30.0,
@@ -224,8 +230,9 @@ class FrameworkEmulator:
                     del self.motions[module]
                     finished.append(done)
             if self.mode == "MotionModuleMode":
+                held = self._held_by_surfaces()
                 for name in self.joints:
-                    if name not in self.stuck:
+                    if name not in self.stuck and name not in held:
                         self.applied[name] = self.goal[name]
             applied = dict(self.applied)
         for done in finished:
@@ -234,6 +241,26 @@ class FrameworkEmulator:
         arms = {n: applied[n] for n in self.sim.model.arm_joints}
         self.sim._hw_set_joints(arms)
         self.sim.head_q = {n: applied[n] for n in self.sim.model.head_joints}
+
+    def _held_by_surfaces(self) -> set[str]:
+        """The joints of each streamed arm whose fingertip the last physics step found sunk into the
+        table, the case or a key at its stop, where the goals would take that fingertip lower still:
+        they stay as they are (a real arm stops there, its servos pushing; its encoders show it)."""
+        sim, w = self.sim, self.sim._world
+        import pybullet as p
+        held = set()
+        for arm in ARMS:
+            joints = sim.model.arms[arm].joints
+            if any(self.owner[n] != "none" for n in joints):
+                continue
+            contacts = p.getContactPoints(bodyA=w.robot, linkIndexA=sim._press_idx[arm], physicsClientId=w.client)
+            if not any(c[8] < -RIGID_SINK_M for c in contacts if c[2] != w.robot):
+                continue
+            now = sim.ik.tip_positions({n: self.applied[n] for n in sim.model.arm_joints})[arm][2]
+            then = sim.ik.tip_positions({n: self.goal[n] for n in sim.model.arm_joints})[arm][2]
+            if then < now:
+                held.update(joints)
+        return held
 
     def _publish_joint_states(self) -> None:
         """The encoders as the last physics step left them (none while stalled), and the goals."""
