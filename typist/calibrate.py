@@ -237,10 +237,10 @@ def calibrate(driver: Driver, keyboard: Keyboard, policy: ReferencePolicy, detec
         early = list(dict.fromkeys(ev.name for r in list(presses.values()) + made for ev in r.other_events if ev.down))
         if idle:
             reason = f"the policy did not press with the {' and '.join(idle)} arm"
-        elif early:     # (the real robot, which cannot touch the table, is told its height: robot.yaml)
+        elif early:     # (a keyboard higher than the table touched says so; so does a dry run's robot.yaml)
             reason = (f"keys registered before the fingers could have reached the key tops "
-                      f"({', '.join(map(repr, early))}): the keyboard stands higher than the robot was told "
-                      "(on the real robot, setup.table_z_m)")
+                      f"({', '.join(map(repr, early))}): the keyboard stands higher than the robot measured or was told "
+                      "(a dry run takes setup.table_z_m as it stands)")
         else:
             reason = "no reference press registered a key"
     else:

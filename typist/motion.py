@@ -133,7 +133,7 @@ def press_once(driver: Driver, arm: str, actuation_m: float, hold: bool = False,
     Key-downs of the `foreign` keys (the other finger's, still on its way up) are never this press's,
     nor any before the finger has extended `min_extension` (it could not have reached a key yet), except
     the `expected` key's (a reference key, which no other finger presses) from EXPECTED_MIN_M on: a
-    keyboard standing higher than the robot was told (the real robot cannot touch the table) registers
+    keyboard standing higher than the robot believes (a dry run does not touch the table) registers
     its key early, and a press that ignored it pushed on to the end of its stroke. `in_air_m`: how far
     the finger goes before it could meet a key top (Driver.press)."""
     driver.press(arm, force_fraction, in_air_m)
@@ -141,7 +141,8 @@ def press_once(driver: Driver, arm: str, actuation_m: float, hold: bool = False,
     event, tip, ext, others, stall_tip = None, None, 0.0, [], None
     stroke = driver.model.press_stroke
     history = deque()   # (time, extension), oldest first: a stalled finger stops extending
-    while driver.time() - start < PRESS_TIMEOUT_S:
+    timeout = PRESS_TIMEOUT_S / driver.speed_scale     # (a slowed robot's stroke takes that much longer)
+    while driver.time() - start < timeout:
         driver.advance(driver.control_dt)
         if each_tick is not None:
             each_tick()
@@ -195,7 +196,7 @@ def wait_retracted(driver: Driver, arm: str, clear_at: float = 0.0, each_tick=No
         if each_tick is not None:
             each_tick()
         events += driver.keystrokes()
-        if driver.time() - start > PRESS_TIMEOUT_S:
+        if driver.time() - start > PRESS_TIMEOUT_S / driver.speed_scale:
             raise DriverError(f"the {arm} finger did not retract")
     return events
 

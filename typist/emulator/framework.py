@@ -43,6 +43,8 @@ import math
 import threading
 import time
 
+import numpy as np
+
 from ..drivers.sim import PHYSICS_DT, open_sim
 from ..keyboard import Keyboard
 from ..robot_model import ARMS
@@ -57,6 +59,7 @@ HEAD_SPEED_RAD_S = 0.45
 # How far a streamed arm's fingertip may sink into something rigid before its joints stop there (the
 # contact's own give; a key pressed by the finger yields, and sinks into it far less than this).
 RIGID_SINK_M = 0.001
+NEAR_KEY_M = 0.03           # keys whose centre is this close to a fingertip (across) are checked for it
 # The base module's standing pose for the joints this robot has (thormang3_base_module/data/ini_pose.yaml, deg).
 INI_POSE_DEG = {"r_arm_sh_p1": -25.0, "l_arm_sh_p1": 25.0, "r_arm_sh_r": -75.0, "l_arm_sh_r": 75.0,
                 "r_arm_sh_p2": -5.0, "l_arm_sh_p2": 5.0, "r_arm_el_y": 30.0, "l_arm_el_y": -30.0,
@@ -92,6 +95,7 @@ class FrameworkEmulator:
         self.mode = "MotionModuleMode"
         self.motions: dict[str, tuple] = {}                 # module -> (start time, duration, start, goal, done msg)
         self.stalled, self.stuck = False, set()
+        self._key_xy = None                                 # the keys' centres across (_held_by_surfaces)
         self.lock = threading.Lock()
         # Simulated time starts at the wall clock's now, so that a node that outlives one emulator never
         # sees the next one's clock go backwards (each runs at most as fast as real time).
@@ -246,21 +250,37 @@ class FrameworkEmulator:
         """The joints of each streamed arm whose fingertip the last physics step found sunk into the
         table, the case or a key at its stop, where the goals would take that fingertip lower still:
         they stay as they are (a real arm stops there, its servos pushing; its encoders show it)."""
-        sim, w = self.sim, self.sim._world
         import pybullet as p
+        sim, w = self.sim, self.sim._world
+        if self._key_xy is None:        # (the keys move only up and down)
+            self._key_xy = np.array([p.getBasePositionAndOrientation(b, physicsClientId=w.client)[0][:2]
+                                     for b in w.key_bodies])
         held = set()
         for arm in ARMS:
             joints = sim.model.arms[arm].joints
             if any(self.owner[n] != "none" for n in joints):
                 continue
-            contacts = p.getContactPoints(bodyA=w.robot, linkIndexA=sim._press_idx[arm], physicsClientId=w.client)
-            if not any(c[8] < -RIGID_SINK_M for c in contacts if c[2] != w.robot):
+            link = sim._press_idx[arm]
+            tip = p.getLinkState(w.robot, link, physicsClientId=w.client)[0]
+            near = np.flatnonzero(np.hypot(*(self._key_xy - tip[:2]).T) < NEAR_KEY_M)
+            # (Closest points, not the step's contacts: the arm's kinematic reset after each step clears those.)
+            sunk = any(c[8] < -RIGID_SINK_M for body in (w.table, w.case, *(w.key_bodies[i] for i in near))
+                       for c in p.getClosestPoints(w.robot, body, 0.0, linkIndexA=link, physicsClientId=w.client))
+            if not sunk:
                 continue
             now = sim.ik.tip_positions({n: self.applied[n] for n in sim.model.arm_joints})[arm][2]
             then = sim.ik.tip_positions({n: self.goal[n] for n in sim.model.arm_joints})[arm][2]
             if then < now:
                 held.update(joints)
         return held
+
+    def _rigid_fingers(self) -> None:
+        """The robot has no press actuator: the simulated finger's joint is put back in after every step,
+        where a table it meets would push the force-limited one in and the arm would go on down."""
+        import pybullet as p
+        w = self.sim._world
+        for arm in ARMS:
+            p.resetJointState(w.robot, self.sim._press_idx[arm], 0.0, 0.0, physicsClientId=w.client)
 
     def _publish_joint_states(self) -> None:
         """The encoders as the last physics step left them (none while stalled), and the goals."""
@@ -305,6 +325,7 @@ class FrameworkEmulator:
                 self._publish_image()
                 next_image += CAMERA_PERIOD_S
             self.sim._hw_advance(PHYSICS_DT)
+            self._rigid_fingers()
             self._publish_keys()
             self.steps += 1
             self.pub_clock.publish(self.Clock(clock=self._stamp()))
