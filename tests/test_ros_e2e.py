@@ -125,6 +125,24 @@ def test_calibrate_then_type_the_pangram_exactly(master, emulator):
     assert link["command_latency_ms"] is not None and link["command_latency_ms"] < 200
 
 
+def test_a_table_16_mm_higher_than_set_up_is_found_by_touch(master, emulator):
+    """The real robot has no force sensor, but its encoders show a finger the table stopped: calibration
+    touches the table as in the simulator. Until stop 45 it trusted robot.yaml's height, and a table
+    more than about 9 mm higher failed calibration ("keys registered before the fingers could have
+    reached the key tops"); the emulator's arm passed through the table then."""
+    from typist.drivers.sim import scene_unknowns
+    from typist.robot_model import load_robot
+    uri, env = master
+    seed = 105
+    model = load_robot()
+    dz = scene_unknowns(seed, model).table_dz_m
+    assert dz > 0.015                   # (the scene this test is about)
+    emulator(seed=seed, randomize=True)
+    code, cal, errors = finish(typist_cli(uri, env, "calibrate", "--keyboard", "E", "--policy", "scripted"))
+    assert code == 0 and cal["success_after_retries"], (cal, errors)
+    assert abs(cal["table_z_m"] - (model.table_z + dz)) < 0.003, (cal["table_z_m"], model.table_z + dz)
+
+
 def test_a_dry_run_over_ros_presses_nothing(master, emulator):
     """The bring-up's dry run (docs/real-robot.md, step 5) over ROS: calibration's motions run through
     with the fingertips kept 20 mm over the key tops, and the keyboard reports no key."""
