@@ -44,6 +44,7 @@ import threading
 import time
 
 import numpy as np
+import pybullet as p
 
 from ..drivers.sim import PHYSICS_DT, open_sim
 from ..keyboard import Keyboard
@@ -250,7 +251,6 @@ class FrameworkEmulator:
         """The joints of each streamed arm whose fingertip the last physics step found sunk into the
         table, the case or a key at its stop, where the goals would take that fingertip lower still:
         they stay as they are (a real arm stops there, its servos pushing; its encoders show it)."""
-        import pybullet as p
         sim, w = self.sim, self.sim._world
         if self._key_xy is None:        # (the keys move only up and down)
             self._key_xy = np.array([p.getBasePositionAndOrientation(b, physicsClientId=w.client)[0][:2]
@@ -277,7 +277,6 @@ class FrameworkEmulator:
     def _rigid_fingers(self) -> None:
         """The robot has no press actuator: the simulated finger's joint is put back in after every step,
         where a table it meets would push the force-limited one in and the arm would go on down."""
-        import pybullet as p
         w = self.sim._world
         for arm in ARMS:
             p.resetJointState(w.robot, self.sim._press_idx[arm], 0.0, 0.0, physicsClientId=w.client)
