@@ -282,6 +282,17 @@ def test_a_press_that_meets_no_key_stops_deepening_where_the_finger_is_blocked(r
     assert driver.press_extension("left") == pytest.approx(0.0)
 
 
+def test_calibration_finds_the_table_by_touch_on_the_real_driver(robot):
+    """The stalled press above is contact sensing enough to touch the table, as the simulator does:
+    until stop 45 the real driver trusted robot.yaml's height, and a table 12 mm higher failed
+    calibration (the fingers hovered inside the keys)."""
+    from typist.calibrate import measure_table
+    fake, driver = robot
+    assert driver.senses_contact
+    fake.floor_z = MODEL.table_z + 0.012            # under the left fingertip, wherever it goes
+    assert measure_table(driver) == pytest.approx(fake.floor_z, abs=0.002)
+
+
 def test_a_dry_run_floor_holds_on_the_real_driver(robot):
     """The real robot's dry run: a move to a target under the floor ends on it (a rehearsal goes on),
     a press stops at it, and the key 10 mm under the fingertip never registers."""
