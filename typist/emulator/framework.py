@@ -44,8 +44,8 @@ import threading
 import time
 
 import numpy as np
-import pybullet as p
 
+from ..drivers._pybullet import p
 from ..drivers.sim import PHYSICS_DT, open_sim
 from ..keyboard import Keyboard
 from ..robot_model import ARMS
