@@ -135,15 +135,19 @@ def rotation_angle_deg(rot: np.ndarray) -> float:
     return math.degrees(math.acos(float(np.clip((np.trace(rot) - 1) / 2, -1.0, 1.0))))
 
 
+def calibration_folder() -> Path:
+    """Where the setups' calibrations live: $TYPIST_HOME/calibration (~/.typist)."""
+    return Path(os.environ.get("TYPIST_HOME", Path.home() / ".typist")) / "calibration"
+
+
 def setup_path(setup: str) -> Path:
-    """Where a robot setup's calibration lives: $TYPIST_HOME/calibration/SETUP.json (~/.typist)."""
-    home = Path(os.environ.get("TYPIST_HOME", Path.home() / ".typist"))
-    return home / "calibration" / f"{setup}.json"
+    """Where a robot setup's calibration lives: calibration_folder()/SETUP.json."""
+    return calibration_folder() / f"{setup}.json"
 
 
 def store_problem() -> str | None:
     """Why no calibration could be kept in the store (None: it can), found by writing a scrap file there."""
-    folder = setup_path("any").parent
+    folder = calibration_folder()
     try:
         folder.mkdir(parents=True, exist_ok=True)
         with tempfile.NamedTemporaryFile(dir=folder, prefix=".probe-"):

@@ -119,6 +119,11 @@ def move_tips_and_wait(driver: Driver, targets: dict[str, np.ndarray], lock_tors
     driver.wait_motion()
 
 
+def press_timeout(driver: Driver) -> float:
+    """How long a press, or a finger's way back up, may take (s): a slowed robot's stroke takes longer."""
+    return PRESS_TIMEOUT_S / driver.speed_scale
+
+
 def press_once(driver: Driver, arm: str, actuation_m: float, hold: bool = False,
                force_fraction: float = 1.0, each_tick=None, wait_clear: bool = True,
                foreign: frozenset[int] = frozenset(), min_extension: float = MIN_PRESS_EXTENSION_M,
@@ -141,7 +146,7 @@ def press_once(driver: Driver, arm: str, actuation_m: float, hold: bool = False,
     event, tip, ext, others, stall_tip = None, None, 0.0, [], None
     stroke = driver.model.press_stroke
     history = deque()   # (time, extension), oldest first: a stalled finger stops extending
-    timeout = PRESS_TIMEOUT_S / driver.speed_scale     # (a slowed robot's stroke takes that much longer)
+    timeout = press_timeout(driver)
     while driver.time() - start < timeout:
         driver.advance(driver.control_dt)
         if each_tick is not None:
@@ -196,7 +201,7 @@ def wait_retracted(driver: Driver, arm: str, clear_at: float = 0.0, each_tick=No
         if each_tick is not None:
             each_tick()
         events += driver.keystrokes()
-        if driver.time() - start > PRESS_TIMEOUT_S / driver.speed_scale:
+        if driver.time() - start > press_timeout(driver):
             raise DriverError(f"the {arm} finger did not retract")
     return events
 
