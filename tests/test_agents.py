@@ -174,6 +174,27 @@ def test_the_test_figure_is_the_shipped_policy_on_scenes_nothing_picked_by(tmp_p
     assert float(row["ceiling"]) == pytest.approx(truth["success_rate"], abs=1e-4)
 
 
+def test_the_trainers_ceiling_starts_where_the_test_episode_started_without_calibrating_again():
+    """From calibrated starts the ceiling's episode of a scene reuses the start its test episode computed:
+    one calibration per scene, and the same ceiling as the true-key policy calibrating on its own."""
+    from typist.learning.reference_policies import TrueKeyAgent
+    from typist.learning.train import TEST_SEED_BASE, evaluate, evaluate_with_ceiling, make_agent, make_env
+    cfg = {**load_config("hddpg"), "observation": "pixels", "randomize": True}
+    env, agent = make_env(cfg, ["D"]), make_agent(cfg, 0)
+    aims, aim = [], env._aim_calibrated
+    env._aim_calibrated = lambda: (aims.append(1), aim())
+    try:
+        on_test, truth = evaluate_with_ceiling(env, agent, 2, keyboards=("D",), seed_base=TEST_SEED_BASE)
+        assert len(aims) == 2 and [e["seed"] for e in truth["episodes"]] == [e["seed"] for e in on_test["episodes"]]
+        alone = evaluate(env, TrueKeyAgent(env), 2, keyboards=("D",), seed_base=TEST_SEED_BASE, episodes=True)
+        assert len(aims) == 4
+        assert [e["success"] for e in truth["episodes"]] == [e["success"] for e in alone["episodes"]]
+        for reused, fresh in zip(truth["episodes"], alone["episodes"]):
+            assert reused["start_error_mm"] == pytest.approx(fresh["start_error_mm"], abs=1e-3)
+    finally:
+        env.close()
+
+
 def test_success_where_reachable_counts_only_the_scenes_the_true_key_policy_completes():
     from typist.learning.train import against_ceiling
     def rows(*successes):

@@ -200,7 +200,7 @@ def test_the_calibrated_start_is_the_one_typist_calibrate_gives():
     try:
         env.reset(seed=1)           # builds the scene
         world, driver, _ = env._worlds["E"]
-        aimed = env._calibrated_start
+        aimed = env._aim_calibrated
 
         def guarded():
             saved, env._truth = env._truth, Tripwire("the start")
@@ -208,13 +208,34 @@ def test_the_calibrated_start_is_the_one_typist_calibrate_gives():
                 aimed()
             finally:
                 env._truth = saved
-        env._calibrated_start = guarded
+        env._aim_calibrated = guarded
         obs, info = env.reset(seed=2)
         assert world.unknowns.offsets and world.unknowns.table_dz_m != 0.0     # a scene with unknowns
         assert max(info["start_error_mm"].values()) < 6.0
         assert not np.allclose(driver.camera_correction, np.eye(4))             # it measured the camera
         _, reward, terminated, _, step = env.step(np.array([0, 0, 1, 0, 0, 1], np.float32))
         assert terminated and step["pressed"] == {"left": "a", "right": "l"}
+    finally:
+        env.close()
+
+
+def test_a_reused_calibrated_start_is_the_one_the_last_reset_of_that_scene_computed():
+    """options["reuse_start"] (the trainer's ceiling after its test episode) starts the same scene from
+    the calibrated start its last reset computed, without calibrating again; another scene is refused."""
+    env = ReferenceKeysEnv(keyboards="C", start="calibrated", randomize=True, observation="pixels")
+    try:
+        obs, first = env.reset(seed=5)
+        correction = env.driver.camera_correction.copy()
+        env.step(np.array([0.7, -0.4, 0, -0.2, 0.9, 0], np.float32))       # the arms move away
+        env._aim_calibrated = lambda: pytest.fail("calibrated again")
+        again_obs, again = env.reset(seed=5, options={"reuse_start": True})
+        for key in ("critic_state", "teacher_state"):
+            np.testing.assert_allclose(again[key], first[key], atol=1e-5)
+        assert again["start_error_mm"] == pytest.approx(first["start_error_mm"], abs=1e-3)
+        assert np.array_equal(env.driver.camera_correction, correction)
+        assert np.abs(again_obs.astype(float) - obs).mean() < 0.02       # the same view, up to the looks' noise
+        with pytest.raises(ValueError, match="reuse_start"):
+            env.reset(seed=6, options={"reuse_start": True})
     finally:
         env.close()
 

@@ -813,8 +813,9 @@ def _train_agent(algo, episodes, resume, config, out_file, seed, as_json, jobs=1
         def on_test_start(scenes):
             hints = (["--jobs N spreads it over N processes"] if jobs == 1 and not ray else []) + \
                 ["test_per_keyboard: 0 in a --config file skips it"]
+            ceiling = ", each followed by the true-key policy from the same start (the ceiling)"
             bar.console.print(f"testing the kept weights on {scenes} fresh scenes"
-                              + (", then the true-key policy on them (the ceiling)" if cfg.get("test_ceiling", True) else "")
+                              + (ceiling if cfg.get("test_ceiling", True) else "")
                               + "; " + ", ".join(hints), highlight=False)
         with pool_cm as pool:
             result = train(algo, episodes, seed, out_file, resume, config, command, on_episode, eval_pool=pool,

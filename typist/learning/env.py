@@ -94,6 +94,7 @@ class ReferenceKeysEnv(gym.Env):
         self.action_space = gym.spaces.Box(LOW, HIGH)
         self._worlds: dict[str, tuple[SimWorld, SimDriver, SimGroundTruth]] = {}
         self._homes: dict[str, dict[str, float]] = {}
+        self._last_start: tuple | None = None      # the last calibrated start, for options["reuse_start"]
         self.driver: SimDriver | None = None
 
     # -- episode --------------------------------------------------------------------------------
@@ -135,7 +136,7 @@ class ReferenceKeysEnv(gym.Env):
         d.jump_to(self._home)
         d.keystrokes()
         if self.start_rule == "calibrated":
-            self._calibrated_start()
+            self._calibrated_start(seed, bool(options and options.get("reuse_start")))
         else:
             self._box_start()
         self._steps = 0
@@ -151,7 +152,24 @@ class ReferenceKeysEnv(gym.Env):
                 "teacher_state": self._teacher_state(), "controller_state": self._controller_state_vector(),
                 "travel_state": travel_state(self._tips, self._start_tips)}
 
-    def _calibrated_start(self) -> None:
+    def _calibrated_start(self, seed: int | None, reuse: bool) -> None:
+        """The start of `typist calibrate`; with `reuse` (options["reuse_start"]), the one the last reset
+        of this same scene computed, without calibrating again (a second agent on the same scenes: the
+        trainer's ceiling beside its test). Calibration takes seconds; the scene is the same either way."""
+        d = self.driver
+        scene = (seed, self.label)
+        if reuse:
+            if seed is None or self._last_start is None or self._last_start[0] != scene:
+                raise ValueError("reuse_start: the last reset was not of this seed and keyboard")
+            _, q, tips, correction, d.table_z = self._last_start
+            d.camera_correction = correction.copy()
+            self._q, self._tips = dict(q), dict(tips)
+            d.jump_to(self._q)
+            return
+        self._aim_calibrated()
+        self._last_start = (scene, dict(self._q), dict(self._tips), d.camera_correction.copy(), d.table_z)
+
+    def _aim_calibrated(self) -> None:
         from ..calibrate import aim_reference_presses
         from ..camera_calibration import CameraCalibrationError
         from ..perception.keyboard_detector import DetectionError

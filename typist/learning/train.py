@@ -76,11 +76,14 @@ def progress_reward(before: np.ndarray, after: np.ndarray, per_cm: float) -> flo
 
 
 def run_episode(env, agent, seed: int, explore: bool, keyboard: str | None = None,
-                on_step: Callable | None = None, teacher: Callable[[], np.ndarray] | None = None) -> dict:
+                on_step: Callable | None = None, teacher: Callable[[], np.ndarray] | None = None,
+                reuse_start: bool = False) -> dict:
     """One episode; `on_step(obs, action, reward, next_obs, terminated, over, info, next_info)` sees
     every transition. With a `teacher`, its actions drive the episode instead of the agent's (a
-    demonstration, for the replay)."""
-    obs, info = env.reset(seed=seed, options={"keyboard": keyboard} if keyboard else None)
+    demonstration, for the replay). `reuse_start`: the scene of the last episode again, from the
+    calibrated start it computed (ReferenceKeysEnv's options["reuse_start"])."""
+    options = {**({"keyboard": keyboard} if keyboard else {}), **({"reuse_start": True} if reuse_start else {})}
+    obs, info = env.reset(seed=seed, options=options or None)
     start_err = float(np.mean(list(info["start_error_mm"].values())))
     total, over = 0.0, False
     labels = explore and hasattr(agent, "observe")       # the distilled student learns from every state
@@ -123,15 +126,43 @@ def evaluate(env, agent, per_keyboard: int, keyboards=BUILTIN_NAMES, pool=None, 
     on fixed scenes, so the rows are the ones this process would give. `agent` may be a
     `TrueKeyAgent`: the scenes' ceiling (in the Box(6) actions, whatever the agent's action space)."""
     scenes = [(seed_base + k, kb) for kb in keyboards for k in range(per_keyboard)]
-    if isinstance(agent, TrueKeyAgent) and env is not None:
-        env = env.unwrapped
-    if pool is None:
-        rows = [run_episode(env, agent, seed, explore=False, keyboard=kb) for seed, kb in scenes]
-    else:
+    rows = [r for r, _ in _scene_rows(env, agent, scenes, pool, cfg, ceiling=False)]
+    return _summary(scenes, rows, keyboards, episodes)
+
+
+def evaluate_with_ceiling(env, agent, per_keyboard: int, keyboards=BUILTIN_NAMES, pool=None,
+                          cfg: dict | None = None, seed_base: int = EVAL_SEED_BASE) -> tuple[dict, dict]:
+    """`evaluate(..., episodes=True)` of `agent` and of the true-key policy (the scenes' ceiling) on the
+    same scenes, the ceiling's episode of each scene right after the agent's in the same environment,
+    from the start that episode computed (a calibrated start is not computed twice)."""
+    scenes = [(seed_base + k, kb) for kb in keyboards for k in range(per_keyboard)]
+    pairs = _scene_rows(env, agent, scenes, pool, cfg, ceiling=True)
+    return (_summary(scenes, [r for r, _ in pairs], keyboards, True),
+            _summary(scenes, [c for _, c in pairs], keyboards, True))
+
+
+def _scene_rows(env, agent, scenes, pool, cfg, ceiling: bool) -> list[tuple[dict, dict | None]]:
+    """Each scene's greedy episode of `agent` (and with `ceiling`, the true-key policy's after it), here or
+    in `pool`'s workers."""
+    if pool is not None:
         weights = (None if isinstance(agent, TrueKeyAgent)
                    else {k: v.detach().clone() for k, v in agent.policy_module().state_dict().items()})
         n = len(scenes)
-        rows = list(pool.map(_greedy_episode, [cfg] * n, [weights] * n, *zip(*scenes)))
+        return list(pool.map(_greedy_episode, [cfg] * n, [weights] * n, *zip(*scenes), [ceiling] * n))
+    if isinstance(agent, TrueKeyAgent) and env is not None:
+        env = env.unwrapped
+    return [_episode_and_ceiling(env, agent, seed, kb, ceiling) for seed, kb in scenes]
+
+
+def _episode_and_ceiling(env, agent, seed: int, keyboard: str, ceiling: bool) -> tuple[dict, dict | None]:
+    row = run_episode(env, agent, seed, explore=False, keyboard=keyboard)
+    if not ceiling:
+        return row, None
+    raw = env.unwrapped
+    return row, run_episode(raw, TrueKeyAgent(raw), seed, explore=False, keyboard=keyboard, reuse_start=True)
+
+
+def _summary(scenes, rows: list[dict], keyboards, episodes: bool) -> dict:
     errs = [r["mean_error_mm"] for r in rows if r["mean_error_mm"] is not None]
     per = {kb: float(np.mean([r["success"] for r in rows if r["keyboard"] == kb])) for kb in keyboards}
     out = {"success_rate": float(np.mean([r["success"] for r in rows])),
@@ -142,9 +173,11 @@ def evaluate(env, agent, per_keyboard: int, keyboards=BUILTIN_NAMES, pool=None, 
 _WORKER: dict[str, tuple] = {}         # per worker process: its environment and agent, per config
 
 
-def _greedy_episode(cfg: dict, weights: dict, seed: int, keyboard: str) -> dict:
-    """One held-out episode in a worker (evaluate's pool): the environment and agent are built once per
-    process and config; the policy's weights are the ones being evaluated."""
+def _greedy_episode(cfg: dict, weights: dict, seed: int, keyboard: str,
+                    ceiling: bool = False) -> tuple[dict, dict | None]:
+    """One held-out episode in a worker (evaluate's pool), and with `ceiling` the true-key policy's on the
+    same scene after it: the environment and agent are built once per process and config; the policy's
+    weights are the ones being evaluated."""
     key = json.dumps(cfg, sort_keys=True)
     if key not in _WORKER:
         torch.set_num_threads(1)
@@ -152,9 +185,9 @@ def _greedy_episode(cfg: dict, weights: dict, seed: int, keyboard: str) -> dict:
         _WORKER[key] = (make_env(cfg), make_agent(cfg, 0))
     env, agent = _WORKER[key]
     if weights is None:         # the true-key policy: the scenes' ceiling
-        return run_episode(env.unwrapped, TrueKeyAgent(env), seed, explore=False, keyboard=keyboard)
+        return _episode_and_ceiling(env.unwrapped, TrueKeyAgent(env), seed, keyboard, ceiling)
     agent.policy_module().load_state_dict(weights)
-    return run_episode(env, agent, seed, explore=False, keyboard=keyboard)
+    return _episode_and_ceiling(env, agent, seed, keyboard, ceiling)
 
 
 def describe_test(test: dict) -> str:
@@ -333,14 +366,14 @@ def train(algo: str, episodes: int, seed: int, out: Path, resume: bool = False, 
         if on_test_start:
             on_test_start(cfg["test_per_keyboard"] * len(BUILTIN_NAMES))
         test_started = time.perf_counter()
-        on_test = evaluate(evaluation_env(), agent, cfg["test_per_keyboard"], pool=eval_pool, cfg=cfg,
-                           seed_base=TEST_SEED_BASE, episodes=True)
         ceiling = {}
         if cfg.get("test_ceiling", True):     # (with a pool, each worker's true-key agent reads its own env)
-            truth = TrueKeyAgent(evaluation_env())
-            ceiling = against_ceiling(on_test, evaluate(evaluation_env(), truth, cfg["test_per_keyboard"],
-                                                        pool=eval_pool, cfg=cfg, seed_base=TEST_SEED_BASE,
-                                                        episodes=True))
+            on_test, truth = evaluate_with_ceiling(evaluation_env(), agent, cfg["test_per_keyboard"],
+                                                   pool=eval_pool, cfg=cfg, seed_base=TEST_SEED_BASE)
+            ceiling = against_ceiling(on_test, truth)
+        else:
+            on_test = evaluate(evaluation_env(), agent, cfg["test_per_keyboard"], pool=eval_pool, cfg=cfg,
+                               seed_base=TEST_SEED_BASE, episodes=True)
         on_test.pop("episodes")
         result.test = {"episode": result.best.get("episode"), "seed_base": TEST_SEED_BASE, **on_test, **ceiling,
                        "scenes": cfg["test_per_keyboard"] * len(BUILTIN_NAMES),
