@@ -56,3 +56,19 @@ def test_with_the_progress_reward_no_step_towards_the_keys_is_worth_less_than_pr
     assert valley(37.0, 0.98, progress_per_cm=2.5) == (False, 1)
     v = walk_values(37.0, 0.98, progress_per_cm=2.5)
     assert (v[1:19] > v[:18]).all() and v.argmax() == 18        # walked to the key, then pressed
+
+
+def test_a_finer_clamp_tells_presses_under_1_mm_apart_and_the_default_does_not():
+    # typist's clamp: 0.3 mm and 0.9 mm earn the same, the most there is.
+    assert eq8(0.03, 0.09) == eq8(0.09, 0.09) == MAX_BOTH_ARMS
+    # An experiment's clamp at 0.2 mm (configs/hddpg-fine.yaml): closer earns more, down to 0.2 mm.
+    fine = dict(min_cm=0.02)
+    assert eq8(0.03, 0.09, **fine) > eq8(0.09, 0.09, **fine) > eq8(0.11, 0.11, **fine)
+    assert eq8(0.01, None, **fine) == eq8(0.02, None, **fine) == pytest.approx(1 / 0.02 ** 2)
+    assert eq8(0.5, None, **fine) == eq8(0.5, None)         # above both clamps: Eq. 8 itself
+
+
+def test_per_arm_pays_two_presses_together_what_they_earn_apart():
+    assert eq8(0.3, 0.4, per_arm=True) == pytest.approx(1 / 0.09 + 1 / 0.16 + 1)
+    assert eq8(0.3, 0.4) < eq8(0.3, None) + eq8(None, 0.4)      # Eq. 8 itself pays pressing apart more
+    assert eq8(0.3, None, per_arm=True) == eq8(0.3, None)

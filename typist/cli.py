@@ -672,7 +672,7 @@ def _agent_names() -> tuple[str, ...]:
 
 
 @app.command("train")
-def train_cmd(algo: Annotated[str, typer.Option("--algo", help="What to train: detector, cae (from frames) or an agent in the environment: hddpg, ddpg, dql (the paper's), hddpg-td3 (with TD3's remedy), fovea (typist's), fovea-rl, fovea-cal, hddpg-ac (experiments).")],
+def train_cmd(algo: Annotated[str, typer.Option("--algo", help="What to train: detector, cae (from frames) or an agent in the environment: hddpg, ddpg, dql (the paper's), hddpg-td3 (with TD3's remedy), fovea (typist's), fovea-rl, fovea-cal, hddpg-ac, hddpg-fine (experiments).")],
               data: Annotated[Optional[Path], typer.Option("--data", help="detector/cae: training frames (from `typist dataset`).")] = None,
               val: Annotated[Optional[Path], typer.Option("--val", help="detector/cae: held-out frames for the figures.")] = None,
               epochs: Annotated[int, typer.Option("--epochs", help="detector/cae: passes over the training frames.")] = 30,

@@ -66,7 +66,7 @@ class ReferenceKeysEnv(gym.Env):
                  observation: str = "hddpg", randomize: bool = True, yaw_range_deg: float = 5.0,
                  start: str = "eq7", max_steps: int = MAX_STEPS, step_mm: float = STEP_MM,
                  render_mode: str | None = None, detector: Detector | None = None, encoder: Encoder | None = None,
-                 together_bonus: float = TOGETHER):
+                 together_bonus: float = TOGETHER, reward_min_mm: float = 1.0, reward_per_arm: bool = False):
         if observation not in OBSERVATIONS:
             raise ValueError(f"observation must be one of {', '.join(OBSERVATIONS)}, not '{observation}'")
         if start not in STARTS:
@@ -87,6 +87,8 @@ class ReferenceKeysEnv(gym.Env):
         self.max_steps = max_steps
         self.step_m = step_mm / 1000
         self.together_bonus = together_bonus      # Eq. 8's "+1" (the paper's); an experiment's setting
+        self.reward_min_cm = reward_min_mm / 10   # Eq. 8's clamp (typist's 1 mm); an experiment's setting
+        self.reward_per_arm = reward_per_arm      # both arms' terms summed (eq8's per_arm); an experiment's
         self.render_mode = render_mode
         self.detector = detector or Detector.load()
         self.encoder = encoder if encoder is not None or observation != "hddpg" else Encoder.load()
@@ -247,7 +249,7 @@ class ReferenceKeysEnv(gym.Env):
                 err = float(np.linalg.norm(self._truth.tip_at(result.event, arm)[:2] - self._ref[arm][:2]))
                 self._error_mm[arm] = err * 1000
                 dist_cm[arm] = err / UNIT_M
-        reward = eq8(dist_cm["left"], dist_cm["right"], self.together_bonus)
+        reward = eq8(dist_cm["left"], dist_cm["right"], self.together_bonus, self.reward_min_cm, self.reward_per_arm)
         terminated = all(self._done.values())
         truncated = not terminated and self._steps >= self.max_steps
         return reward, terminated, truncated, self._info()

@@ -32,11 +32,18 @@ TOGETHER = 1.0                   # the paper's bonus for pressing with both arms
 MAX_BOTH_ARMS = 1 / (2 * MIN_DISTANCE ** 2) + TOGETHER
 
 
-def eq8(left_cm: float | None, right_cm: float | None, together: float = TOGETHER) -> float:
-    """Eq. 8 from each arm's press distance this step (cm), None for an arm that pressed no key."""
-    dl = None if left_cm is None else max(float(left_cm), MIN_DISTANCE)
-    dr = None if right_cm is None else max(float(right_cm), MIN_DISTANCE)
+def eq8(left_cm: float | None, right_cm: float | None, together: float = TOGETHER,
+        min_cm: float = MIN_DISTANCE, per_arm: bool = False) -> float:
+    """Eq. 8 from each arm's press distance this step (cm), None for an arm that pressed no key.
+    `min_cm`: where the clamp starts (typist's 1 mm; an experiment's setting: below it every press
+    earns the same, so a policy starting within 1 mm has nothing to gain from a finer press).
+    `per_arm` (an experiment's setting): two presses in one step earn each arm's own term (plus
+    `together`), as two presses apart would; Eq. 8's 1 / (dl^2 + dr^2) pays less than either alone."""
+    dl = None if left_cm is None else max(float(left_cm), min_cm)
+    dr = None if right_cm is None else max(float(right_cm), min_cm)
     if dl is not None and dr is not None:
+        if per_arm:
+            return 1.0 / (dl * dl) + 1.0 / (dr * dr) + together
         return 1.0 / (dl * dl + dr * dr) + together
     if dl is not None:
         return 1.0 / (dl * dl)

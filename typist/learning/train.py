@@ -62,7 +62,9 @@ def make_agent(cfg: dict, seed: int):
 def make_env(cfg: dict, keyboards=None):
     env = ReferenceKeysEnv(keyboards, observation=cfg["observation"], randomize=cfg["randomize"],
                            yaw_range_deg=cfg["yaw_range_deg"], start=cfg["start"], max_steps=cfg["max_steps"],
-                           together_bonus=cfg.get("together_bonus", TOGETHER))
+                           together_bonus=cfg.get("together_bonus", TOGETHER),
+                           reward_min_mm=cfg.get("reward_min_distance_mm", 1.0),
+                           reward_per_arm=bool(cfg.get("reward_per_arm", False)))
     return DiscreteActions(env) if cfg["agent"] == "dql" else env
 
 
@@ -302,7 +304,8 @@ def train(algo: str, episodes: int, seed: int, out: Path, resume: bool = False, 
 
     def on_step(obs, action, reward, nxt, terminated, over, info, next_info):
         nonlocal steps_done
-        extra = ((info["critic_state"], next_info["critic_state"]) if asymmetric else
+        critic_key = cfg.get("critic_truth", "critic_state")    # teacher_state: the true fingertips
+        extra = ((info[critic_key], next_info[critic_key]) if asymmetric else
                  (info["controller_state"], next_info["controller_state"]) if controller_state else ())
         # With the steps used in the state the time limit is part of the task, so its end is a terminal
         # (Pardo et al. 2018); without, truncation bootstraps, as the paper's agents do.
