@@ -332,6 +332,20 @@ def test_keys_too_close_across_the_split_go_to_one_arm(sim):
     assert writer.type_text(text).exact
 
 
+def test_a_run_of_spaces_the_arms_take_turns_on_waits_for_the_space_bar_to_come_up(sim):
+    """Three spaces, the arms taking turns on the space bar: a press that set off the tick the one
+    before it registered met the bar still down, pushed it to its bottom and registered nothing (the
+    run made up for it by pressing again: a lost keystroke noticed). Each press now waits for the bar."""
+    kb = builtin_keyboard("A")
+    driver, cal, editor = calibrated(sim, kb, seed=0)
+    assert [s.arm for s in plan_strokes(kb, "x   y")][1:4] == ["right", "left", "right"]
+    report = type_text(driver, kb, cal.frame, "x   y", editor)
+    assert report.exact
+    assert not [i for i in driver.incidents if "registered nothing" in i["what"]], driver.incidents
+    space = kb.find("space").index
+    assert sum(e.down and e.key_index == space for e in report.events) == 3
+
+
 def test_an_arm_whose_way_runs_past_the_other_finger_waiting_lowered_does_not_wait_forever(sim, monkeypatch):
     """The other arm at rest over its next key, its finger lowered there to wait for this press, and
     this arm's way to its key running past that hand: neither will make way, so both move together

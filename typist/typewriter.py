@@ -32,7 +32,7 @@ from .keyboard import Key, Keyboard, beyond_reach, reach_problem, reference_keys
 from .keyframe import KeyFrame
 from .kinematics import IKError
 from .motion import (CLEAR_M, MIN_PRESS_EXTENSION_M, WAYPOINT_SPACING_M, joint_line, move_tips, other, plan_tips,
-                     press_once, wait_retracted)
+                     press_once, press_timeout, wait_retracted)
 from .perception.keyboard_detector import DetectionError
 from .robot_model import ARMS
 
@@ -665,6 +665,20 @@ class Typewriter:
         if r.key is not None:
             self._check_chatter(r.key, r.events)
 
+    def _wait_released(self, key: Key, arm: str) -> None:
+        """`arm`'s finger is rising from `key`, which the other arm presses next: wait until the keyboard
+        reports the key up, or at most until that finger is clear (a key still down then is held by
+        something else: _check_stuck's). A press started on a key still down pushes it to its bottom
+        and registers nothing: "   " on keyboard A, the arms taking turns on the space bar, lost its
+        third space to a press that set off the tick the second registered."""
+        self._take(self.driver.keystrokes())
+        start = self.driver.time()
+        while key.index in self._down_since and not self._is_clear(arm) and \
+                self.driver.time() - start < press_timeout(self.driver):
+            self.driver.advance(self.driver.control_dt)
+            self._send_during_press()
+            self._take(self.driver.keystrokes())
+
     def _settle_all(self, wait: bool = False, retire: bool = True) -> None:
         for arm in list(self._lowered) if wait else ():
             self._raise(arm)
@@ -773,7 +787,8 @@ class Typewriter:
         if rising is not None and rising.key is not None and rising.key.index == stroke.key.index:
             # The other finger is rising from this key (a run of spaces, the arms taking turns): its
             # press's events close now, or this press's keystroke would read as that one's chattering;
-            # its finger is still waited for (its clear height stays).
+            # its finger is still waited for (its clear height stays). First the key comes back up.
+            self._wait_released(stroke.key, o)
             self._retire(o)
             self._rising[o] = _Rising(None, rising.clear_at, [])
         # A keystroke counts once the finger could have reached the key's top as its arm's presses found
