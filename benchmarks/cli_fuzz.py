@@ -45,7 +45,32 @@ def text_for(rng: random.Random) -> str:
     return " ".join(parts)
 
 
-def draw(seed: int, files: list[str]) -> tuple[list[str], list[str], str]:
+def typed_text_for(rng: random.Random) -> str:
+    """As a person types (`--texts typed`): what `text_for` draws, and the same key many times over:
+    runs of spaces, doubled letters, words in capitals, repeated punctuation and digits, new lines, tabs."""
+    parts = []
+    for _ in range(rng.randint(2, 7)):
+        r = rng.random()
+        if r < 0.3:
+            w = rng.choice(WORDS)
+        elif r < 0.45:
+            w = rng.choice(["coffee", "llama", "bookkeeper", "aa", "zz", "mississippi", "lull", "all", "kill"])
+        elif r < 0.55:
+            w = rng.choice(WORDS).upper()
+        elif r < 0.7:
+            w = rng.choice("!.-?,;0") * rng.randint(2, 5)
+        elif r < 0.8:
+            w = str(rng.randint(1, 9)) + "0" * rng.randint(1, 5)
+        else:
+            w = text_for(rng).split(" ")[0]
+        parts.append(w)
+    out = parts[0]
+    for w in parts[1:]:
+        out += rng.choice([" ", " ", " ", "  ", "   ", "\n", "\t", " \n"]) + w
+    return out
+
+
+def draw(seed: int, files: list[str], texts: str = "words") -> tuple[list[str], list[str], str]:
     """One run's keyboard arguments, options and text."""
     rng = random.Random(seed)
     if rng.random() < 0.5 or not files:
@@ -54,7 +79,7 @@ def draw(seed: int, files: list[str]) -> tuple[list[str], list[str], str]:
     else:
         f = rng.choice(files)
         kb_args, kb = ["--keyboard-file", f], load_keyboard(f)
-    text = text_for(rng)
+    text = (typed_text_for if texts == "typed" else text_for)(rng)
     missing = set(kb.unsupported_chars(text))
     text = "".join(c for c in text if c not in missing).strip() or "abc"
     opts = ["--seed", str(rng.randint(70000, 79999))]
@@ -74,8 +99,8 @@ def draw(seed: int, files: list[str]) -> tuple[list[str], list[str], str]:
     return kb_args, opts, text
 
 
-def run(seed: int, files: list[str]) -> dict:
-    kb_args, opts, text = draw(seed, files)
+def run(seed: int, files: list[str], texts: str = "words") -> dict:
+    kb_args, opts, text = draw(seed, files, texts)
     with tempfile.TemporaryDirectory() as home:
         r = subprocess.run([sys.executable, "-m", "typist.cli", "type", *kb_args, *opts, "--json", "--", text],
                            cwd=ROOT, capture_output=True, text=True, timeout=1800,
@@ -95,12 +120,14 @@ def main() -> None:
     ap.add_argument("--kle", nargs="*", default=[], help="KLE layout files to draw from (beside the built-ins)")
     ap.add_argument("--seeds", nargs=2, type=int, default=[46000, 20], metavar=("FIRST", "COUNT"))
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--texts", choices=["words", "typed"], default="words",
+                    help="words: stop 46's draws; typed: the same keys many times over, new lines, tabs")
     args = ap.parse_args()
     files = list(args.kle)          # in the order given: the draws depend on it
     seeds = range(args.seeds[0], args.seeds[0] + args.seeds[1])
     rows = []
     with cf.ThreadPoolExecutor(args.jobs) as pool:
-        for row in pool.map(lambda s: run(s, files), seeds):
+        for row in pool.map(lambda s: run(s, files, args.texts), seeds):
             rows.append(row)
             print(json.dumps(row), flush=True)
     done = [r for r in rows if r["ok"]]
