@@ -112,7 +112,8 @@ def run(seed: int, files: list[str], texts: str = "words") -> dict:
     ok = r.returncode == 0 and out.get("exact") is True
     return {"seed": seed, "ok": ok, "rc": r.returncode, "keyboard": Path(kb_args[1]).name, "options": " ".join(opts),
             "text": text, "wpm": out.get("wpm"), "wrong": out.get("wrong_keystrokes"),
-            "typed": None if ok else out.get("typed"), "error": None if ok else (out.get("error") or out.get("stopped"))}
+            "typed": None if ok else out.get("typed"), "error": None if ok else (out.get("error") or out.get("stopped")),
+            "noticed": [f"{r['what']} (x{r['times']})" for r in out.get("recovered", [])]}
 
 
 def main() -> None:
@@ -134,6 +135,8 @@ def main() -> None:
     refused = [r for r in rows if r["rc"] == 2]
     print(json.dumps({"runs": len(rows), "exact": len(done), "refused_in_one_line": len(refused),
                       "failed": len(rows) - len(done) - len(refused),
+                      # what a run dealt with though nothing was injected: each is worth a look
+                      "noticed_without_a_fault": sum(bool(r["noticed"]) and "--fault" not in r["options"] for r in rows),
                       "wpm": [min((r["wpm"] for r in done), default=None), max((r["wpm"] for r in done), default=None)]}))
 
 

@@ -208,3 +208,15 @@ def test_typing_moves_the_quick_way_where_the_straight_line_drifts_into_a_joint_
     pose = {**NEAR_A_LIMIT, **path[-1]}
     assert joint_line(driver, "left", pose, goal + np.array([0.0, 0.0, 0.005])) is None
     assert joint_line(driver, "left", pose, goal) is not None
+
+
+def test_a_press_reports_what_the_keyboard_said_in_the_order_it_happened():
+    """The space bar pressed by the arms in turns: the press's own key-down came before the key-up of
+    the other finger's keystroke in its events, and the typewriter took the bar to be up while it was
+    down (the next press met it at its bottom and registered nothing)."""
+    from typist.drivers.base import KeyEvent
+    from typist.motion import PressResult
+    up, down = KeyEvent(94, "space", False, 5.071), KeyEvent(94, "space", True, 5.1)
+    later = KeyEvent(3, "x", False, 5.2)
+    assert PressResult("left", down, None, 0.0, [up, later]).events == [up, down, later]
+    assert PressResult("left", None, None, 0.0, [up, later]).events == [up, later]

@@ -49,8 +49,11 @@ class PressResult:
 
     @property
     def events(self) -> list[KeyEvent]:
-        """Everything the keyboard reported during the press, the registering event first."""
-        return ([self.event] if self.event else []) + self.other_events
+        """Everything the keyboard reported during the press, in the order it happened. (Registering
+        event first, a key-up reported before it came after its key-down: the space bar, pressed by
+        the arms in turns, was taken to be up while down, and a Shift let go during the press would
+        have read as held for its key.)"""
+        return sorted(([self.event] if self.event else []) + self.other_events, key=lambda e: e.time)
 
 
 
