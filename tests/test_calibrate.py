@@ -64,6 +64,8 @@ def test_a_wrong_reference_key_is_recovered_by_feedback(sim):
     assert cal.success_after_retries and len(cal.retries) == 2
     assert [r.event.name for r in cal.retries] == ["a", "l"]
     assert {"s", ";"} <= {ev.name for ev in cal.events if ev.down}         # the typist erases them later
+    # ... in the order the keyboard reported them (the arms press together; the editor is the computer)
+    assert [ev.time for ev in cal.events] == sorted(ev.time for ev in cal.events)
     # The frame is in the arms' own coordinates (their joints are a little off, as randomised): against
     # the truth it is a few mm off, but it types exactly.
     assert frame_error(cal, truth, kb)["mm"] < 8.0

@@ -214,7 +214,8 @@ def calibrate(driver: Driver, keyboard: Keyboard, policy: ReferencePolicy, detec
     extra_downs = [ev for r in presses.values() for ev in r.other_events if ev.down]
     success = all(_is_reference(presses[arm], expected[arm]) for arm in ARMS) and not extra_downs
     final, made = feedback_presses(driver, keyboard, detection, presses, retries) if not success else (presses, [])
-    events = [ev for r in list(presses.values()) + made for ev in r.events]
+    # (The arms press together: the keyboard's report in the order it happened, as the computer saw it.)
+    events = sorted((ev for r in list(presses.values()) + made for ev in r.events), key=lambda e: e.time)
     after = all(_is_reference(final[arm], expected[arm]) for arm in ARMS)
     frame, reason = None, ""
     hit = {arm: r for arm, r in final.items() if r.event is not None}
