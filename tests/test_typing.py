@@ -764,3 +764,22 @@ def test_caps_lock_is_kept_as_each_letter_wants_it(sim, tmp_path):
     downs = [e.name for e in report.events if e.down]
     assert downs.count("caps lock") == 3 and report.corrections == 0
     assert [i["what"] for i in driver.incidents].count("Caps Lock was on (a press not meant for it); it was pressed off") == 1
+
+
+def test_capitals_in_a_row_that_would_take_many_shifts_are_typed_with_caps_lock(sim):
+    """'HELLO WORLD' changes the Shift arm at almost every letter (ten Shift presses): it is typed with
+    Caps Lock on, pressed on before 'H' and off before the small letter after it. 'NASA' (two Shifts:
+    the right arm holds one for 'ASA') and a capital alone keep their Shifts."""
+    from typist.typewriter import CAPS_RUN_SHIFTS
+    kb = builtin_keyboard("A")
+    text = "HELLO WORLD or NASA"
+    plan = plan_strokes(kb, text)
+    assert all(s.caps and s.shift is None for s in plan[:11] if s.char != " ")
+    assert all(s.shift is not None and not s.caps for s in plan[-4:])
+    assert CAPS_RUN_SHIFTS > 2
+    driver, cal, editor = calibrated(sim, kb, seed=7)
+    report = type_text(driver, kb, cal.frame, text, editor)
+    assert report.exact and report.corrections == 0 and not editor.caps_lock
+    downs = [e.name for e in report.events if e.down]
+    assert downs.count("caps lock") == 2 and downs.index("caps lock") < downs.index("h")
+    assert not driver.incidents, driver.incidents

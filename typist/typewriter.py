@@ -40,6 +40,7 @@ CLEARANCE_M = 0.010        # the arms' collision shapes stay this far apart in e
 ACROSS_MIN_MM = 50.0       # a key pressed across the split while the other arm holds a Shift this near it
                            # would bring the hands within the driver's 40 mm (a Planck's 'X' next but one)
 ACROSS_REACH_PITCHES = 3.5 # ... and one no further than this from the split (an arm's reach across the middle)
+CAPS_RUN_SHIFTS = 4        # capitals in a row that take this many Shift presses or more are typed with Caps Lock
 MIN_HAND_GAP_MM = 90.0     # an idle arm waits this far along the rows from the pressing one, or nearer where clear
 FAR_MM = 150.0             # fingertips this far apart along the rows are clear of each other without a check
 PARK_STEP_MM = 5.0         # an idle arm's waiting point is looked for outwards in steps of this
@@ -219,6 +220,8 @@ def plan_strokes(keyboard: Keyboard, text: str, avoid: frozenset[int] = frozense
                               if not dead else f"no working key types {ch!r} on '{keyboard.name}'{why}")
         cache[ch] = next((w for w in ways if not w.caps), ways[0])
     strokes = [cache[ch] for ch in text]
+    if caps_lock:
+        strokes = _caps_lock_for_runs(keyboard, strokes)
     # A key with a key's width on each side of the split (the space bar) is pressed by either arm:
     # by the one that neither pressed the character before nor presses the next, where there is one,
     # so that the arms take turns and each has a press's time to move.
@@ -228,6 +231,36 @@ def plan_strokes(keyboard: Keyboard, text: str, avoid: frozenset[int] = frozense
             free = [a for a in ARMS if a not in busy] or [a for a in ARMS if i == 0 or a != strokes[i - 1].arm]
             strokes[i] = replace(s, arm=free[0])
     return strokes
+
+
+def _caps_lock_for_runs(keyboard: Keyboard, strokes: list[Stroke]) -> list[Stroke]:
+    """Capitals in a row ('HELLO WORLD'; anything but a small letter may lie between them) that would
+    take at least CAPS_RUN_SHIFTS presses of a Shift are typed with Caps Lock on instead. A Shift is
+    held by the other arm and pressed anew wherever the letters change sides or something else comes
+    between them; Caps Lock costs two presses (on, then off) wherever the run is. Measured on keyboards
+    A, C, E and laptop-a (stop 47): 'NASA', two Shifts, 0.28 s slower with Caps Lock; 'HELLO WORLD
+    THIS IS LOUD', fifteen, 3.0 s faster (about 0.26 s a Shift against 0.8 s for Caps Lock's two).
+    The typewriter puts Caps Lock on and off as each letter wants (`Stroke.caps`); a symbol's Shift
+    stays as it was."""
+    out, run = list(strokes), []
+
+    def close() -> None:
+        shifts = sum(1 for i in run if strokes[i].shift is not None and
+                     (i == 0 or strokes[i - 1].shift is None or strokes[i - 1].shift.index != strokes[i].shift.index))
+        if shifts >= CAPS_RUN_SHIFTS:
+            for i in run:
+                if strokes[i].shift is not None:
+                    out[i] = Stroke(strokes[i].char, strokes[i].key, arm_for(keyboard, strokes[i].key), None, caps=True)
+        run.clear()
+
+    for i, s in enumerate(strokes):
+        if s.char.isalpha() and s.key.is_letter:
+            if s.char.isupper():
+                run.append(i)
+            else:
+                close()
+    close()
+    return out
 
 
 def spans_split(keyboard: Keyboard, key: Key) -> bool:
