@@ -55,6 +55,15 @@ def test_a_chattering_last_key_is_erased_too(capsys):
     assert any("registered 2 times" in r["what"] for r in run["recovered"]), run["recovered"]
 
 
+def test_a_chattering_caps_lock_is_left_for_shift(capsys):
+    """'HELLO WORLD' is typed with Caps Lock (many Shifts saved); a Caps Lock whose every press toggles
+    it twice never goes on, and typing gave up at the first letter. It is avoided once it chatters, and
+    the capitals get their Shifts."""
+    code, run = typist_type(capsys, "--fault", "chatter:caps lock", text="HELLO WORLD ok", keyboard="A", seed=2)
+    assert code == 0 and run["exact"], run
+    assert any("capitals are typed with Shift" in r["what"] for r in run["recovered"]), run["recovered"]
+
+
 def test_a_stuck_key_and_a_blocked_arm_say_so(capsys):
     _, sticky = typist_type(capsys, "--fault", "sticky:u")
     assert "'u' key stays down" in sticky["stopped"]
