@@ -238,7 +238,7 @@ def _caps_lock_for_runs(keyboard: Keyboard, strokes: list[Stroke]) -> list[Strok
     take at least CAPS_RUN_SHIFTS presses of a Shift are typed with Caps Lock on instead. A Shift is
     held by the other arm and pressed anew wherever the letters change sides or something else comes
     between them; Caps Lock costs two presses (on, then off) wherever the run is. Measured on keyboards
-    A, C, E and laptop-a (stop 47): 'NASA', two Shifts, 0.28 s slower with Caps Lock; 'HELLO WORLD
+    A, C, E and laptop-a (stop 46): 'NASA', two Shifts, 0.28 s slower with Caps Lock; 'HELLO WORLD
     THIS IS LOUD', fifteen, 3.0 s faster (about 0.26 s a Shift against 0.8 s for Caps Lock's two).
     The typewriter puts Caps Lock on and off as each letter wants (`Stroke.caps`); a symbol's Shift
     stays as it was."""
