@@ -591,7 +591,9 @@ def test_caps_lock_found_on_is_pressed_off_before_the_first_small_letter(sim, ca
 
     from typist import cli
     from typist.drivers.sim import SimDriver
-    monkeypatch.setattr(SimDriver, "caps_lock_on", lambda self: True, raising=False)
+    # The light: on at the start, then toggled by every Caps Lock keystroke the computer gets.
+    monkeypatch.setattr(SimDriver, "caps_lock_on",
+                        lambda self: sum(e.down and e.name == "caps lock" for e in self.key_log) % 2 == 0, raising=False)
     code = cli.main(["type", "hi There", "--keyboard", "E", "--json"])
     run = json.loads(capsys.readouterr().out)
     assert code == 0 and run["typed"] == "hi There" and run["exact"], run
@@ -783,3 +785,21 @@ def test_capitals_in_a_row_that_would_take_many_shifts_are_typed_with_caps_lock(
     downs = [e.name for e in report.events if e.down]
     assert downs.count("caps lock") == 2 and downs.index("caps lock") < downs.index("h")
     assert not driver.incidents, driver.incidents
+
+
+def test_a_caps_lock_whose_light_does_not_follow_it_is_left_for_shift(sim, monkeypatch):
+    """A computer that takes the Caps Lock key for another (remapped, as many users have it): the
+    keyboard's light stays off after the press, the editor (typing's model of the computer, which saw
+    a Caps Lock keystroke) takes the light's word, and the capitals of 'HELLO WORLD' get their Shifts.
+    Without the light the model would say "HELLO" where that computer shows "hello"."""
+    from typist.drivers.sim import SimDriver
+    kb = builtin_keyboard("A")
+    driver, cal, editor = calibrated(sim, kb, seed=7)
+    monkeypatch.setattr(SimDriver, "caps_lock_on", lambda self: False, raising=False)
+    report = type_text(driver, kb, cal.frame, "HELLO WORLD ok", editor)
+    assert report.exact and not editor.caps_lock
+    assert [e.name for e in report.events if e.down].count("caps lock") == 1
+    assert any("light did not follow" in i["what"] for i in driver.incidents), driver.incidents
+    remapped = Editor(kb)                # the computer itself: every keystroke but Caps Lock's
+    remapped.feed([e for e in driver.key_log if e.name != "caps lock"])
+    assert remapped.text == "HELLO WORLD ok"

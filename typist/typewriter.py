@@ -40,6 +40,7 @@ CLEARANCE_M = 0.010        # the arms' collision shapes stay this far apart in e
 ACROSS_MIN_MM = 50.0       # a key pressed across the split while the other arm holds a Shift this near it
                            # would bring the hands within the driver's 40 mm (a Planck's 'X' next but one)
 ACROSS_REACH_PITCHES = 3.5 # ... and one no further than this from the split (an arm's reach across the middle)
+CAPS_LIGHT_WAIT_S = 0.3    # after a press of Caps Lock, the keyboard's light follows it within this (where it tells)
 CAPS_RUN_SHIFTS = 4        # capitals in a row that take this many Shift presses or more are typed with Caps Lock
 MIN_HAND_GAP_MM = 90.0     # an idle arm waits this far along the rows from the pressing one, or nearer where clear
 FAR_MM = 150.0             # fingertips this far apart along the rows are clear of each other without a check
@@ -1327,6 +1328,7 @@ class Typewriter:
                     self._caps_ours = strokes[n].caps
                     self._stroke(self.caps_lock, strokes, n)
                     self._caps_found_on = False
+                    self._check_caps_light()
                 else:
                     self._stroke(strokes[n], strokes, n)
             else:
@@ -1341,7 +1343,27 @@ class Typewriter:
         """Whether Caps Lock must be pressed before `stroke`: its letter wants Caps Lock the other way
         from the computer's (the text's capitals with no Shift on the other side; Caps Lock put on by
         a stray press, which would turn every later letter into a capital)."""
-        return self.caps_lock is not None and stroke.key.is_letter and self.editor.caps_lock != stroke.caps
+        return self.caps_lock is not None and self.caps_lock.key.index not in self.avoid and stroke.key.is_letter and \
+            self.editor.caps_lock != stroke.caps
+
+    def _check_caps_light(self) -> None:
+        """After a press of Caps Lock, where the keyboard's light tells (the real robot's key device): it
+        follows the editor's Caps Lock within CAPS_LIGHT_WAIT_S. A light that does not says the computer
+        takes the key for something else (Caps Lock remapped, as many users have it): the editor, which
+        is typing's only model of the computer, takes the light's word, and Caps Lock is avoided (the
+        capitals get their Shifts)."""
+        if self.caps_lock is None or self.driver.caps_lock_on() is None:
+            return
+        start = self.driver.time()
+        while self.driver.caps_lock_on() != self.editor.caps_lock and self.driver.time() - start < CAPS_LIGHT_WAIT_S:
+            self.driver.advance(self.driver.control_dt)
+            self._send_during_press()
+        light = self.driver.caps_lock_on()
+        if light is not None and light != self.editor.caps_lock:
+            self.editor.caps_lock = light
+            self.avoid.add(self.caps_lock.key.index)
+            self.note("Caps Lock's light did not follow its key (the computer takes it for another key?); "
+                      "capitals are typed with Shift")
 
     def _note_caps_pressed_off(self) -> None:
         """Say why typing presses off a Caps Lock the text did not put on: on at the start, or a stray press."""
