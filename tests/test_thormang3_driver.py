@@ -336,15 +336,19 @@ def test_the_keyboards_caps_lock_light_tells_the_computers_caps_lock(robot):
     fake.caps_lock = lambda: True
     assert driver.caps_lock_on() is True
     keys = EvdevKeyInput.__new__(EvdevKeyInput)
-    keys._evdev = SimpleNamespace(ecodes=SimpleNamespace(LED_CAPSL=1))
-    keys.device = SimpleNamespace(leds=lambda: [0, 1])          # Num Lock and Caps Lock lit
+    keys._evdev = SimpleNamespace(ecodes=SimpleNamespace(LED_CAPSL=1, EV_LED=17))
+    with_leds = {17: [0, 1, 2]}                                   # Num, Caps and Scroll Lock LEDs
+    keys.device = SimpleNamespace(leds=lambda: [0, 1], capabilities=lambda: with_leds)   # Num and Caps lit
     assert keys.caps_lock() is True
-    keys.device = SimpleNamespace(leds=lambda: [0])
+    keys.device = SimpleNamespace(leds=lambda: [0], capabilities=lambda: with_leds)
     assert keys.caps_lock() is False
+    # A keyboard with no Caps Lock LED cannot tell (its light is never lit): not "off".
+    keys.device = SimpleNamespace(leds=lambda: [], capabilities=lambda: {1: [30, 38]})
+    assert keys.caps_lock() is None
 
     def unplugged():
         raise OSError(19, "No such device")
-    keys.device = SimpleNamespace(leds=unplugged)
+    keys.device = SimpleNamespace(leds=unplugged, capabilities=lambda: with_leds)
     assert keys.caps_lock() is None
 
 

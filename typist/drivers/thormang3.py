@@ -128,9 +128,14 @@ class EvdevKeyInput:
         return out
 
     def caps_lock(self) -> bool | None:
-        """The keyboard's Caps Lock LED: the computer's Caps Lock, which keystrokes alone cannot tell."""
+        """The keyboard's Caps Lock LED: the computer's Caps Lock, which keystrokes alone cannot tell.
+        None for a keyboard with no such LED (its light would read off whatever the computer's Caps
+        Lock: typing would take a Caps Lock that worked for one the computer ignores)."""
+        ecodes = self._evdev.ecodes
         try:
-            return self._evdev.ecodes.LED_CAPSL in self.device.leds()
+            if ecodes.LED_CAPSL not in self.device.capabilities().get(ecodes.EV_LED, []):
+                return None
+            return ecodes.LED_CAPSL in self.device.leds()
         except OSError:
             return None
 
