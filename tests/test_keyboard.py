@@ -377,6 +377,8 @@ def test_fuzzed_layouts_load_or_are_refused_in_one_line(tmp_path):
     from typist.keyboard import KeyboardError, check_reach
     loaded = 0
     for base, make in BASES.items():
+        if base == "104" and not (KLE_DIR / "ansi-104.json").exists():
+            continue        # (built from the public preset, where it lies beside this checkout)
         assert make(7) == make(7)
         for seed in range(40):
             path = write_layout(tmp_path, make(seed), f"{base}-{seed}.json")
