@@ -17,6 +17,7 @@ import string
 import subprocess
 import sys
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -27,43 +28,38 @@ WORDS = "the robot types on any keyboard while cameras drift and desks shake qui
 POLICIES = ["hddpg", "fovea", "dql"]
 
 
-def text_for(rng: random.Random) -> str:
-    parts = []
-    for _ in range(rng.randint(2, 9)):
+def _words(rng: random.Random, most: int, kinds: list[tuple[float, Callable[[random.Random], str]]]) -> list[str]:
+    """2 to `most` words, each of the first kind whose bound a uniform draw falls under (the last kind
+    takes the rest): `kinds` is [(bound, make(rng) -> word), ...]."""
+    words = []
+    for _ in range(rng.randint(2, most)):
         r = rng.random()
-        if r < 0.55:
-            w = rng.choice(WORDS)
-        elif r < 0.7:
-            w = rng.choice(WORDS).capitalize()
-        elif r < 0.8:
-            w = str(rng.randint(0, 99999))
-        elif r < 0.9:
-            w = "".join(rng.choice(string.punctuation) for _ in range(rng.randint(1, 4)))
-        else:
-            w = "".join(rng.choice(string.ascii_letters + string.digits) for _ in range(rng.randint(1, 6)))
-        parts.append(w)
-    return " ".join(parts)
+        make = next((m for bound, m in kinds[:-1] if r < bound), kinds[-1][1])
+        words.append(make(rng))
+    return words
+
+
+def text_for(rng: random.Random) -> str:
+    return " ".join(_words(rng, 9, [
+        (0.55, lambda g: g.choice(WORDS)),
+        (0.7, lambda g: g.choice(WORDS).capitalize()),
+        (0.8, lambda g: str(g.randint(0, 99999))),
+        (0.9, lambda g: "".join(g.choice(string.punctuation) for _ in range(g.randint(1, 4)))),
+        (1.0, lambda g: "".join(g.choice(string.ascii_letters + string.digits) for _ in range(g.randint(1, 6)))),
+    ]))
 
 
 def typed_text_for(rng: random.Random) -> str:
     """As a person types (`--texts typed`): what `text_for` draws, and the same key many times over:
     runs of spaces, doubled letters, words in capitals, repeated punctuation and digits, new lines, tabs."""
-    parts = []
-    for _ in range(rng.randint(2, 7)):
-        r = rng.random()
-        if r < 0.3:
-            w = rng.choice(WORDS)
-        elif r < 0.45:
-            w = rng.choice(["coffee", "llama", "bookkeeper", "aa", "zz", "mississippi", "lull", "all", "kill"])
-        elif r < 0.55:
-            w = rng.choice(WORDS).upper()
-        elif r < 0.7:
-            w = rng.choice("!.-?,;0") * rng.randint(2, 5)
-        elif r < 0.8:
-            w = str(rng.randint(1, 9)) + "0" * rng.randint(1, 5)
-        else:
-            w = text_for(rng).split(" ")[0]
-        parts.append(w)
+    parts = _words(rng, 7, [
+        (0.3, lambda g: g.choice(WORDS)),
+        (0.45, lambda g: g.choice(["coffee", "llama", "bookkeeper", "aa", "zz", "mississippi", "lull", "all", "kill"])),
+        (0.55, lambda g: g.choice(WORDS).upper()),
+        (0.7, lambda g: g.choice("!.-?,;0") * g.randint(2, 5)),
+        (0.8, lambda g: str(g.randint(1, 9)) + "0" * g.randint(1, 5)),
+        (1.0, lambda g: text_for(g).split(" ")[0]),
+    ])
     out = parts[0]
     for w in parts[1:]:
         out += rng.choice([" ", " ", " ", "  ", "   ", "\n", "\t", " \n"]) + w
