@@ -553,13 +553,15 @@ class Typewriter:
 
     def _check_chatter(self, key: Key, events: list[KeyEvent]) -> None:
         downs = sum(e.down and e.key_index == key.index for e in events)
-        if downs > 1 and self.caps_lock is not None and key.index == self.caps_lock.key.index:
+        if downs <= 1:
+            return
+        if self.caps_lock is not None and key.index == self.caps_lock.key.index:
             # Each press toggles it more than once: no press can be trusted to leave it as wanted, so it
             # is avoided, and the capitals that would have used it get their Shifts (plan_strokes).
             self.avoid.add(key.index)
             self.note(f"one press on '{key.name}' registered {downs} times (a chattering switch?); "
                       "capitals are typed with Shift")
-        elif downs > 1:
+        else:
             self.note(f"one press on '{key.name}' registered {downs} times (a chattering switch?); the extra "
                       "characters are erased")
 

@@ -258,6 +258,7 @@ def train(algo: str, episodes: int, seed: int, out: Path, resume: bool = False, 
     agent = make_agent(cfg, seed)
     discrete = cfg["agent"] == "dql"
     asymmetric = bool(cfg.get("asymmetric_critic"))
+    critic_key = cfg.get("critic_truth", "critic_state")    # teacher_state: the true fingertips
     # The controller's state (arms pressed, steps used) rides in the replay's extra slot.
     controller_state = getattr(agent, "uses_controller_state", False)
     distill = cfg["agent"] == "distill"
@@ -304,7 +305,6 @@ def train(algo: str, episodes: int, seed: int, out: Path, resume: bool = False, 
 
     def on_step(obs, action, reward, nxt, terminated, over, info, next_info):
         nonlocal steps_done
-        critic_key = cfg.get("critic_truth", "critic_state")    # teacher_state: the true fingertips
         extra = ((info[critic_key], next_info[critic_key]) if asymmetric else
                  (info["controller_state"], next_info["controller_state"]) if controller_state else ())
         # With the steps used in the state the time limit is part of the task, so its end is a terminal
